@@ -40,8 +40,9 @@ fn options() -> NewtonOptions {
     NewtonOptions { adaptive_halving: true, ..Default::default() }
 }
 
-/// Bare faer: symbolic analysis once, then numeric LLᵀ (LDLᵀ if not definite) and one solve per
-/// call, Par::Seq, preallocated scratch — what one Newton iteration cannot do with less.
+/// Bare faer: symbolic analysis once, then numeric LLᵀ — or LDLᵀ directly when the matrix is
+/// known to be indefinite — and one solve per call, Par::Seq, preallocated scratch: what one
+/// Newton iteration cannot do with less.
 struct BareFaer {
     dim: usize,
     col_offsets: Vec<usize>,
@@ -51,6 +52,7 @@ struct BareFaer {
     l_values: Vec<f64>,
     mem: MemBuffer,
     rhs: Vec<f64>,
+    definite: bool,
 }
 
 impl BareFaer {
@@ -72,7 +74,7 @@ impl BareFaer {
             symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
         ]);
         let l_values = vec![0.0; symbolic.len_val()];
-        Self {
+        let mut bare = Self {
             dim: a.dim(),
             col_offsets,
             row_indices,
@@ -81,7 +83,26 @@ impl BareFaer {
             l_values,
             mem: MemBuffer::new(req),
             rhs: vec![1.0; a.dim()],
-        }
+            definite: true,
+        };
+        bare.definite = bare.try_llt();
+        bare
+    }
+
+    fn try_llt(&mut self) -> bool {
+        let pattern =
+            SymbolicSparseColMatRef::new_checked(self.dim, self.dim, &self.col_offsets, None, &self.row_indices);
+        self.symbolic
+            .factorize_numeric_llt::<f64>(
+                &mut self.l_values,
+                SparseColMatRef::new(pattern, &self.values),
+                Side::Lower,
+                LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut self.mem),
+                Default::default(),
+            )
+            .is_ok()
     }
 
     fn factor_and_solve(&mut self) {
@@ -90,32 +111,34 @@ impl BareFaer {
         let a = SparseColMatRef::new(pattern, &self.values);
         self.rhs.fill(1.0);
         let rhs = MatMut::from_column_major_slice_mut(&mut self.rhs, self.dim, 1);
-        let stack = MemStack::new(&mut self.mem);
-        match self.symbolic.factorize_numeric_llt::<f64>(
-            &mut self.l_values,
-            a,
-            Side::Lower,
-            LltRegularization::default(),
-            Par::Seq,
-            stack,
-            Default::default(),
-        ) {
-            Ok(llt) => llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem)),
-            Err(_) => {
-                let ldlt = self
-                    .symbolic
-                    .factorize_numeric_ldlt::<f64>(
-                        &mut self.l_values,
-                        a,
-                        Side::Lower,
-                        LdltRegularization::default(),
-                        Par::Seq,
-                        MemStack::new(&mut self.mem),
-                        Default::default(),
-                    )
-                    .unwrap();
-                ldlt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
-            }
+        if self.definite {
+            let llt = self
+                .symbolic
+                .factorize_numeric_llt::<f64>(
+                    &mut self.l_values,
+                    a,
+                    Side::Lower,
+                    LltRegularization::default(),
+                    Par::Seq,
+                    MemStack::new(&mut self.mem),
+                    Default::default(),
+                )
+                .unwrap();
+            llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
+        } else {
+            let ldlt = self
+                .symbolic
+                .factorize_numeric_ldlt::<f64>(
+                    &mut self.l_values,
+                    a,
+                    Side::Lower,
+                    LdltRegularization::default(),
+                    Par::Seq,
+                    MemStack::new(&mut self.mem),
+                    Default::default(),
+                )
+                .unwrap();
+            ldlt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
         }
     }
 }

@@ -33,6 +33,9 @@ fn constant_jacobian_scene_factors_once_in_a_thousand_steps() {
     assert_eq!(total.jacobian_assemblies, 1);
     assert_eq!(total.factorization_reuses, 999);
     assert_eq!(total.newton_iterations, 1000, "one solve per step");
+    // The first step checks the residual at v₀, at v = 0 and at v₁; each reused step only
+    // evaluates g(0).
+    assert_eq!(total.force_evaluations, 3 + 999);
     // A new h needs a new A: exactly one more factorization, reused afterwards.
     let more = steps(&mut sys, &mut be, 0.02, 50);
     assert_eq!((more.factorizations, more.factorization_reuses), (1, 49));
@@ -234,5 +237,30 @@ fn uncoupled_particles_join_without_a_new_symbolic_analysis() {
         let expected = (m * v0[r] + h * m * g[r]) / (m + h * c);
         // A 3×3 block solve plus the Newton update: a few ulps of |v₀| (1e-15 absolute).
         assert!((sys.velocities()[p][r] - expected).abs() < 1e-14, "{} vs {expected}", sys.velocities()[p][r]);
+    }
+}
+
+#[test]
+fn reused_linear_steps_match_checked_steps() {
+    // Reused steps skip the residual check at the result; refactoring every step checks each
+    // one. Both solve the same linear system with factorizations of the same A.
+    let mut reused = linear_cloth(8);
+    let mut checked = linear_cloth(8);
+    let mut a = BackwardEuler::new(common::relative_only());
+    let mut b = BackwardEuler::new(NewtonOptions { reuse_linear_factorization: false, ..common::relative_only() });
+    for step in 0..200 {
+        let sa = reused.step(&mut a, 0.01).unwrap();
+        let sb = checked.step(&mut b, 0.01).unwrap();
+        assert_eq!(sb.factorizations, 1);
+        // Recorded residuals: ‖g(v₀)‖ and ‖g(v₁)‖ when checked, ‖g(0)‖ alone when reused.
+        assert_eq!(sb.residuals.as_slice().len(), 2);
+        assert_eq!(sa.residuals.as_slice().len(), if step == 0 { 2 } else { 1 });
+        assert_eq!(sa.force_evaluations, if step == 0 { 3 } else { 1 });
+    }
+    let scale = checked.positions().iter().flatten().fold(0.0_f64, |m, x| m.max(x.abs()));
+    for (p, q) in reused.positions().iter().flatten().zip(checked.positions().iter().flatten()) {
+        // Bitwise-equal factorizations and right-hand sides; only the order of evaluation in
+        // the first step differs, so the two runs agree to rounding over 200 steps.
+        assert!((p - q).abs() <= 1e-12 * scale, "{p} vs {q}");
     }
 }

@@ -1,6 +1,7 @@
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::{LdltError, LdltRegularization};
 use faer::linalg::cholesky::llt::factor::{LltError, LltRegularization};
+use faer::sparse::linalg::cholesky::supernodal::SupernodalLdltRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw,
     SymmetricOrdering,
@@ -46,8 +47,28 @@ fn validated<'a>(dim: usize, col_offsets: &'a [usize], row_indices: &'a [usize])
 pub struct Factorization {
     /// The factorization that succeeded.
     pub kind: LinearSolverKind,
-    /// Cholesky was tried first and found the matrix not positive definite.
+    /// The matrix was found not positive definite: by a failed LLᵀ, or — when LLᵀ was skipped
+    /// because the previous matrix was indefinite — by a non-positive pivot of LDLᵀ.
     pub indefinite_fallback: bool,
+}
+
+/// True when a pivot of the LDLᵀ factor in `l_values` is not positive, i.e. the factorized
+/// matrix is not positive definite (Sylvester's law of inertia: A and D have the same inertia).
+fn has_nonpositive_pivot(sym: &SymbolicCholesky<usize>, l_values: &[f64]) -> bool {
+    match sym.raw() {
+        SymbolicCholeskyRaw::Simplicial(s) => {
+            let f = s.factor();
+            (0..s.nrows())
+                .any(|j| f.col_range(j).zip(f.row_idx_of_col_raw(j)).any(|(p, &i)| i == j && l_values[p] <= 0.0))
+        }
+        SymbolicCholeskyRaw::Supernodal(s) => {
+            let ldlt = SupernodalLdltRef::new(s, l_values);
+            (0..s.n_supernodes()).any(|k| {
+                let block = ldlt.supernode(k).val();
+                (0..block.ncols()).any(|i| block[(i, i)] <= 0.0)
+            })
+        }
+    }
 }
 
 /// Sparse direct solver for a fixed, structurally symmetric pattern in full CSC storage.
@@ -60,7 +81,10 @@ pub struct Factorization {
 ///
 /// Strategy for a symmetric matrix: LLᵀ first (the cheapest positive-definiteness test); on a
 /// non-positive pivot, LDLᵀ without pivoting on the same symbolic structure; on a zero pivot,
-/// sparse LU with partial pivoting. A matrix declared non-symmetric goes straight to LU. LU
+/// sparse LU with partial pivoting. After an indefinite matrix the next one goes to LDLᵀ
+/// directly (Newton iterates near compressed springs stay indefinite, and a failed LLᵀ can cost
+/// a whole factorization); the signs of D then tell whether it was definite, and LLᵀ is tried
+/// first again once one is. A matrix declared non-symmetric goes straight to LU. LU
 /// analyses its pattern on first use and is the one path that may allocate (faer grows its
 /// numeric storage as pivoting requires).
 ///
@@ -82,6 +106,8 @@ pub struct SparseDirectSolver {
     lu_numeric: NumericLu<usize, f64>,
     lu_mem: MemBuffer,
     factored: Option<LinearSolverKind>,
+    /// The last symmetric matrix was not positive definite.
+    expect_indefinite: bool,
     symbolic_analyses: usize,
     dense_fraction: f64,
     dense: Option<DenseDirectSolver>,
@@ -101,6 +127,7 @@ impl Default for SparseDirectSolver {
             lu_numeric: NumericLu::new(),
             lu_mem: MemBuffer::new(StackReq::EMPTY),
             factored: None,
+            expect_indefinite: false,
             symbolic_analyses: 0,
             dense_fraction: DEFAULT_DENSE_FRACTION,
             dense: None,
@@ -155,6 +182,7 @@ impl SparseDirectSolver {
         }
         self.key = None;
         self.factored = None;
+        self.expect_indefinite = false;
         self.lu_symbolic = None;
         self.dim = dim;
         self.col_offsets.clear();
@@ -177,17 +205,8 @@ impl SparseDirectSolver {
             return Ok(true);
         }
         self.dense = None;
-        let sym = factorize_symbolic_cholesky(
-            checked,
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            // faer's AUTO switches to supernodal above 40 flops per factor entry; measured here,
-            // supernodal wins well below that (16×16 cloth: 6× faster per factorization with
-            // AUTO picking simplicial), while banded systems (chains, ~4 flops per entry) stay
-            // faster simplicial. A quarter of AUTO's ratio separates the two.
-            CholeskySymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold(0.25), ..Default::default() },
-        )
-        .map_err(|_| oom.clone())?;
+        let sym = factorize_symbolic_cholesky(checked, Side::Lower, SymmetricOrdering::Amd, cholesky_symbolic_params())
+            .map_err(|_| oom.clone())?;
         self.l_values.clear();
         self.l_values.resize(sym.len_val(), 0.0);
         let req = StackReq::any_of(&[
@@ -244,21 +263,24 @@ impl SparseDirectSolver {
         let a = SparseColMatRef::new(validated(self.dim, &self.col_offsets, &self.row_indices), values);
         let mut indefinite_fallback = false;
         if symmetric {
-            let llt = sym.factorize_numeric_llt::<f64>(
-                &mut self.l_values,
-                a,
-                Side::Lower,
-                LltRegularization::default(),
-                PAR,
-                MemStack::new(&mut self.mem),
-                Default::default(),
-            );
-            match llt {
-                Ok(_) => {
-                    self.factored = Some(LinearSolverKind::Cholesky);
-                    return Ok(Factorization { kind: LinearSolverKind::Cholesky, indefinite_fallback });
+            let skip_llt = self.expect_indefinite;
+            if !skip_llt {
+                let llt = sym.factorize_numeric_llt::<f64>(
+                    &mut self.l_values,
+                    a,
+                    Side::Lower,
+                    LltRegularization::default(),
+                    PAR,
+                    MemStack::new(&mut self.mem),
+                    Default::default(),
+                );
+                match llt {
+                    Ok(_) => {
+                        self.factored = Some(LinearSolverKind::Cholesky);
+                        return Ok(Factorization { kind: LinearSolverKind::Cholesky, indefinite_fallback });
+                    }
+                    Err(LltError::NonPositivePivot { .. }) => indefinite_fallback = true,
                 }
-                Err(LltError::NonPositivePivot { .. }) => indefinite_fallback = true,
             }
             let ldlt = sym.factorize_numeric_ldlt::<f64>(
                 &mut self.l_values,
@@ -271,10 +293,18 @@ impl SparseDirectSolver {
             );
             match ldlt {
                 Ok(_) => {
+                    if skip_llt {
+                        indefinite_fallback = has_nonpositive_pivot(sym, &self.l_values);
+                    }
+                    self.expect_indefinite = indefinite_fallback;
                     self.factored = Some(LinearSolverKind::Ldlt);
                     return Ok(Factorization { kind: LinearSolverKind::Ldlt, indefinite_fallback });
                 }
-                Err(LdltError::ZeroPivot { .. }) => {}
+                Err(LdltError::ZeroPivot { .. }) => {
+                    // A zero pivot: not definite (even if LLᵀ was skipped, no D to read).
+                    indefinite_fallback = true;
+                    self.expect_indefinite = true;
+                }
             }
         }
         self.factorize_lu(values)?;
@@ -486,6 +516,43 @@ mod tests {
         // Below DENSE_MIN_DIM a full pattern stays sparse.
         let (r, _) = solve(&[4.0, 1.0, 1.0, 3.0], 2, true, &[1.0, 1.0]);
         assert_eq!(r.unwrap().kind, LinearSolverKind::Cholesky);
+    }
+
+    #[test]
+    fn after_an_indefinite_matrix_ldlt_goes_first_and_reads_the_pivots() {
+        let n = 70;
+        let spd: Vec<f64> =
+            (0..n * n).map(|k| if k / n == k % n { n as f64 } else { 1.0 / (1.0 + (k / n + k % n) as f64) }).collect();
+        let mut indefinite = spd.clone();
+        indefinite[(n - 1) * n + n - 1] = -(n as f64);
+        let (cp, ri, _) = dense_csc(n, &spd);
+        // A 3×3 pattern is factorized simplicial, a full 70×70 one supernodal.
+        let small_spd = [4.0, 1.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0, 2.0];
+        let small_indefinite = [4.0, 1.0, 0.0, 1.0, -3.0, 1.0, 0.0, 1.0, 2.0];
+        let (scp, sri, _) = dense_csc(3, &small_spd);
+        for (dim, cp, ri, spd, indefinite, supernodal) in [
+            (3, &scp, &sri, &small_spd[..], &small_indefinite[..], false),
+            (n, &cp, &ri, &spd[..], &indefinite[..], true),
+        ] {
+            let mut s = SparseDirectSolver::new();
+            s.set_dense_fraction(2.0);
+            s.set_pattern(1, dim, cp, ri).unwrap();
+            assert_eq!(s.is_supernodal(), supernodal);
+            let values = |a: &[f64]| dense_csc(dim, a).2;
+            let f = |s: &mut SparseDirectSolver, a: &[f64]| s.factorize(&values(a), true).unwrap();
+            let fallback = |kind| Factorization { kind, indefinite_fallback: true };
+            let definite = |kind| Factorization { kind, indefinite_fallback: false };
+            assert_eq!(f(&mut s, spd), definite(LinearSolverKind::Cholesky));
+            assert_eq!(f(&mut s, indefinite), fallback(LinearSolverKind::Ldlt));
+            // LLᵀ skipped: the negative pivot of D reports the indefinite matrix.
+            assert_eq!(f(&mut s, indefinite), fallback(LinearSolverKind::Ldlt));
+            // LLᵀ skipped, all pivots positive: definite, so LLᵀ goes first again.
+            assert_eq!(f(&mut s, spd), definite(LinearSolverKind::Ldlt));
+            let mut x = vec![1.0; dim];
+            s.solve_in_place(&mut x).unwrap();
+            assert_solves(spd, dim, &x, &vec![1.0; dim]);
+            assert_eq!(f(&mut s, spd), definite(LinearSolverKind::Cholesky));
+        }
     }
 
     #[test]

@@ -29,7 +29,9 @@ const ROUNDOFF_FACTOR: f64 = 16.0;
 /// - a velocity-independent scene: D is never assembled (`damping_assemblies` stays 0);
 /// - a linear scene at fixed h: A is assembled and factored once and reused by every later
 ///   step (`factorization_reuses`) until h, the scheme's coefficients, the masses or the
-///   topology change;
+///   topology change; once the first step with a factorization converged in its one exact
+///   iteration, each later step with it is one force evaluation and one solve, without the
+///   check at the guess or at the result (`residuals` then holds only ‖g(0)‖);
 /// - with [`NewtonOptions::modified_newton`], the factorization is reused across iterations
 ///   and steps under the contraction rule documented there;
 /// - a scene without free DOF: nothing at all.
@@ -54,6 +56,9 @@ pub struct NewtonSolver {
     /// [`NewtonOptions::reuse_step_ratio`]): one Newton step is then not exact even on a
     /// linear scene.
     stale: bool,
+    /// An exact step of a linear scene converged with the held factorization (see
+    /// [`NewtonSolver::solve`]): later steps with the same A skip the residual check.
+    verified: bool,
 }
 
 impl NewtonSolver {
@@ -77,6 +82,7 @@ impl NewtonSolver {
     pub fn reset(&mut self) {
         self.matrix.invalidate();
         self.refactor = false;
+        self.verified = false;
     }
 
     /// The free-DOF layout of the last [`NewtonSolver::prepare`].
@@ -137,6 +143,9 @@ impl NewtonSolver {
         let direct = !matches!(o.linear_solver, LinearSolverChoice::Pcg(_));
         // One exact Newton step solves a linear system; the update test is then vacuous.
         let exact_step = props.linear && direct;
+        if exact_step && o.reuse_linear_factorization && self.verified && self.holds_matrix(model, problem) {
+            return self.reused_linear_step::<D>(model, problem, stats);
+        }
         self.v.copy_from_slice(guess);
         let mut r = self.eval.residual(model, problem, &self.v, &mut self.g);
         stats.force_evaluations += 1;
@@ -193,6 +202,7 @@ impl NewtonSolver {
             };
             let exact = exact_step && !self.stale;
             if (r <= tolerance || r <= self.roundoff_floor(problem, props.velocity_dependent)) && (exact || update) {
+                self.verified = exact && iteration == 1;
                 return Ok(());
             }
         }
@@ -216,6 +226,47 @@ impl NewtonSolver {
                 + problem.force_scale.abs() * terms[k];
         }
         ROUNDOFF_FACTOR * f64::EPSILON * dofs.residual_norm(terms)
+    }
+
+    /// True when the held factorization is of this problem's A (same coefficients, masses,
+    /// topology, projection and solver).
+    fn holds_matrix<const D: usize>(&self, model: &Model<D>, problem: &NewtonProblem<'_>) -> bool {
+        let o = &self.options;
+        self.matrix.holds(
+            model.topology_version(),
+            problem.damping_coefficient(),
+            problem.stiffness_coefficient(),
+            o.project_definite,
+            o.linear_solver,
+            self.eval.dofs.masses(),
+        )
+    }
+
+    /// The step of a linear scene whose A is held and was verified: g(v) = A·v + g(0) exactly,
+    /// so v₁ = −A⁻¹·g(0) is one force evaluation and one solve. The residual at v₁ is not
+    /// evaluated — the factorization's first step showed that it is at rounding level, and
+    /// nothing it depends on (A, the scene's linearity) has changed since.
+    fn reused_linear_step<const D: usize>(
+        &mut self,
+        model: &mut Model<D>,
+        problem: &NewtonProblem<'_>,
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        self.v.fill(0.0);
+        let r = self.eval.residual(model, problem, &self.v, &mut self.g);
+        stats.force_evaluations += 1;
+        stats.residuals.clear();
+        stats.residuals.push(r);
+        if !r.is_finite() {
+            let tolerance = self.options.residual_atol;
+            let not_converged = StepError::NewtonNotConverged { iterations: 0, residual: r, tolerance, t: problem.t0 };
+            return Err(self.non_finite::<D>(problem).unwrap_or(not_converged));
+        }
+        stats.factorization_reuses += 1;
+        stats.linear_solver = self.matrix.kind();
+        self.matrix.solve(&self.g, &mut self.v, &mut self.rhs, &self.weights, 0.0, stats)?;
+        stats.newton_iterations += 1;
+        Ok(())
     }
 
     /// A non-finite residual caused by a non-finite force, as the error naming its particle.
@@ -276,6 +327,7 @@ impl NewtonSolver {
             return Ok(());
         }
         self.stale = false;
+        self.verified = false;
         // The evaluator's buffers hold x(v), u(v) of the current iterate: its last evaluation
         // was the residual there.
         let result = self.matrix.assemble_and_factor(
