@@ -42,9 +42,10 @@ fn reference() -> Vec<[f64; 2]> {
     sys.positions().to_vec()
 }
 
-/// The slope of log(error at T) against log(tol) over `tols` (rtol = atol).
-fn tolerance_slope(kind: IntegratorKind, tols: &[f64], reference: &[[f64; 2]]) -> f64 {
-    let pts: Vec<(f64, f64)> = tols
+/// Log-log slopes of the error at T over `tols` (rtol = atol): against the tolerance, and
+/// against the number of accepted steps (the work).
+fn error_slopes(kind: IntegratorKind, tols: &[f64], reference: &[[f64; 2]]) -> (f64, f64) {
+    let runs: Vec<(f64, f64, f64)> = tols
         .iter()
         .map(|&tol| {
             let mut sys = chain();
@@ -61,28 +62,43 @@ fn tolerance_slope(kind: IntegratorKind, tols: &[f64], reference: &[[f64; 2]]) -
                 st.factorizations(),
                 st.factorization_reuses()
             );
-            (tol, e)
+            (tol, st.accepted as f64, e)
         })
         .collect();
-    fit_power_law(&pts).unwrap().exponent
+    let slope = |pts: Vec<(f64, f64)>| fit_power_law(&pts).unwrap().exponent;
+    (slope(runs.iter().map(|r| (r.0, r.2)).collect()), slope(runs.iter().map(|r| (r.1, r.2)).collect()))
 }
 
 #[test]
 fn global_error_follows_the_tolerance_at_each_schemes_order() {
     let reference = reference();
-    // Without local extrapolation the step is h ∝ tol^(1/k) for an estimate of order k and the
-    // global error ∝ h^p ∝ tol^(p/k); ESDIRK3 propagates its higher-order solution (p = k = 3).
-    let cases: [(IntegratorKind, f64, &[f64]); 5] = [
-        (IntegratorKind::BackwardEuler, 1.0 / 2.0, &[1e-3, 1e-4, 1e-5, 1e-6]),
-        (IntegratorKind::Bdf2, 2.0 / 3.0, &[1e-3, 1e-4, 1e-5, 1e-6, 1e-7]),
-        (IntegratorKind::ImplicitMidpoint, 2.0 / 3.0, &[1e-3, 1e-4, 1e-5, 1e-6, 1e-7]),
-        (IntegratorKind::TrBdf2, 2.0 / 3.0, &[1e-3, 1e-4, 1e-5, 1e-6, 1e-7]),
-        (IntegratorKind::Esdirk3, 1.0, &[1e-3, 1e-4, 1e-5, 1e-6, 1e-7]),
+    // Two readings of "the method's order p" from the same runs:
+    // - against the tolerance: without local extrapolation the step is h ∝ tol^(1/k) for an
+    //   estimate of order k and the global error ∝ h^p ∝ tol^(p/k); ESDIRK3 propagates its
+    //   higher-order solution (p = k = 3);
+    // - against the work: N accepted steps over [0, T] have a mean step ∝ 1/N, so the global
+    //   error ∝ N^(−p) whatever the controller does, as long as the step-size profile keeps its
+    //   shape across tolerances (a fixed fraction of the steps in each part of the run).
+    // ±0.3 on both is the bound.
+    let cases: [(IntegratorKind, f64, f64, &[f64]); 5] = [
+        (IntegratorKind::BackwardEuler, 1.0 / 2.0, 1.0, &[1e-3, 1e-4, 1e-5, 1e-6]),
+        (IntegratorKind::Bdf2, 2.0 / 3.0, 2.0, &[1e-3, 1e-4, 1e-5, 1e-6, 1e-7]),
+        (IntegratorKind::ImplicitMidpoint, 2.0 / 3.0, 2.0, &[1e-3, 1e-4, 1e-5, 1e-6, 1e-7]),
+        (IntegratorKind::TrBdf2, 2.0 / 3.0, 2.0, &[1e-3, 1e-4, 1e-5, 1e-6, 1e-7]),
+        (IntegratorKind::Esdirk3, 1.0, 3.0, &[1e-3, 1e-4, 1e-5, 1e-6, 1e-7]),
     ];
-    for (kind, expected, tols) in cases {
-        let slope = tolerance_slope(kind, tols, &reference);
-        eprintln!("{kind}: error ∝ tol^{slope:.3} (expected {expected:.3})");
+    for (kind, expected, order, tols) in cases {
+        let (slope, work_slope) = error_slopes(kind, tols, &reference);
+        eprintln!(
+            "{kind}: error ∝ tol^{slope:.3} (expected {expected:.3}), error ∝ steps^{work_slope:.3} (expected {:.0})",
+            -order
+        );
         assert!((slope - expected).abs() <= 0.3, "{kind}: error ∝ tol^{slope:.3}, expected {expected:.3}");
+        assert!(
+            (work_slope + order).abs() <= 0.3,
+            "{kind}: error ∝ steps^{work_slope:.3}, expected order {order} (slope {})",
+            -order
+        );
     }
 }
 
