@@ -161,31 +161,51 @@ fn kepler_run<R: stiff::integrator::adaptive::EmbeddedRk>(scheme: R, rtol: f64) 
     (rtol, err, stats.accepted)
 }
 
-fn tolerance_slope(name: &str, runs: &[(f64, f64, usize)]) -> f64 {
+/// Log-log slopes of the max error over `runs`: against rtol, and against the accepted steps.
+fn error_slopes(name: &str, runs: &[(f64, f64, usize)]) -> (f64, f64) {
     for r in runs {
         eprintln!("{name}: rtol {:.0e}: max error {:.3e}, {} steps", r.0, r.1, r.2);
     }
-    fit_power_law(&runs.iter().map(|r| (r.0, r.1)).collect::<Vec<_>>()).unwrap().exponent
+    let slope = |pts: Vec<(f64, f64)>| fit_power_law(&pts).unwrap().exponent;
+    let (tol, work) =
+        (slope(runs.iter().map(|r| (r.0, r.1)).collect()), slope(runs.iter().map(|r| (r.2 as f64, r.1)).collect()));
+    eprintln!("{name}: error ∝ tol^{tol:.3}, error ∝ steps^{work:.3}");
+    (tol, work)
 }
 
 // With an estimate of order k = p and local extrapolation, h ∝ tol^(1/p), the propagated local
-// error is O(h^(p+1)) and the global error ∝ h^p ∝ tol: slope 1 against the tolerance. The
-// ranges start where the runs are asymptotic (tens of steps per orbit and more).
+// error is O(h^(p+1)) and the global error ∝ h^p ∝ tol: slope 1 against the tolerance. Against
+// the work the same runs read the order itself: N accepted steps have a mean step ∝ 1/N, so the
+// error ∝ N^(−p) while the step-size profile along the orbit keeps its shape. The work slope is
+// p times as sensitive to a bend in the error-tolerance curve, so its range must be asymptotic.
+// ±0.3 is the bound.
 
 #[test]
 fn dopri5_global_error_follows_the_tolerance() {
-    let runs: Vec<_> =
-        [1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12].iter().map(|&r| kepler_run(Dopri5::default(), r)).collect();
-    let slope = tolerance_slope("dopri5", &runs);
+    // From rtol 1e-9 (≥ 270 steps for the two orbits): looser, the error/tol ratio still moves
+    // by 10× between 1e-7 and 1e-8 (measured 700 → 66) while N ∝ tol^(−1/5) already holds, so
+    // 1e-6..1e-12 read error ∝ N^(−5.7). The error at 1e-13 (1.2e-11) is still 50× the
+    // round-off accumulated over its ~1700 steps (~N·ε ≈ 2e-13).
+    let runs: Vec<_> = [1e-9, 1e-10, 1e-11, 1e-12, 1e-13].iter().map(|&r| kepler_run(Dopri5::default(), r)).collect();
+    let (slope, work) = error_slopes("dopri5", &runs);
     assert!((slope - 1.0).abs() <= 0.3, "dopri5: error ∝ tol^{slope:.2}");
+    assert!((work + 5.0).abs() <= 0.3, "dopri5: error ∝ steps^{work:.2}, expected order 5");
 }
 
 #[test]
 fn dop853_global_error_follows_the_tolerance() {
     let runs: Vec<_> =
         [1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13].iter().map(|&r| kepler_run(Dop853::default(), r)).collect();
-    let slope = tolerance_slope("dop853", &runs);
+    let (slope, work) = error_slopes("dop853", &runs);
     assert!((slope - 1.0).abs() <= 0.3, "dop853: error ∝ tol^{slope:.2}");
+    // Not −8 ± 0.3 here: every run of ≥ 4 tolerances in 1e-6..1e-13 (errors above ~6e-12) reads −9.4 to −10.3
+    // (measured −9.7 on this one). The runs are pre-asymptotic for the controller: N grows only
+    // as tol^(−1/8.8) instead of tol^(−1/8) (DOP853's composite estimate err₅²/√(err₅² + 0.01·err₃²)
+    // follows its h⁸ law only asymptotically), so the step profile changes shape with the tolerance
+    // and the error falls faster than N⁻⁸; by rtol 1e-13 the error is ~6e-12, at round-off, before
+    // the asymptotic range. One-sided: the work still shows at least order 8 − 0.3, which a lost
+    // order (a wrong coefficient) would not.
+    assert!(work <= -8.0 + 0.3, "dop853: error ∝ steps^{work:.2}, expected order ≥ 8");
 }
 
 /// Max error at the end of one period of the orbit with eccentricity 0.1 (smooth enough to be
