@@ -162,14 +162,14 @@ fn damped_oscillator_on_an_oscillating_anchor_converges_at_orders_one_two_two() 
             assert!((p - order).abs() <= 0.15, "{name}: observed order {p:.3}, expected {order}");
         }
         for (&h, (_, st)) in hs.iter().zip(&runs) {
-            // One system matrix per step. The scene does not count as linear for the Newton
-            // solver (`SceneProperties::linear` excludes time-dependent forces, whose K and D
-            // could move with t), so each step factors afresh even though K and D are constant
-            // here; a factorization reused across steps would be counted the same way.
+            // One system matrix per step. The anchor moves the right-hand side with t, not K or
+            // D, so the scene is linear and A is factored once per coefficient set: once for
+            // backward Euler and the midpoint rule, twice for BDF2 (its backward-Euler start).
             let steps = (3.0 / h).round() as usize;
             assert_eq!(st.steps, steps, "{name}, h = {h}");
             assert_eq!(st.newton_iterations, steps, "{name}, h = {h}: one Newton iteration per step");
             assert_eq!(st.factorizations + st.factorization_reuses, steps, "{name}, h = {h}: {st:?}");
+            assert!(st.factorizations <= 2, "{name}, h = {h}: {} factorizations", st.factorizations);
             eprintln!("{name}, h = {h}: {} factorizations, {} reuses", st.factorizations, st.factorization_reuses);
         }
     }

@@ -39,7 +39,8 @@ pub struct ForceProperties {
     pub velocity_dependent: bool,
     /// f depends explicitly on t.
     pub time_dependent: bool,
-    /// f is affine in (x, v): K and D are constant.
+    /// f is affine in (x, v) and K and D are constant, also in t (an explicitly time-dependent
+    /// affine force only shifts f(·, ·, t)): implicit schemes then factor A once and reuse it.
     pub linear: bool,
     /// f = −∇U(x) for the energy reported by [`Force::potential_energy`].
     pub conservative: bool,

@@ -13,7 +13,8 @@ pub struct SceneProperties {
     pub velocity_dependent: bool,
     /// Some force depends on t, or a kinematic particle moves.
     pub time_dependent: bool,
-    /// Every force is affine in (x, v) and nothing depends on t: K and D are constant.
+    /// Every force is affine in (x, v) with constant K and D. Time may still move the
+    /// right-hand side (an oscillating anchor, a gust, a kinematic particle), not the Jacobian.
     pub linear: bool,
     /// Every force is −∇U plus a Rayleigh damper, so implicit steps minimise an energy.
     pub variational: bool,
@@ -265,7 +266,7 @@ impl<const D: usize> Model<D> {
             let fp = f.properties();
             p.velocity_dependent |= fp.velocity_dependent;
             p.time_dependent |= fp.time_dependent;
-            p.linear &= fp.linear && !fp.time_dependent;
+            p.linear &= fp.linear;
             // A velocity-dependent force is variational only as a Rayleigh damper; any other
             // force only when it is −∇U.
             let potential_or_damper =
@@ -274,8 +275,6 @@ impl<const D: usize> Model<D> {
             p.symmetric &= fp.symmetric_jacobian;
             p.exact_jacobian &= fp.has_jacobian;
         }
-        // Kinematic particles move with t, so springs attached to them change the right-hand side
-        // over time but not the Jacobian of affine forces; `linear` only concerns K and D.
         self.properties = p;
         let n = D * self.masses.len();
         for b in [&mut self.buf_total, &mut self.buf_dissipative, &mut self.buf_external] {
