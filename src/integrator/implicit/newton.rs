@@ -201,7 +201,8 @@ impl NewtonSolver {
                 left * self.dofs_update_norm() <= o.update_atol + o.update_rtol * self.eval.dofs.velocity_norm(&self.v)
             };
             let exact = exact_step && !self.stale;
-            if (r <= tolerance || r <= self.roundoff_floor(problem, props.velocity_dependent)) && (exact || update) {
+            // The rounding level is only worth computing once the update test passes.
+            if (exact || update) && (r <= tolerance || r <= self.roundoff_floor(problem, props.velocity_dependent)) {
                 self.verified = exact && iteration == 1;
                 return Ok(());
             }
@@ -211,19 +212,19 @@ impl NewtonSolver {
 
     /// The level below which ‖g‖ cannot be resolved: ROUNDOFF_FACTOR·ε times the norm of
     /// m_k(|v_k| + |v_b,k|) + |g_k| + h_f·(Σ_j |K_kj|·|x_j| + Σ_j |D_kj|·|u_j|), the terms g is
-    /// summed from (with the last assembled K and D; zero before any assembly). A tolerance
+    /// summed from (estimated from the last assembled A, see `SystemMatrix::term_magnitudes`;
+    /// zero before any assembly). A tolerance
     /// below it could never be met (e.g. an absolute tolerance of 0 on a scene at rest).
     fn roundoff_floor(&mut self, problem: &NewtonProblem<'_>, damping: bool) -> f64 {
         let dofs = &self.eval.dofs;
         let terms = &mut self.rhs;
-        if !self.matrix.term_magnitudes(&self.eval.x, &self.eval.u, dofs.full_indices(), damping, terms) {
+        let scales = (problem.x_scale, problem.v_scale);
+        if !self.matrix.term_magnitudes((&self.eval.x, &self.eval.u), scales, dofs.full_indices(), damping, terms) {
             return 0.0;
         }
         let mass = dofs.masses();
         for k in 0..terms.len() {
-            terms[k] = mass[k] * (self.v[k].abs() + problem.v_base[k].abs())
-                + self.g[k].abs()
-                + problem.force_scale.abs() * terms[k];
+            terms[k] += mass[k] * (self.v[k].abs() + problem.v_base[k].abs()) + self.g[k].abs();
         }
         ROUNDOFF_FACTOR * f64::EPSILON * dofs.residual_norm(terms)
     }

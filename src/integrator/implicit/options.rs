@@ -76,7 +76,7 @@ impl Default for PcgOptions {
 /// Newton step solves the system (linear scene, direct solver). At the initial guess, before any
 /// update, the residual test alone decides — then no matrix is assembled or factored. A
 /// residual below its own rounding level (16·ε times the norm of the terms it is summed from,
-/// estimated with the assembled |K|·|x| + |D|·|u|) also passes the residual test, so that a
+/// h_f·(|K|·|x| + |D|·|u|) estimated from the assembled A) also passes the residual test, so that a
 /// tolerance below round-off cannot make a solved step fail.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]

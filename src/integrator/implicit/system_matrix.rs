@@ -35,10 +35,11 @@ pub(crate) struct SystemMatrix {
     col_offsets: Vec<usize>,
     row_indices: Vec<usize>,
     diagonal: Vec<usize>,
-    k: Vec<f64>,
-    d: Vec<f64>,
     a: Vec<f64>,
     direct: SparseDirectSolver,
+    /// (Jacobian topology version, dimension, nnz) of the coupled prefix the direct solver holds.
+    direct_pattern: Option<(u64, usize, usize)>,
+    dense_fraction: Option<f64>,
     pcg: PcgSolver,
     key: Option<FactorKey>,
     masses: Vec<f64>,
@@ -106,7 +107,12 @@ impl SystemMatrix {
 
     /// Sets the fill fraction above which the direct solver factorizes densely.
     pub(crate) fn set_dense_fraction(&mut self, fraction: f64) {
-        self.direct.set_dense_fraction(fraction);
+        if self.dense_fraction != Some(fraction) {
+            // The solver re-analyses at the next `set_pattern`.
+            self.direct.set_dense_fraction(fraction);
+            self.dense_fraction = Some(fraction);
+            self.direct_pattern = None;
+        }
     }
 
     /// The direct solver (for diagnostics: factor size, supernodal or not).
@@ -132,16 +138,14 @@ impl SystemMatrix {
         self.diagonal.clear();
         self.diagonal.extend_from_slice(pattern.diagonal_slots());
         let nnz = pattern.nnz();
-        for v in [&mut self.k, &mut self.d, &mut self.a] {
-            v.clear();
-            v.resize(nnz, 0.0);
-        }
+        self.a.clear();
+        self.a.resize(nnz, 0.0);
         self.topology = Some(topology);
         self.invalidate();
     }
 
-    /// Assembles K (and D when the scene is velocity dependent) at (x, u, t), forms
-    /// A = M − damping·D − stiffness·K and factorizes it (or prepares CG).
+    /// Assembles A = M − damping·D − stiffness·K at (x, u, t) in one pass over the forces (D only
+    /// when the scene is velocity dependent) and factorizes it (or prepares CG).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn assemble_and_factor<const D: usize>(
         &mut self,
@@ -160,22 +164,11 @@ impl SystemMatrix {
         self.fit_pattern(model);
         self.invalidate();
         let props = model.properties();
-        let d = props.velocity_dependent.then_some(&mut self.d[..]);
-        model.assemble_jacobians(t, x, u, &mut self.k, d, project);
+        // One pass over the forces writes A itself (K and D are never formed); the masses are
+        // the model's, which `masses` lists per DOF.
+        let with_d = model.assemble_system_matrix(t, (x, u), &mut self.a, (-stiffness, -damping), project);
         stats.jacobian_assemblies += 1;
-        if props.velocity_dependent {
-            stats.damping_assemblies += 1;
-            for ((a, k), d) in self.a.iter_mut().zip(&self.k).zip(&self.d) {
-                *a = -stiffness * k - damping * d;
-            }
-        } else {
-            for (a, k) in self.a.iter_mut().zip(&self.k) {
-                *a = -stiffness * k;
-            }
-        }
-        for (&slot, &m) in self.diagonal.iter().zip(masses) {
-            self.a[slot] += m;
-        }
+        stats.damping_assemblies += usize::from(with_d);
         stats.time_assembly += start.elapsed();
 
         let start = Instant::now();
@@ -188,8 +181,14 @@ impl SystemMatrix {
                 let mut kind = LinearSolverKind::Dense;
                 if cd > 0 {
                     let (cp, ri) = (&self.col_offsets[..=cd], &self.row_indices[..cnnz]);
-                    if self.direct.set_pattern(self.jacobian_version, cd, cp, ri)? {
-                        stats.symbolic_analyses += 1;
+                    // The solver compares the whole pattern on every call; its key is enough here.
+                    let key = (self.jacobian_version, cd, cnnz);
+                    if self.direct_pattern != Some(key) {
+                        self.direct_pattern = None;
+                        if self.direct.set_pattern(self.jacobian_version, cd, cp, ri)? {
+                            stats.symbolic_analyses += 1;
+                        }
+                        self.direct_pattern = Some(key);
                     }
                     let before = self.direct.symbolic_analyses();
                     let symmetric = props.symmetric && solver == LinearSolverChoice::Direct;
@@ -243,24 +242,38 @@ impl SystemMatrix {
         Ok(())
     }
 
-    /// out_k = Σ_j |K_kj|·|x_j| + Σ_j |D_kj|·|u_j| over the free DOFs with the last assembled K
-    /// and D (`full[k]` maps free DOF k into the flat `x`, `u`): the size of the terms whose
-    /// rounding bounds how accurately f(x, u) can be evaluated. False when nothing is assembled.
-    pub(crate) fn term_magnitudes(&self, x: &[f64], u: &[f64], full: &[usize], damping: bool, out: &mut [f64]) -> bool {
+    /// Estimates out_k = h_f·(Σ_j |K_kj|·|x_j| + Σ_j |D_kj|·|u_j|) over the free DOFs — the size
+    /// of the terms whose rounding bounds how accurately h_f·f(x, u) can be evaluated — from the
+    /// last assembled A = M − c_K·K − c_D·D (c_K = h_f·c_x, c_D = h_f·c_v) as
+    /// Σ_j |(A − M)_kj|·(|x_j|/|c_x| + |u_j|/|c_v|), which equals it where K and D do not
+    /// cancel (the x term is dropped when c_x = 0, the u term when c_v = 0 or nothing depends
+    /// on v). `full[k]` maps free DOF k into the flat `x`, `u`. False when nothing is assembled.
+    pub(crate) fn term_magnitudes(
+        &self,
+        (x, u): (&[f64], &[f64]),
+        (x_scale, v_scale): (f64, f64),
+        full: &[usize],
+        damping: bool,
+        out: &mut [f64],
+    ) -> bool {
         if self.key.is_none() || out.len() != self.dim {
             return false;
         }
+        let inverse = |c: f64| if c == 0.0 { 0.0 } else { 1.0 / c.abs() };
+        let (wx, wu) = (inverse(x_scale), if damping { inverse(v_scale) } else { 0.0 });
         out.fill(0.0);
         for (j, &fj) in full.iter().enumerate() {
-            let (xj, uj) = (x[fj].abs(), u[fj].abs());
+            let w = wx * x[fj].abs() + wu * u[fj].abs();
             let (s, e) = (self.col_offsets[j], self.col_offsets[j + 1]);
             for p in s..e {
-                let mut t = self.k[p].abs() * xj;
-                if damping {
-                    t += self.d[p].abs() * uj;
-                }
-                out[self.row_indices[p]] += t;
+                out[self.row_indices[p]] += self.a[p].abs() * w;
             }
+        }
+        // The diagonal holds m_k − c_K·K_kk − c_D·D_kk; the mass is not a force term.
+        for (j, &slot) in self.diagonal.iter().enumerate() {
+            let (fj, m) = (full[j], self.masses[j]);
+            let w = wx * x[fj].abs() + wu * u[fj].abs();
+            out[j] += ((self.a[slot] - m).abs() - self.a[slot].abs()) * w;
         }
         true
     }
