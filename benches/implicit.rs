@@ -3,7 +3,8 @@
 //! the same matrix, and constant-Jacobian reuse against refactoring every step.
 //!
 //! `cargo bench --bench implicit` (release). Sizes: `STIFF_BENCH_SIZES=16,32,64` (default;
-//! 81 and 128 work too, slowly). The figures beyond criterion's timings are printed to stderr.
+//! 81 and 128 work too, slowly; `STIFF_BENCH_WARMUP=3` shortens the 1 s of simulation done
+//! before measuring). The figures beyond criterion's timings are printed to stderr.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -28,6 +29,12 @@ fn sizes() -> Vec<usize> {
         .ok()
         .map(|s| s.split(',').filter_map(|x| x.trim().parse().ok()).collect())
         .unwrap_or_else(|| vec![16, 32, 64])
+}
+
+/// Steps simulated before measuring: `STIFF_BENCH_WARMUP` (default 30, i.e. 1 s — past the
+/// hardest steps of the fall from flat; fewer make n = 128 affordable, at harder steps).
+fn warm_up_steps() -> usize {
+    std::env::var("STIFF_BENCH_WARMUP").ok().and_then(|s| s.trim().parse().ok()).unwrap_or(30)
 }
 
 fn cloth(n: usize) -> ParticleSystem<3> {
@@ -153,8 +160,8 @@ fn cloth_steps(c: &mut Criterion) {
     for n in sizes() {
         let mut sys = cloth(n);
         let mut be = BackwardEuler::new(options());
-        // 1 s of simulation first: past the hardest steps of the fall from flat.
-        for _ in 0..30 {
+        // Measured after the warm-up (see `warm_up_steps`).
+        for _ in 0..warm_up_steps() {
             sys.step(&mut be, H).unwrap();
         }
         let mut total = StepStats::default();

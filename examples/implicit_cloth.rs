@@ -2,8 +2,10 @@
 //! frame and what Newton did.
 //!
 //! ```text
-//! cargo run --release --example implicit_cloth -- [n=81] [frames=30] [rtol=1e-8] [max_iterations=40]
+//! cargo run --release --example implicit_cloth -- [n=81] [frames=30] [rtol=1e-8] [max_iterations=40] \
+//!     [project_definite=0] [line_search=1]
 //! ```
+//! (`project_definite` and `line_search` are the [`NewtonOptions`] fields of those names, 0 or 1.)
 //! The cloth is the one of the tests: an n×n grid (6 561 particles at n = 81) in the xy-plane,
 //! 1 kg in total, two corners of one edge pinned, structural + shear + bend springs of
 //! k = 10⁶ N/m, gravity, light drag; h = 1/30 s; Newton to a relative residual `rtol`.
@@ -22,11 +24,20 @@ fn main() {
     let frames = arg(1, 30.0) as usize;
     let rtol = arg(2, 1e-8);
     let max_iterations = arg(3, 40.0) as usize;
+    let project_definite = arg(4, 0.0) != 0.0;
+    let line_search = arg(5, 1.0) != 0.0;
     let h = 1.0 / 30.0;
 
     let mut sys = common::cloth(n, 1e6, 0.1 / (n * n) as f64);
     sys.set_energy_tracking(false);
-    let options = NewtonOptions { residual_rtol: rtol, max_iterations, adaptive_halving: true, ..Default::default() };
+    let options = NewtonOptions {
+        residual_rtol: rtol,
+        max_iterations,
+        project_definite,
+        line_search,
+        adaptive_halving: true,
+        ..Default::default()
+    };
     let mut be = BackwardEuler::new(options);
     println!(
         "cloth {n}x{n} ({} particles, {} unknowns), k = 1e6 N/m, h = 1/30 s, relative residual {rtol:e}",

@@ -1,5 +1,5 @@
 //! The stiffness benchmark suite behind `stiff bench`: one registry of cases ([`case`]),
-//! references ([`reference`]), largest stable step ([`stability`]), work-precision
+//! references ([`mod@reference`]), largest stable step ([`stability`]), work-precision
 //! ([`work_precision`]), tolerance sweeps of the error-controlled schemes
 //! ([`tolerance_sweep`]), energy decay ([`energy_decay`]), cost growth ([`cost_growth`]), the
 //! report ([`report`], [`table`], [`csv`]) and SVG plots ([`plots`]).

@@ -24,7 +24,7 @@ const ADAPTIVE_FIRST: [IntegratorKind; 4] =
     [IntegratorKind::Dopri5, IntegratorKind::Dop853, IntegratorKind::TrBdf2, IntegratorKind::Esdirk3];
 
 /// The integrators of the fixed-step phases of `suite`: every scheme in the full suite; the
-/// quick suite leaves out the ones made for error control ([`ADAPTIVE_FIRST`]).
+/// quick suite leaves out the ones made for error control (`ADAPTIVE_FIRST`).
 pub fn fixed_step_kinds(suite: Suite) -> Vec<IntegratorKind> {
     IntegratorKind::ALL.iter().copied().filter(|k| suite == Suite::Full || !ADAPTIVE_FIRST.contains(k)).collect()
 }

@@ -34,7 +34,7 @@ pub enum IntegratorKind {
     LinearizedBackwardEuler,
     /// TR-BDF2 ([`Esdirk::tr_bdf2`]).
     TrBdf2,
-    /// ESDIRK3(2)4L[2]SA ([`Esdirk::esdirk3`]).
+    /// ESDIRK3(2)4L\[2\]SA ([`Esdirk::esdirk3`]).
     Esdirk3,
 }
 

@@ -39,7 +39,7 @@ const TR_W: f64 = SQRT_2 / 4.0;
 /// t + γh with γ = 2 − √2, then a BDF2 stage to t + h, written as a three-stage ESDIRK with
 /// diagonal d = γ/2 = 1 − √2/2 and w = √2/4:
 ///
-/// c = (0, 2d, 1), A = [[0], [d, d], [w, w, d]], b = (w, w, d),
+/// c = (0, 2d, 1), A = ((0), (d, d), (w, w, d)), b = (w, w, d),
 /// b̂ = ((1 − w)/3, (3w + 1)/3, d/3).
 ///
 /// Order 2 (L-stable, stiffly accurate) with a third-order embedded formula: the estimate is
@@ -59,8 +59,8 @@ pub const TR_BDF2: EsdirkTableau = EsdirkTableau {
 
 const K_G: f64 = 1767732205903.0 / 4055673282236.0;
 
-/// ESDIRK3(2)4L[2]SA of Kennedy & Carpenter (*Appl. Numer. Math.* 44, 2003, the implicit part
-/// of ARK3(2)4L[2]SA; also in their 2016 review, NASA/TM-2016-219173): four stages,
+/// ESDIRK3(2)4L\[2\]SA of Kennedy & Carpenter (*Appl. Numer. Math.* 44, 2003, the implicit part
+/// of ARK3(2)4L\[2\]SA; also in their 2016 review, NASA/TM-2016-219173): four stages,
 /// γ = 1767732205903/4055673282236 ≈ 0.43587, c = (0, 2γ, 3/5, 1), order 3, L-stable and
 /// stiffly accurate, with a second-order embedded formula: the estimate is O(h³).
 pub const ESDIRK3: EsdirkTableau = EsdirkTableau {

@@ -11,7 +11,7 @@
 //! - [`AdaptiveOde`]: the same for a plain [`crate::ode::OdeSystem`] with an explicit pair;
 //! - [`explicit`]: Dormand–Prince 5(4) and 8(5,3);
 //! - [`implicit`]: backward Euler and BDF2 with local error estimates, TR-BDF2 and
-//!   ESDIRK3(2)4L[2]SA with one factorization per step for all stages;
+//!   ESDIRK3(2)4L\[2\]SA with one factorization per step for all stages;
 //! - [`StepDoubling`]: a Richardson estimate for any one-step scheme, and [`embedded_scheme`]
 //!   for the error-controlled form of every registry scheme.
 

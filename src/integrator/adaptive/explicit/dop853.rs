@@ -11,7 +11,7 @@ use crate::system::Model;
 /// (third order) — combined as in `dop853.f` into
 /// err = ‖e₅‖²/√(‖e₅‖² + 0.01·‖e₃‖²) (in the weighted RMS norm), which behaves like
 /// O(h⁸): the controller's order is k = 8 (Hairer, Nørsett & Wanner, *Solving ODEs I*,
-/// §II.10; coefficients in [`super::dop853_tableau`]). F at the new point is evaluated lazily
+/// §II.10; coefficients in `dop853_tableau.rs`). F at the new point is evaluated lazily
 /// as the next step's first stage (12 evaluations per accepted step, 11 per retry). Explicit: stable for
 /// h·λ ≥ −6.0 on the real axis.
 ///

@@ -73,7 +73,7 @@ impl Esdirk {
         Self::new(TR_BDF2, newton)
     }
 
-    /// ESDIRK3(2)4L[2]SA ([`ESDIRK3`]).
+    /// ESDIRK3(2)4L\[2\]SA ([`ESDIRK3`]).
     pub fn esdirk3(newton: NewtonOptions) -> Self {
         Self::new(ESDIRK3, newton)
     }

@@ -1,5 +1,5 @@
 //! Error-controlled implicit schemes: local error estimates for backward Euler and BDF2, and
-//! ESDIRK schemes with embedded estimates (TR-BDF2, ESDIRK3(2)4L[2]SA), all solved by the
+//! ESDIRK schemes with embedded estimates (TR-BDF2, ESDIRK3(2)4L\[2\]SA), all solved by the
 //! velocity-level Newton of [`crate::integrator::implicit`]. Implicit midpoint gets its
 //! estimate by [`super::StepDoubling`].
 //!
