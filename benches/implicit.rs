@@ -4,7 +4,7 @@
 //!
 //! `cargo bench --bench implicit` (release). Sizes: `STIFF_BENCH_SIZES=16,32,64` (default;
 //! 81 and 128 work too, slowly; `STIFF_BENCH_WARMUP=3` shortens the 1 s of simulation done
-//! before measuring). The figures beyond criterion's timings are printed to stderr.
+//! before measuring; `STIFF_BENCH_GROUPS=steps` or `=reuse` runs one part). The figures beyond criterion's timings are printed to stderr.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -35,6 +35,13 @@ fn sizes() -> Vec<usize> {
 /// hardest steps of the fall from flat; fewer make n = 128 affordable, at harder steps).
 fn warm_up_steps() -> usize {
     std::env::var("STIFF_BENCH_WARMUP").ok().and_then(|s| s.trim().parse().ok()).unwrap_or(30)
+}
+
+/// Whether the group `name` runs: all unless `STIFF_BENCH_GROUPS` lists some (comma-separated:
+/// `steps` for the cloth steps and the bare faer ratio, `reuse` for the constant Jacobian), so
+/// that a large size can be measured in one part without the other's slow warm-up.
+fn group_enabled(name: &str) -> bool {
+    std::env::var("STIFF_BENCH_GROUPS").map_or(true, |g| g.split(',').any(|x| x.trim() == name))
 }
 
 fn cloth(n: usize) -> ParticleSystem<3> {
@@ -155,6 +162,9 @@ fn per(d: Duration, n: usize) -> f64 {
 }
 
 fn cloth_steps(c: &mut Criterion) {
+    if !group_enabled("steps") {
+        return;
+    }
     let mut group = c.benchmark_group("cloth backward-euler step");
     group.sample_size(10).warm_up_time(Duration::from_millis(100)).measurement_time(Duration::from_secs(3));
     for n in sizes() {
@@ -222,6 +232,9 @@ fn cloth_steps(c: &mut Criterion) {
 }
 
 fn constant_jacobian(c: &mut Criterion) {
+    if !group_enabled("reuse") {
+        return;
+    }
     let mut group = c.benchmark_group("linear cloth step");
     group.sample_size(20).warm_up_time(Duration::from_millis(200)).measurement_time(Duration::from_secs(2));
     for n in sizes() {
