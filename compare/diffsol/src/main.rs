@@ -1,0 +1,187 @@
+//! stiff's error-controlled schemes beside diffsol's BDF, TR-BDF2 and ESDIRK34 on the benchmark
+//! registry's damped scenes: for each scheme a tolerance sweep (rtol = atol from 1e-1 down by
+//! √10), and the wall time to reach max position error 1e-3 m and 1e-5 m at T = 1 s
+//! ([`time_to_error`]), against the suite's reference (RK4, Richardson-checked to 1e-8 m).
+//!
+//! ```text
+//! cargo run --release -p stiff-compare-diffsol [-- --case NAME ... --time-limit S --verbose]
+//! ```
+//! Both libraries run single-threaded (faer `Par::Seq`) with the exact sparse Jacobian (see
+//! [`particle_ode`]); scene and problem construction are not timed.
+
+mod particle_ode;
+mod runs;
+mod time_to_error;
+
+use std::path::Path;
+
+use runs::{diffsol_run, stiff_run, DiffsolMethod, Run};
+use stiff::bench::reference::reference;
+use stiff::bench::{find_case, BenchCase};
+use stiff::integrator::IntegratorKind;
+use time_to_error::{time_to_error, TimeToError};
+
+/// Error levels of the comparison (m).
+const TARGETS: [f64; 2] = [1e-3, 1e-5];
+
+/// The scheme under test.
+#[derive(Clone, Copy, Debug)]
+enum Scheme {
+    Stiff(IntegratorKind),
+    Diffsol(DiffsolMethod),
+}
+
+impl Scheme {
+    fn label(self) -> String {
+        match self {
+            Self::Stiff(k) => format!("stiff {}", k.name()),
+            Self::Diffsol(m) => format!("diffsol {}", m.name()),
+        }
+    }
+}
+
+struct Args {
+    cases: Vec<String>,
+    time_limit: f64,
+    verbose: bool,
+}
+
+fn parse_args() -> Result<Args, String> {
+    let mut args = Args { cases: Vec::new(), time_limit: 10.0, verbose: false };
+    let mut it = std::env::args().skip(1);
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--case" => args.cases.push(it.next().ok_or("--case needs a name")?),
+            "--time-limit" => {
+                let v = it.next().ok_or("--time-limit needs seconds")?;
+                args.time_limit = v.parse().map_err(|e| format!("--time-limit {v}: {e}"))?;
+            }
+            "--verbose" => args.verbose = true,
+            "--help" | "-h" => {
+                return Err("usage: stiff-compare-diffsol [--case NAME]... [--time-limit S] [--verbose]".into())
+            }
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
+    if args.cases.is_empty() {
+        args.cases = ["cloth-16-damped", "cloth-32-damped", "chain-100-damped"].map(String::from).to_vec();
+    }
+    Ok(args)
+}
+
+/// rtol = atol values of the sweep: 1e-1, 10^-1.5, …, 1e-10.
+fn tolerances() -> Vec<f64> {
+    (2..=20).map(|j| 10f64.powf(-0.5 * j as f64)).collect()
+}
+
+/// Sweeps the tolerance down until the finer target is met or a run exceeds the time limit
+/// (tighter tolerances would only be slower). A run that fails otherwise (Newton, step size)
+/// does not stop the sweep: a tighter tolerance may succeed.
+fn sweep(case: &BenchCase, scheme: Scheme, reference: &[[f64; 3]], limit: f64, verbose: bool) -> Vec<Run> {
+    let mut runs = Vec::new();
+    for tol in tolerances() {
+        let run = match scheme {
+            Scheme::Stiff(kind) => stiff_run(case, kind, tol, reference, limit),
+            Scheme::Diffsol(m) => diffsol_run(case, m, tol, reference, limit),
+        };
+        if verbose {
+            eprintln!("  {:<28} {}", scheme.label(), run.describe());
+        }
+        let stop = run.time > limit || run.error.is_some_and(|e| e <= TARGETS[1]);
+        runs.push(run);
+        if stop {
+            break;
+        }
+    }
+    runs
+}
+
+/// The `(time, error)` points of the runs that finished.
+fn points(runs: &[Run]) -> Vec<(f64, f64)> {
+    runs.iter().filter_map(|r| r.error.map(|e| (r.time, e))).collect()
+}
+
+fn cell(t: Option<TimeToError>) -> String {
+    t.map_or_else(|| "—".to_string(), TimeToError::label)
+}
+
+fn main() {
+    let args = match parse_args() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(2);
+        }
+    };
+    faer::set_global_parallelism(faer::Par::Seq);
+    let schemes: Vec<Scheme> = [
+        IntegratorKind::Dopri5,
+        IntegratorKind::Dop853,
+        IntegratorKind::BackwardEuler,
+        IntegratorKind::Bdf2,
+        IntegratorKind::ImplicitMidpoint,
+        IntegratorKind::TrBdf2,
+        IntegratorKind::Esdirk3,
+    ]
+    .into_iter()
+    .map(Scheme::Stiff)
+    .chain([DiffsolMethod::Bdf, DiffsolMethod::TrBdf2, DiffsolMethod::Esdirk34].into_iter().map(Scheme::Diffsol))
+    .collect();
+    println!("Time to reach max position error e at T = 1 s, read off a tolerance sweep rtol = atol = 10^(-k/2)");
+    println!("(log-log interpolation on each scheme's work-precision front; \"≤\": already met at the loosest");
+    println!(
+        "tolerance; \"—\": not reached within the sweep or the time limit of {} s per run). Single-threaded.",
+        args.time_limit
+    );
+    for name in &args.cases {
+        let Some(case) = find_case(name) else {
+            eprintln!("unknown case {name}");
+            std::process::exit(2);
+        };
+        let r = match reference(&case, Some(Path::new("bench-out/cache"))) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("{name}: reference: {e}");
+                std::process::exit(1);
+            }
+        };
+        println!(
+            "\n{}: {} (reference: RK4, Richardson estimate {:.1e} m)\n",
+            case.name,
+            case.description,
+            r.richardson_error.unwrap_or(0.0)
+        );
+        println!("| scheme | e ≤ 1e-3 m | e ≤ 1e-5 m |");
+        println!("|---|---:|---:|");
+        let mut best: [[Option<(f64, String)>; 2]; 2] = Default::default();
+        for &scheme in &schemes {
+            if args.verbose {
+                eprintln!("{} {}", case.name, scheme.label());
+            }
+            let runs = sweep(&case, scheme, &r.positions, args.time_limit, args.verbose);
+            let pts = points(&runs);
+            let times: Vec<Option<TimeToError>> = TARGETS.iter().map(|&t| time_to_error(&pts, t)).collect();
+            println!("| {} | {} | {} |", scheme.label(), cell(times[0]), cell(times[1]));
+            let side = usize::from(matches!(scheme, Scheme::Diffsol(_)));
+            for (level, t) in times.iter().enumerate() {
+                if let Some(t) = t {
+                    if best[side][level].as_ref().is_none_or(|(b, _)| t.seconds() < *b) {
+                        best[side][level] = Some((t.seconds(), scheme.label()));
+                    }
+                }
+            }
+        }
+        let ratio = |level: usize| match (&best[0][level], &best[1][level]) {
+            (Some((ts, _)), Some((td, _))) => format!("{:.1}×", td / ts),
+            (Some(_), None) => "diffsol: —".to_string(),
+            (None, Some(_)) => "stiff: —".to_string(),
+            (None, None) => "—".to_string(),
+        };
+        let who = |level: usize| {
+            let name = |b: &Option<(f64, String)>| b.as_ref().map_or("—".to_string(), |(_, n)| n.clone());
+            format!("{} / {}", name(&best[1][level]), name(&best[0][level]))
+        };
+        println!("| **best diffsol / best stiff** | **{}** | **{}** |", ratio(0), ratio(1));
+        println!("| (which) | {} | {} |", who(0), who(1));
+    }
+}
