@@ -1,7 +1,8 @@
 //! stiff's error-controlled schemes beside diffsol's BDF, TR-BDF2 and ESDIRK34 on the benchmark
 //! registry's damped scenes: for each scheme a tolerance sweep (rtol = atol from 1e-1 down by
 //! √10), and the wall time to reach max position error 1e-3 m and 1e-5 m at T = 1 s
-//! ([`time_to_error`]), against the suite's reference (RK4, Richardson-checked to 1e-8 m).
+//! ([`time_to_error`]), against the suite's reference (RK4, Richardson-checked to 1e-8 m) or a
+//! tighter one where that did not converge ([`reference`]).
 //!
 //! ```text
 //! cargo run --release -p stiff-compare-diffsol [-- --case NAME ... --time-limit S --verbose]
@@ -10,13 +11,11 @@
 //! [`particle_ode`]); scene and problem construction are not timed.
 
 mod particle_ode;
+mod reference;
 mod runs;
 mod time_to_error;
 
-use std::path::Path;
-
 use runs::{diffsol_run, stiff_run, DiffsolMethod, Run};
-use stiff::bench::reference::reference;
 use stiff::bench::{find_case, BenchCase};
 use stiff::integrator::IntegratorKind;
 use time_to_error::{time_to_error, TimeToError};
@@ -74,10 +73,13 @@ fn tolerances() -> Vec<f64> {
     (2..=20).map(|j| 10f64.powf(-0.5 * j as f64)).collect()
 }
 
-/// Sweeps the tolerance down until the finer target is met or a run exceeds the time limit
+/// A level is measured only where the reference's estimated error is at most this fraction of it.
+const REFERENCE_MARGIN: f64 = 0.1;
+
+/// Sweeps the tolerance down until error `finest` is met or a run exceeds the time limit
 /// (tighter tolerances would only be slower). A run that fails otherwise (Newton, step size)
 /// does not stop the sweep: a tighter tolerance may succeed.
-fn sweep(case: &BenchCase, scheme: Scheme, reference: &[[f64; 3]], limit: f64, verbose: bool) -> Vec<Run> {
+fn sweep(case: &BenchCase, scheme: Scheme, reference: &[[f64; 3]], finest: f64, limit: f64, verbose: bool) -> Vec<Run> {
     let mut runs = Vec::new();
     for tol in tolerances() {
         let run = match scheme {
@@ -87,7 +89,7 @@ fn sweep(case: &BenchCase, scheme: Scheme, reference: &[[f64; 3]], limit: f64, v
         if verbose {
             eprintln!("  {:<28} {}", scheme.label(), run.describe());
         }
-        let stop = run.time > limit || run.error.is_some_and(|e| e <= TARGETS[1]);
+        let stop = run.time > limit || run.error.is_some_and(|e| e <= finest);
         runs.push(run);
         if stop {
             break;
@@ -128,9 +130,9 @@ fn main() {
     .chain([DiffsolMethod::Bdf, DiffsolMethod::TrBdf2, DiffsolMethod::Esdirk34].into_iter().map(Scheme::Diffsol))
     .collect();
     println!("Time to reach max position error e at T = 1 s, read off a tolerance sweep rtol = atol = 10^(-k/2)");
-    println!("(log-log interpolation on each scheme's work-precision front; \"≤\": already met at the loosest");
+    println!("(log-log interpolation on each scheme's work-precision front; \"≤\": met by the cheapest run of");
     println!(
-        "tolerance; \"—\": not reached within the sweep or the time limit of {} s per run). Single-threaded.",
+        "the sweep; \"—\": not reached within the sweep or the time limit of {} s per run). Single-threaded.",
         args.time_limit
     );
     for name in &args.cases {
@@ -138,32 +140,36 @@ fn main() {
             eprintln!("unknown case {name}");
             std::process::exit(2);
         };
-        let r = match reference(&case, Some(Path::new("bench-out/cache"))) {
+        let r = match reference::reference(&case) {
             Ok(r) => r,
             Err(e) => {
                 eprintln!("{name}: reference: {e}");
                 std::process::exit(1);
             }
         };
-        println!(
-            "\n{}: {} (reference: RK4, Richardson estimate {:.1e} m)\n",
-            case.name,
-            case.description,
-            r.richardson_error.unwrap_or(0.0)
-        );
+        println!("\n{}: {}\n(reference: {})\n", case.name, case.description, r.what);
         println!("| scheme | e ≤ 1e-3 m | e ≤ 1e-5 m |");
         println!("|---|---:|---:|");
+        // Levels the reference cannot resolve are not measured (the sweep stops at the finest
+        // level it can).
+        let measured: Vec<bool> = TARGETS.iter().map(|&t| r.error <= REFERENCE_MARGIN * t).collect();
+        let Some(finest) = TARGETS.iter().zip(&measured).filter(|(_, &m)| m).map(|(&t, _)| t).reduce(f64::min) else {
+            println!("(no error level above 10× the reference's error: nothing measured)");
+            continue;
+        };
         let mut best: [[Option<(f64, String)>; 2]; 2] = Default::default();
         for &scheme in &schemes {
             if args.verbose {
                 eprintln!("{} {}", case.name, scheme.label());
             }
-            let runs = sweep(&case, scheme, &r.positions, args.time_limit, args.verbose);
+            let runs = sweep(&case, scheme, &r.positions, finest, args.time_limit, args.verbose);
             let pts = points(&runs);
             let times: Vec<Option<TimeToError>> = TARGETS.iter().map(|&t| time_to_error(&pts, t)).collect();
-            println!("| {} | {} | {} |", scheme.label(), cell(times[0]), cell(times[1]));
+            let cells: Vec<String> =
+                times.iter().zip(&measured).map(|(&t, &m)| if m { cell(t) } else { "n/a".into() }).collect();
+            println!("| {} | {} | {} |", scheme.label(), cells[0], cells[1]);
             let side = usize::from(matches!(scheme, Scheme::Diffsol(_)));
-            for (level, t) in times.iter().enumerate() {
+            for (level, t) in times.iter().enumerate().filter(|&(l, _)| measured[l]) {
                 if let Some(t) = t {
                     if best[side][level].as_ref().is_none_or(|(b, _)| t.seconds() < *b) {
                         best[side][level] = Some((t.seconds(), scheme.label()));
@@ -172,6 +178,7 @@ fn main() {
             }
         }
         let ratio = |level: usize| match (&best[0][level], &best[1][level]) {
+            _ if !measured[level] => "n/a".to_string(),
             (Some((ts, _)), Some((td, _))) => format!("{:.1}×", td / ts),
             (Some(_), None) => "diffsol: —".to_string(),
             (None, Some(_)) => "stiff: —".to_string(),
@@ -183,5 +190,11 @@ fn main() {
         };
         println!("| **best diffsol / best stiff** | **{}** | **{}** |", ratio(0), ratio(1));
         println!("| (which) | {} | {} |", who(0), who(1));
+        if measured.contains(&false) {
+            println!(
+                "\nn/a: the reference's estimated error ({:.1e} m) exceeds {REFERENCE_MARGIN} of the level.",
+                r.error
+            );
+        }
     }
 }
