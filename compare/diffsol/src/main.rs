@@ -157,7 +157,8 @@ fn main() {
             println!("(no error level above 10× the reference's error: nothing measured)");
             continue;
         };
-        let mut best: [[Option<(f64, String)>; 2]; 2] = Default::default();
+        // Fastest per level: [stiff, diffsol, stiff's implicit schemes].
+        let mut best: [[Option<(f64, String)>; 2]; 3] = Default::default();
         for &scheme in &schemes {
             if args.verbose {
                 eprintln!("{} {}", case.name, scheme.label());
@@ -168,28 +169,36 @@ fn main() {
             let cells: Vec<String> =
                 times.iter().zip(&measured).map(|(&t, &m)| if m { cell(t) } else { "n/a".into() }).collect();
             println!("| {} | {} | {} |", scheme.label(), cells[0], cells[1]);
-            let side = usize::from(matches!(scheme, Scheme::Diffsol(_)));
+            let groups: &[usize] = match scheme {
+                Scheme::Stiff(k) if k.is_implicit() => &[0, 2],
+                Scheme::Stiff(_) => &[0],
+                Scheme::Diffsol(_) => &[1],
+            };
             for (level, t) in times.iter().enumerate().filter(|&(l, _)| measured[l]) {
-                if let Some(t) = t {
-                    if best[side][level].as_ref().is_none_or(|(b, _)| t.seconds() < *b) {
-                        best[side][level] = Some((t.seconds(), scheme.label()));
+                for &g in groups {
+                    if let Some(t) = t {
+                        if best[g][level].as_ref().is_none_or(|(b, _)| t.seconds() < *b) {
+                            best[g][level] = Some((t.seconds(), scheme.label()));
+                        }
                     }
                 }
             }
         }
-        let ratio = |level: usize| match (&best[0][level], &best[1][level]) {
+        let ratio = |stiff: usize, level: usize| match (&best[stiff][level], &best[1][level]) {
             _ if !measured[level] => "n/a".to_string(),
             (Some((ts, _)), Some((td, _))) => format!("{:.1}×", td / ts),
             (Some(_), None) => "diffsol: —".to_string(),
             (None, Some(_)) => "stiff: —".to_string(),
             (None, None) => "—".to_string(),
         };
-        let who = |level: usize| {
+        let who = |stiff: usize, level: usize| {
             let name = |b: &Option<(f64, String)>| b.as_ref().map_or("—".to_string(), |(_, n)| n.clone());
-            format!("{} / {}", name(&best[1][level]), name(&best[0][level]))
+            format!("{} / {}", name(&best[1][level]), name(&best[stiff][level]))
         };
-        println!("| **best diffsol / best stiff** | **{}** | **{}** |", ratio(0), ratio(1));
-        println!("| (which) | {} | {} |", who(0), who(1));
+        println!("| **best diffsol / best stiff** | **{}** | **{}** |", ratio(0, 0), ratio(0, 1));
+        println!("| (which) | {} | {} |", who(0, 0), who(0, 1));
+        println!("| best diffsol / best implicit stiff | {} | {} |", ratio(2, 0), ratio(2, 1));
+        println!("| (which) | {} | {} |", who(2, 0), who(2, 1));
         if measured.contains(&false) {
             println!(
                 "\nn/a: the reference's estimated error ({:.1e} m) exceeds {REFERENCE_MARGIN} of the level.",
