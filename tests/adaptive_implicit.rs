@@ -215,12 +215,12 @@ fn esdirk_stages_share_one_factorization_and_steps_keep_it_while_h_changes_littl
         let kind: IntegratorKind = tableau.parse().unwrap();
         let o = AdaptiveOptions::with_tolerances(1e-5, 1e-5);
         // One step: the first implicit stage factorizes, every later Newton iteration of every
-        // stage reuses it.
+        // stage reuses it (a later stage may also converge at its extrapolated guess, with no
+        // iteration at all).
         let mut sys = chain();
         let mut s = stepper(embedded_scheme(kind, &o), o);
         s.step(&mut sys, T).unwrap();
         let st = *s.stats();
-        let stages = if tableau == "tr-bdf2" { 3 } else { 4 };
         eprintln!(
             "{tableau}: first step: {} factorizations, {} reuses, {} Newton iterations",
             st.factorizations(),
@@ -228,7 +228,6 @@ fn esdirk_stages_share_one_factorization_and_steps_keep_it_while_h_changes_littl
             st.work.newton_iterations
         );
         assert_eq!(st.factorizations(), st.attempts(), "{tableau}: one factorization per attempt");
-        assert!(st.factorization_reuses() >= (stages - 2) * st.attempts(), "{tableau}: {st:?}");
         assert_eq!(st.factorizations() + st.factorization_reuses(), st.work.newton_iterations);
         // A whole run: far fewer factorizations than steps (kept while |h/h₀ − 1| ≤ 0.3 and
         // Newton contracts).
@@ -241,6 +240,7 @@ fn esdirk_stages_share_one_factorization_and_steps_keep_it_while_h_changes_littl
             st.factorization_reuses()
         );
         assert!(st.factorizations() * 4 < st.accepted, "{tableau}: {st:?}");
+        assert!(st.factorization_reuses() > st.accepted, "{tableau}: stages share factorizations: {st:?}");
     }
 }
 
@@ -289,4 +289,22 @@ fn newton_failures_are_rejections_and_the_run_recovers() {
     assert!(st.newton_failures >= 1, "{st:?}");
     assert!((sys.time() - 0.05).abs() < 1e-12);
     assert!(st.largest_step < 0.01, "converged steps satisfy h²k/m < 1");
+}
+
+#[test]
+fn esdirk_stage_guesses_keep_newton_short() {
+    // Newton starts each stage from the previous stages' extrapolated accelerations: measured
+    // 1.18 (TR-BDF2) and 1.36 (ESDIRK3) iterations per implicit stage here, against 2.01 and
+    // 2.53 when each stage starts from the previous stage's velocity. The bounds sit between.
+    for (tableau, implicit_stages, bound) in [("tr-bdf2", 2.0, 1.6), ("esdirk3", 3.0, 1.9)] {
+        let kind: IntegratorKind = tableau.parse().unwrap();
+        let o = AdaptiveOptions::with_tolerances(1e-7, 1e-7);
+        let mut sys = chain();
+        let mut s = stepper(embedded_scheme(kind, &o), o);
+        s.run_until(&mut sys, T, |_, _| {}).unwrap();
+        let st = s.stats();
+        let per_stage = st.work.newton_iterations as f64 / (st.attempts() as f64 * implicit_stages);
+        eprintln!("{tableau}: {per_stage:.2} Newton iterations per implicit stage ({} attempts)", st.attempts());
+        assert!(per_stage <= bound, "{tableau}: {per_stage:.2} Newton iterations per stage");
+    }
 }
