@@ -198,6 +198,23 @@ fn non_symmetric_jacobian_uses_lu() {
     assert_eq!(stats.indefinite_fallbacks, 0);
     // The exact (non-symmetric) Jacobian keeps Newton quadratic: few iterations.
     assert!(stats.newton_iterations <= 6, "{} iterations", stats.newton_iterations);
+
+    // Swapping the springs for symmetric ones through `forces_mut` brings Cholesky back at the
+    // next step, and swapping back brings LU back: the properties follow the forces.
+    let rebuilt = |jacobian| {
+        let mut springs = HookeanSprings::new().with_damping_jacobian(jacobian);
+        springs.add(HookeanSpring { i: a, j: b, stiffness: 1e3, rest_length: 1.0, damping: 5.0 });
+        springs.add(HookeanSpring { i: b, j: c, stiffness: 1e3, rest_length: 1.0, damping: 5.0 });
+        Box::new(springs)
+    };
+    sys.forces_mut()[0] = rebuilt(DampingJacobian::Symmetric);
+    let stats = sys.step(&mut be, 0.05).unwrap();
+    assert!(sys.model().properties().symmetric);
+    assert_eq!(stats.linear_solver, Some(LinearSolverKind::Cholesky));
+    sys.forces_mut()[0] = rebuilt(DampingJacobian::Full);
+    let stats = sys.step(&mut be, 0.05).unwrap();
+    assert!(!sys.model().properties().symmetric);
+    assert_eq!(stats.linear_solver, Some(LinearSolverKind::Lu));
 }
 
 #[test]

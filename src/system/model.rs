@@ -37,6 +37,8 @@ pub struct Model<const D: usize> {
     n_kinematic: usize,
     topo: Topology<D>,
     properties: SceneProperties,
+    /// Forces were handed out mutably since `properties` was computed.
+    properties_stale: bool,
     x_eff: Vec<f64>,
     v_eff: Vec<f64>,
     buf_total: Vec<f64>,
@@ -56,6 +58,7 @@ impl<const D: usize> Default for Model<D> {
             n_kinematic: 0,
             topo: Topology::default(),
             properties: SceneProperties::default(),
+            properties_stale: false,
             x_eff: Vec::new(),
             v_eff: Vec::new(),
             buf_total: Vec::new(),
@@ -141,7 +144,10 @@ impl<const D: usize> Model<D> {
         self.topo.dofs()
     }
 
-    /// What the scene depends on.
+    /// What the scene depends on. Exact after every change except
+    /// [`crate::system::ParticleSystem::forces_mut`], whose edits are applied by the next
+    /// [`Model::refresh_dofs`] (done by every [`crate::system::ParticleSystem::step`]) or
+    /// [`Model::pattern`].
     pub fn properties(&self) -> SceneProperties {
         self.properties
     }
@@ -180,11 +186,18 @@ impl<const D: usize> Model<D> {
 
     /// The Jacobian pattern over free DOFs, refreshed on first use after a topology change.
     pub fn pattern(&mut self) -> &JacobianPattern<D> {
+        if self.properties_stale {
+            self.update_properties();
+        }
         self.topo.refresh(&self.forces, &self.kinds)
     }
 
-    /// Applies pending force edits to the DOF order (cheap when nothing is pending).
+    /// Applies pending force edits to the DOF order and the scene properties (cheap when
+    /// nothing is pending).
     pub fn refresh_dofs(&mut self) {
+        if self.properties_stale {
+            self.update_properties();
+        }
         self.topo.refresh_dofs(&self.forces, &self.kinds);
     }
 
@@ -223,8 +236,10 @@ impl<const D: usize> Model<D> {
     }
 
     pub(crate) fn forces_mut(&mut self) -> &mut [Box<dyn Force<D>>] {
-        // Parameters may change, endpoints too: declarations are re-run and checked on next use.
+        // Parameters may change, endpoints too: declarations are re-run and checked on next use;
+        // so are the scene properties (a replaced force may, e.g., make K non-symmetric).
         self.topo.forces_changed();
+        self.properties_stale = true;
         &mut self.forces
     }
 
@@ -276,6 +291,7 @@ impl<const D: usize> Model<D> {
             p.exact_jacobian &= fp.has_jacobian;
         }
         self.properties = p;
+        self.properties_stale = false;
         let n = D * self.masses.len();
         for b in [&mut self.buf_total, &mut self.buf_dissipative, &mut self.buf_external] {
             b.resize(n, 0.0);
