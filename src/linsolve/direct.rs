@@ -221,6 +221,13 @@ impl SparseDirectSolver {
         Ok(true)
     }
 
+    /// True when the current pattern was set with `key` and has `dim` rows and `nnz` entries:
+    /// for a caller that owns the pattern and versions it, the O(1) form of the test
+    /// [`SparseDirectSolver::set_pattern`] makes by comparing the whole pattern.
+    pub fn holds_pattern(&self, key: u64, dim: usize, nnz: usize) -> bool {
+        self.key == Some(key) && self.dim == dim && self.row_indices.len() == nnz
+    }
+
     /// Number of symbolic analyses done so far (Cholesky and LU).
     pub fn symbolic_analyses(&self) -> usize {
         self.symbolic_analyses

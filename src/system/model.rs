@@ -186,18 +186,14 @@ impl<const D: usize> Model<D> {
 
     /// The Jacobian pattern over free DOFs, refreshed on first use after a topology change.
     pub fn pattern(&mut self) -> &JacobianPattern<D> {
-        if self.properties_stale {
-            self.update_properties();
-        }
+        self.refresh_properties();
         self.topo.refresh(&self.forces, &self.kinds)
     }
 
     /// Applies pending force edits to the DOF order and the scene properties (cheap when
     /// nothing is pending).
     pub fn refresh_dofs(&mut self) {
-        if self.properties_stale {
-            self.update_properties();
-        }
+        self.refresh_properties();
         self.topo.refresh_dofs(&self.forces, &self.kinds);
     }
 
@@ -264,6 +260,13 @@ impl<const D: usize> Model<D> {
         self.n_kinematic = self.kinds.iter().filter(|k| matches!(k, ParticleKind::Kinematic(_))).count();
         self.topo.retain(&self.forces, &self.kinds);
         self.update_properties();
+    }
+
+    /// Applies edits made through [`Model::forces_mut`] to the scene properties.
+    fn refresh_properties(&mut self) {
+        if self.properties_stale {
+            self.update_properties();
+        }
     }
 
     /// Recomputes the scene properties (O(number of forces)) and sizes the work buffers.

@@ -143,7 +143,11 @@ impl NewtonSolver {
         let direct = !matches!(o.linear_solver, LinearSolverChoice::Pcg(_));
         // One exact Newton step solves a linear system; the update test is then vacuous.
         let exact_step = props.linear && direct;
-        if exact_step && o.reuse_linear_factorization && self.verified && self.holds_matrix(model, problem) {
+        if exact_step
+            && o.reuse_linear_factorization
+            && self.verified
+            && self.holds_matrix(model, problem, o.project_definite)
+        {
             return self.reused_linear_step::<D>(model, problem, stats);
         }
         self.v.copy_from_slice(guess);
@@ -230,15 +234,14 @@ impl NewtonSolver {
     }
 
     /// True when the held factorization is of this problem's A (same coefficients, masses,
-    /// topology, projection and solver).
-    fn holds_matrix<const D: usize>(&self, model: &Model<D>, problem: &NewtonProblem<'_>) -> bool {
-        let o = &self.options;
+    /// topology, solver, and projection `project`).
+    fn holds_matrix<const D: usize>(&self, model: &Model<D>, problem: &NewtonProblem<'_>, project: bool) -> bool {
         self.matrix.holds(
             model.topology_version(),
             problem.damping_coefficient(),
             problem.stiffness_coefficient(),
-            o.project_definite,
-            o.linear_solver,
+            project,
+            self.options.linear_solver,
             self.eval.dofs.masses(),
         )
     }
@@ -297,14 +300,7 @@ impl NewtonSolver {
     ) -> Result<(), StepError> {
         let o = &self.options;
         let (damping, stiffness) = (problem.damping_coefficient(), problem.stiffness_coefficient());
-        let held = self.matrix.holds(
-            model.topology_version(),
-            damping,
-            stiffness,
-            project,
-            o.linear_solver,
-            self.eval.dofs.masses(),
-        );
+        let held = self.holds_matrix(model, problem, project);
         // Modified Newton may also keep a factorization for a nearby step size.
         let near = o.modified_newton
             && o.reuse_step_ratio > 0.0

@@ -37,9 +37,6 @@ pub(crate) struct SystemMatrix {
     diagonal: Vec<usize>,
     a: Vec<f64>,
     direct: SparseDirectSolver,
-    /// (Jacobian topology version, dimension, nnz) of the coupled prefix the direct solver holds.
-    direct_pattern: Option<(u64, usize, usize)>,
-    dense_fraction: Option<f64>,
     pcg: PcgSolver,
     key: Option<FactorKey>,
     masses: Vec<f64>,
@@ -107,12 +104,7 @@ impl SystemMatrix {
 
     /// Sets the fill fraction above which the direct solver factorizes densely.
     pub(crate) fn set_dense_fraction(&mut self, fraction: f64) {
-        if self.dense_fraction != Some(fraction) {
-            // The solver re-analyses at the next `set_pattern`.
-            self.direct.set_dense_fraction(fraction);
-            self.dense_fraction = Some(fraction);
-            self.direct_pattern = None;
-        }
+        self.direct.set_dense_fraction(fraction);
     }
 
     /// The direct solver (for diagnostics: factor size, supernodal or not).
@@ -181,14 +173,11 @@ impl SystemMatrix {
                 let mut kind = LinearSolverKind::Dense;
                 if cd > 0 {
                     let (cp, ri) = (&self.col_offsets[..=cd], &self.row_indices[..cnnz]);
-                    // The solver compares the whole pattern on every call; its key is enough here.
-                    let key = (self.jacobian_version, cd, cnnz);
-                    if self.direct_pattern != Some(key) {
-                        self.direct_pattern = None;
-                        if self.direct.set_pattern(self.jacobian_version, cd, cp, ri)? {
-                            stats.symbolic_analyses += 1;
-                        }
-                        self.direct_pattern = Some(key);
+                    // `set_pattern` compares the whole pattern; this matrix's own version is enough.
+                    if !self.direct.holds_pattern(self.jacobian_version, cd, cnnz)
+                        && self.direct.set_pattern(self.jacobian_version, cd, cp, ri)?
+                    {
+                        stats.symbolic_analyses += 1;
                     }
                     let before = self.direct.symbolic_analyses();
                     let symmetric = props.symmetric && solver == LinearSolverChoice::Direct;
