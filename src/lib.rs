@@ -16,6 +16,7 @@ pub mod integrator;
 pub mod lifecycle;
 pub mod linsolve;
 pub mod minimize;
+pub mod model;
 pub mod motion;
 pub mod nbody;
 pub mod ode;
@@ -38,9 +39,10 @@ pub mod prelude {
         BackwardEuler, Bdf2, ImplicitMidpoint, LinearSolverChoice, LinearizedBackwardEuler, NewtonOptions,
     };
     pub use crate::integrator::{Integrator, IntegratorKind, StepError, StepStats};
+    pub use crate::model::SystemError;
     pub use crate::scene::{DynScene, RunSettings, SceneError, SceneFile};
     pub use crate::state::{ParticleKind, State};
-    pub use crate::system::{EnergyReport, ParticleSystem, SystemError};
+    pub use crate::system::{EnergyReport, ParticleSystem};
 }
 
 #[doc = include_str!("../README.md")]

@@ -109,7 +109,7 @@ pub trait Force<const D: usize>: Send + Sync {
 
     /// True when [`Force::rayleigh_dissipation`] gives the whole velocity-dependent part of
     /// the force (f_v = −∂R/∂v). Only then does a velocity-dependent force keep a scene
-    /// variational ([`crate::system::SceneProperties::variational`]).
+    /// variational ([`crate::model::SceneProperties::variational`]).
     fn has_rayleigh_dissipation(&self) -> bool {
         false
     }

@@ -1,5 +1,5 @@
 use crate::linsolve::LinearSolveError;
-use crate::system::SystemError;
+use crate::model::SystemError;
 
 /// A step that could not be taken. The state is left as it was before the step.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

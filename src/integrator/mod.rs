@@ -13,8 +13,8 @@ pub use error::StepError;
 pub use registry::IntegratorKind;
 pub use stats::{ResidualHistory, StepStats};
 
+use crate::model::Model;
 use crate::state::State;
-use crate::system::Model;
 
 /// A time-stepping scheme for particle systems.
 ///
@@ -31,8 +31,8 @@ pub trait Integrator<const D: usize> {
     /// Forgets any history (multistep schemes, cached factorizations).
     ///
     /// [`crate::system::ParticleSystem::step`] calls it whenever
-    /// [`crate::system::Model::topology_version`] moves (every emission or removal). A symbolic
+    /// [`crate::model::Model::topology_version`] moves (every emission or removal). A symbolic
     /// factorization of the Jacobian pattern's coupled prefix may survive it when keyed on
-    /// [`crate::system::Model::jacobian_topology_version`] instead.
+    /// [`crate::model::Model::jacobian_topology_version`] instead.
     fn reset(&mut self) {}
 }

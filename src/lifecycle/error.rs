@@ -1,5 +1,5 @@
 use crate::integrator::StepError;
-use crate::system::SystemError;
+use crate::model::SystemError;
 
 /// An emitter that cannot be built as asked.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -18,7 +18,7 @@ pub struct LifecycleReport {
 /// Lifetimes are kept by particle identity ([`ParticleSystem::particle_ids`]), so particles
 /// removed or added by other code never confuse them. Emitted particles are free and attached
 /// to no force that declares Jacobian blocks, so they join the pattern's diagonal tail: emitting
-/// and expiring them leaves [`crate::system::Model::jacobian_topology_version`] (and any
+/// and expiring them leaves [`crate::model::Model::jacobian_topology_version`] (and any
 /// symbolic factorization keyed on it) unchanged.
 ///
 /// ```
@@ -84,7 +84,7 @@ impl<const D: usize> Lifecycle<D> {
         lifetime: f64,
     ) -> Result<(), LifecycleError> {
         let Some(&id) = sys.particle_ids().get(particle) else {
-            return Err(crate::system::SystemError::NoSuchParticle { particle, n_particles: sys.len() }.into());
+            return Err(crate::model::SystemError::NoSuchParticle { particle, n_particles: sys.len() }.into());
         };
         if !(lifetime.is_finite() && lifetime > 0.0) {
             return Err(LifecycleError::InvalidLifetime { particle, lifetime });

@@ -9,7 +9,7 @@
 //! Cost of topology changes: emitted particles are attached to no Jacobian-declaring force, so
 //! they live in the diagonal tail of the Jacobian pattern; emitting and expiring them re-lays
 //! the tail but never rebuilds the coupled prefix or invalidates its symbolic factorization
-//! (see [`crate::system::Model::jacobian_topology_version`]). Attaching a spring to an emitted
+//! (see [`crate::model::Model::jacobian_topology_version`]). Attaching a spring to an emitted
 //! particle moves it into the coupled prefix: one rebuild.
 //!
 //! Not covered: emission from moving emitters along a path within a step (the emitter is

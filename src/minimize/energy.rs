@@ -1,7 +1,7 @@
 use super::MinimizeError;
 use crate::force::EvalContext;
+use crate::model::Model;
 use crate::state::{as_points, as_points_mut, State};
-use crate::system::Model;
 
 /// The potential energy of a scene as a function of its free coordinates, E(p) = Σ U(x(p), t),
 /// with pinned particles where they are, kinematic ones on their path at the state's time t,

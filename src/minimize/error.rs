@@ -1,5 +1,5 @@
 use crate::linsolve::LinearSolveError;
-use crate::system::SystemError;
+use crate::model::SystemError;
 
 /// Why a minimization or gradient-flow step failed. The system is left as it was.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

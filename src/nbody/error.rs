@@ -1,4 +1,4 @@
-use crate::system::SystemError;
+use crate::model::SystemError;
 
 /// An N-body problem that cannot be built as asked.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

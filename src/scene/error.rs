@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use super::locate;
 use super::path::{JsonPath, Location};
-use crate::system::SystemError;
+use crate::model::SystemError;
 
 /// A scene file that cannot be read, parsed or built.
 ///

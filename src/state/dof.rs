@@ -7,7 +7,7 @@
 /// particles (those some force's Jacobian block touches), then the uncoupled ones, whose
 /// Jacobian is a lone diagonal block. Keeping the uncoupled particles last lets particles be
 /// emitted and removed without renumbering the coupled part (see
-/// [`crate::system::Model::jacobian_topology_version`]). [`DofMap::new`] treats every free
+/// [`crate::model::Model::jacobian_topology_version`]). [`DofMap::new`] treats every free
 /// particle as coupled, i.e. plain particle order.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct DofMap {

@@ -2,9 +2,10 @@ use std::sync::Arc;
 
 use nalgebra_sparse::CscMatrix;
 
-use super::{EnergyLedger, EnergyReport, Model, SystemError};
+use super::{EnergyLedger, EnergyReport};
 use crate::force::Force;
 use crate::integrator::{Integrator, StepError, StepStats};
+use crate::model::{Model, SystemError};
 use crate::state::{ParticleKind, State, Trajectory};
 
 /// A particle system in R^D: the state, the model (masses, kinds, forces) and its energy ledger.

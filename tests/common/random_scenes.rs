@@ -9,9 +9,9 @@ use stiff::force::{
     AnchorSpring, AnchorSprings, Coulomb, DampingJacobian, Drag, EvalContext, Force, ForceProperties, Gravitation,
     Gravity, HookeanSpring, HookeanSprings, UserForce, ZeroLengthSpring, ZeroLengthSprings,
 };
+use stiff::model::Model;
 use stiff::prelude::ParticleSystem;
 use stiff::state::{as_points, LinearPath};
-use stiff::system::Model;
 
 /// Number of particles in a random scene.
 pub const N: usize = 6;

@@ -3,9 +3,10 @@ use super::{
     PiController,
 };
 use crate::integrator::{Integrator, StepError, StepStats};
+use crate::model::Model;
 use crate::ode::OdeSystem;
 use crate::state::{as_points, State};
-use crate::system::{Model, ParticleSystem};
+use crate::system::ParticleSystem;
 
 /// A dense-output value handed to the frame callback of [`AdaptiveStepper::run_with_output`].
 #[derive(Clone, Copy, Debug)]

@@ -1,4 +1,4 @@
-use crate::system::Model;
+use crate::model::Model;
 
 /// The weighted RMS norm in which local error estimates are compared with the tolerance:
 ///

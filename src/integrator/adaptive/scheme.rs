@@ -1,7 +1,7 @@
 use super::{AdaptiveOptions, ErrorNorm};
 use crate::integrator::{StepError, StepStats};
+use crate::model::Model;
 use crate::state::State;
-use crate::system::Model;
 
 /// A one-step scheme with a local error estimate, as driven by [`super::AdaptiveStepper`].
 ///

@@ -1,7 +1,7 @@
 use super::EmbeddedScheme;
 use crate::integrator::{Integrator, StepError, StepStats};
+use crate::model::Model;
 use crate::state::State;
-use crate::system::Model;
 
 /// A local error estimate for any one-step fixed-step [`Integrator`] of order p by step
 /// doubling (Richardson): from the same start, one step of h gives y_h and two steps of h/2 give

@@ -41,7 +41,7 @@ macro_rules! first_order_integrator {
             }
             fn step(
                 &mut self,
-                model: &mut $crate::system::Model<D>,
+                model: &mut $crate::model::Model<D>,
                 state: &mut $crate::state::State<D>,
                 h: f64,
             ) -> Result<$crate::integrator::StepStats, $crate::integrator::StepError> {
@@ -63,7 +63,7 @@ macro_rules! second_order_integrator {
             }
             fn step(
                 &mut self,
-                model: &mut $crate::system::Model<D>,
+                model: &mut $crate::model::Model<D>,
                 state: &mut $crate::state::State<D>,
                 h: f64,
             ) -> Result<$crate::integrator::StepStats, $crate::integrator::StepError> {

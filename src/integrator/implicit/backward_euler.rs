@@ -1,8 +1,8 @@
 use super::stepper::ImplicitScheme;
 use super::{implicit_integrator, NewtonProblem, NewtonSolver};
 use crate::integrator::{StepError, StepStats};
+use crate::model::Model;
 use crate::state::State;
-use crate::system::Model;
 
 /// The backward-Euler step as a Newton problem: x₁ = x₀ + h·v₁,
 /// g(v₁) = M(v₁ − v₀) − h·f(x₁, v₁, t₀ + h), A = M − h·D − h²·K.

@@ -2,8 +2,8 @@ use super::backward_euler::BackwardEulerScheme;
 use super::stepper::ImplicitScheme;
 use super::{implicit_integrator, NewtonProblem, NewtonSolver};
 use crate::integrator::{StepError, StepStats};
+use crate::model::Model;
 use crate::state::State;
-use crate::system::Model;
 
 /// What BDF2 remembers between steps (free DOFs only).
 #[derive(Clone, Debug, Default)]

@@ -1,4 +1,4 @@
-use crate::system::Model;
+use crate::model::Model;
 
 /// The unknowns of implicit solves: the coordinates of free particles, in
 /// [`crate::state::DofMap`] order, with their masses and the mass-weighted norms of

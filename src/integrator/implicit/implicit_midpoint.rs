@@ -1,8 +1,8 @@
 use super::stepper::ImplicitScheme;
 use super::{implicit_integrator, NewtonProblem, NewtonSolver};
 use crate::integrator::{StepError, StepStats};
+use crate::model::Model;
 use crate::state::State;
-use crate::system::Model;
 
 /// The implicit-midpoint step as a Newton problem in v₁: v_m = (v₀ + v₁)/2,
 /// x_m = x₀ + (h/2)·v_m, g(v₁) = M(v₁ − v₀) − h·f(x_m, v_m, t₀ + h/2), A = M − (h/2)·D − (h²/4)·K.

@@ -8,7 +8,7 @@ use argmin::solver::linesearch::BacktrackingLineSearch;
 
 use super::problem::{Evaluator, NewtonProblem};
 use crate::integrator::StepStats;
-use crate::system::Model;
+use crate::model::Model;
 
 /// Armijo sufficient-decrease constant c₁ (Nocedal & Wright 2006, §3.1: 1e-4 is customary).
 const ARMIJO_C1: f64 = 1e-4;

@@ -2,8 +2,8 @@ use super::backward_euler::BackwardEulerScheme;
 use super::stepper::ImplicitScheme;
 use super::{implicit_integrator, NewtonSolver};
 use crate::integrator::{StepError, StepStats};
+use crate::model::Model;
 use crate::state::State;
-use crate::system::Model;
 
 /// Backward Euler truncated after one Newton step.
 #[derive(Clone, Debug)]

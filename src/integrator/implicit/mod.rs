@@ -81,7 +81,7 @@ macro_rules! implicit_integrator {
 
             fn step(
                 &mut self,
-                model: &mut $crate::system::Model<D>,
+                model: &mut $crate::model::Model<D>,
                 state: &mut $crate::state::State<D>,
                 h: f64,
             ) -> Result<$crate::integrator::StepStats, $crate::integrator::StepError> {

@@ -4,8 +4,8 @@ use super::system_matrix::SystemMatrix;
 use super::{FreeDofs, LinearSolverChoice, NewtonOptions};
 use crate::integrator::{StepError, StepStats};
 use crate::linsolve::{CscRef, SparseDirectSolver};
+use crate::model::Model;
 use crate::state::State;
-use crate::system::Model;
 
 /// A full Newton step that shrinks the residual norm by this factor is accepted without a
 /// line search (Newton's local phase; cf. the natural-monotonicity test of Deuflhard,

@@ -1,6 +1,6 @@
 use super::FreeDofs;
+use crate::model::Model;
 use crate::state::State;
-use crate::system::Model;
 
 /// The nonlinear system one implicit step hands to [`super::NewtonSolver`], in the unknown
 /// end-of-step velocities v of the free DOFs (length D·n_free).

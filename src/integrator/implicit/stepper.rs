@@ -1,7 +1,7 @@
 use super::NewtonSolver;
 use crate::integrator::{StepError, StepStats};
+use crate::model::Model;
 use crate::state::State;
-use crate::system::Model;
 
 /// One implicit scheme: how a step from (t, state) of size h becomes a [`super::NewtonProblem`].
 pub(crate) trait ImplicitScheme {

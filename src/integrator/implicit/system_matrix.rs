@@ -3,7 +3,7 @@ use std::time::Instant;
 use super::{LinearSolverChoice, PcgOptions};
 use crate::integrator::{StepError, StepStats};
 use crate::linsolve::{invert_in_place, CscRef, LinearSolveError, LinearSolverKind, PcgSolver, SparseDirectSolver};
-use crate::system::Model;
+use crate::model::Model;
 
 /// What a factorization (or, for CG, an assembled matrix with its preconditioner) is valid for.
 #[derive(Clone, Debug, PartialEq)]

@@ -2,9 +2,9 @@ use super::dop853_tableau::{A, B, BHH, C, ER};
 use super::fsal::Fsal;
 use crate::integrator::adaptive::{EmbeddedScheme, ErrorNorm};
 use crate::integrator::{StepError, StepStats};
+use crate::model::Model;
 use crate::ode::OdeSystem;
 use crate::state::State;
-use crate::system::Model;
 
 /// Dormand–Prince 8(5,3), Hairer's DOP853: twelve stages, order 8, with two embedded
 /// estimates — e₅ = h·Σ erᵢkᵢ (fifth order) and e₃ = h·(Σ bᵢkᵢ − bhh₁k₁ − bhh₂k₉ − bhh₃k₁₂)

@@ -1,9 +1,9 @@
 use super::fsal::Fsal;
 use crate::integrator::adaptive::EmbeddedScheme;
 use crate::integrator::{StepError, StepStats};
+use crate::model::Model;
 use crate::ode::OdeSystem;
 use crate::state::State;
-use crate::system::Model;
 
 /// Nodes c₂ … c₇.
 const C: [f64; 6] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];

@@ -2,8 +2,8 @@ use super::common::{adaptive_newton_options, end_derivative, fit, free_accelerat
 use crate::integrator::adaptive::{AdaptiveOptions, EmbeddedScheme};
 use crate::integrator::implicit::{NewtonOptions, NewtonProblem, NewtonSolver};
 use crate::integrator::{StepError, StepStats};
+use crate::model::Model;
 use crate::state::State;
-use crate::system::Model;
 
 /// Backward Euler with a local error estimate, for error control.
 ///

@@ -2,8 +2,8 @@ use super::common::{adaptive_newton_options, end_derivative, fit, free_accelerat
 use crate::integrator::adaptive::{AdaptiveOptions, EmbeddedScheme};
 use crate::integrator::implicit::{NewtonOptions, NewtonProblem, NewtonSolver};
 use crate::integrator::{StepError, StepStats};
+use crate::model::Model;
 use crate::state::State;
-use crate::system::Model;
 
 /// Largest step ratio ω = h_n/h_{n−1} allowed: variable-step BDF2 is zero-stable for
 /// ω < 1 + √2 (Grigorieff 1983; Hairer, Nørsett & Wanner, *Solving ODEs I*, §III.5).

@@ -1,8 +1,8 @@
 use crate::integrator::adaptive::AdaptiveOptions;
 use crate::integrator::implicit::{FreeDofs, NewtonOptions};
+use crate::model::Model;
 use crate::ode::SecondOrderSystem;
 use crate::state::State;
-use crate::system::Model;
 
 /// Share of the local tolerance left to Newton's error: its tests are set to κ times the
 /// error-control tolerances (CVODE uses 0.1 of its tolerance; a smaller share keeps Newton's

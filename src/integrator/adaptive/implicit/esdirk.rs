@@ -3,8 +3,8 @@ use crate::integrator::adaptive::esdirk_tableau::{EsdirkTableau, ESDIRK3, MAX_ST
 use crate::integrator::adaptive::{AdaptiveOptions, EmbeddedScheme};
 use crate::integrator::implicit::{NewtonOptions, NewtonProblem, NewtonSolver};
 use crate::integrator::{Integrator, StepError, StepStats};
+use crate::model::Model;
 use crate::state::State;
-use crate::system::Model;
 
 /// An ESDIRK scheme on the second-order system, each implicit stage solved by the
 /// velocity-level Newton of [`crate::integrator::implicit`].
