@@ -7,7 +7,7 @@ use crate::scene::library::{
 };
 
 /// Which suite a case belongs to.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Suite {
     /// A subset that finishes in under two minutes on two cores (release build).

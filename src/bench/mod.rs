@@ -2,7 +2,7 @@
 //! references ([`mod@reference`]), largest stable step ([`stability`]), work-precision
 //! ([`work_precision`]), tolerance sweeps of the error-controlled schemes
 //! ([`tolerance_sweep`]), energy decay ([`energy_decay`]), cost growth ([`cost_growth`]), the
-//! report ([`report`], [`table`], [`csv`]) and SVG plots ([`plots`]).
+//! report ([`report`], [`table`], [`csv`]); the SVG plots are drawn by the `stiff` command line.
 //!
 //! Every number is reported with its definition: errors are position errors at T in metres
 //! ([`error_metric`]), stability is defined in [`stability`].
@@ -17,7 +17,6 @@ pub mod energy_decay;
 mod error;
 pub mod error_metric;
 pub mod output;
-pub mod plots;
 pub mod reference;
 pub mod report;
 pub mod runner;

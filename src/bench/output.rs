@@ -1,5 +1,5 @@
 //! Writes the report's files into the output directory: `results.json`, `results.csv`,
-//! `results.txt` and the plots.
+//! `results.txt` (the command line adds its SVG plots).
 
 use std::path::{Path, PathBuf};
 
@@ -24,6 +24,5 @@ pub fn write_all(report: &SuiteReport, dir: &Path) -> Result<Vec<PathBuf>, Bench
         std::fs::write(&path, text).map_err(io(&path))?;
         files.push(path);
     }
-    files.extend(super::plots::write_plots(report, dir)?);
     Ok(files)
 }

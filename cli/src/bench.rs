@@ -23,12 +23,30 @@ pub enum Format {
     Csv,
 }
 
+/// `--suite`: the command-line face of [`Suite`] (the library does not depend on clap).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SuiteArg {
+    /// A subset that finishes in under two minutes on two cores (release build).
+    Quick,
+    /// Every case.
+    Full,
+}
+
+impl From<SuiteArg> for Suite {
+    fn from(s: SuiteArg) -> Self {
+        match s {
+            SuiteArg::Quick => Suite::Quick,
+            SuiteArg::Full => Suite::Full,
+        }
+    }
+}
+
 /// Arguments of `stiff bench`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct BenchArgs {
     /// Which suite to run.
-    #[arg(long, value_enum, default_value_t = Suite::Quick)]
-    pub suite: Suite,
+    #[arg(long, value_enum, default_value_t = SuiteArg::Quick)]
+    pub suite: SuiteArg,
     /// Run only this case (see --list).
     #[arg(long)]
     pub case: Option<String>,
@@ -58,7 +76,7 @@ pub struct BenchArgs {
 impl Default for BenchArgs {
     fn default() -> Self {
         Self {
-            suite: Suite::Quick,
+            suite: SuiteArg::Quick,
             case: None,
             integrator: Vec::new(),
             out: PathBuf::from("bench-out"),
@@ -132,7 +150,7 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         print!("{}", list());
         return Ok(());
     }
-    let mut opts = SuiteOptions::new(args.suite);
+    let mut opts = SuiteOptions::new(args.suite.into());
     opts.case = args.case.clone();
     opts.integrators = (!args.integrator.is_empty()).then(|| args.integrator.clone());
     opts.out_dir = args.out.clone();
@@ -140,7 +158,8 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     let bar = Bar { bar: Mutex::new(None), quiet: args.quiet };
     let report = bench::run_suite(&opts, &bar)?;
     bar.finish();
-    let files = bench::output::write_all(&report, &opts.out_dir)?;
+    let mut files = bench::output::write_all(&report, &opts.out_dir)?;
+    files.extend(crate::plots::write_plots(&report, &opts.out_dir)?);
     match args.format {
         Format::Table => print!("{}", bench::table::render(&report)),
         Format::Json => println!("{}", serde_json::to_string_pretty(&report).expect("plain data serializes")),

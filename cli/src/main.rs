@@ -14,6 +14,7 @@
 mod bench;
 mod error;
 mod output;
+mod plots;
 mod progress;
 mod run;
 mod scene_cmd;

@@ -6,11 +6,10 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::case::SweepFamily;
-use super::error::BenchError;
-use super::report::{CaseReport, SuiteReport};
-use crate::analysis::{Complex, StabilityModel};
-use crate::integrator::IntegratorKind;
+use stiff::analysis::{Complex, StabilityModel};
+use stiff::bench::report::{CaseReport, SuiteReport};
+use stiff::bench::{BenchError, SweepFamily};
+use stiff::integrator::IntegratorKind;
 
 fn plot_err<E: std::fmt::Debug>(path: &Path) -> impl Fn(E) -> BenchError + '_ {
     move |e| BenchError::Plot { path: path.to_path_buf(), message: format!("{e:?}") }
@@ -43,7 +42,7 @@ fn lin_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
 
 /// Work-precision diagram of one case: max position error at T against median wall time.
 fn work_precision(case: &CaseReport, path: &Path) -> Result<bool, BenchError> {
-    let pts = |r: &super::report::IntegratorReport| -> Vec<(f64, f64, bool)> {
+    let pts = |r: &stiff::bench::report::IntegratorReport| -> Vec<(f64, f64, bool)> {
         let mut v: Vec<_> = std::iter::once(&r.default_point)
             .chain(&r.sweep)
             .filter_map(|p| p.error.map(|e| (p.time, e.max, p.pareto)))
@@ -52,7 +51,7 @@ fn work_precision(case: &CaseReport, path: &Path) -> Result<bool, BenchError> {
         v.sort_by(|a, b| a.0.total_cmp(&b.0));
         v
     };
-    let adaptive_pts = |a: &super::report::AdaptiveReport| -> Vec<(f64, f64, bool)> {
+    let adaptive_pts = |a: &stiff::bench::report::AdaptiveReport| -> Vec<(f64, f64, bool)> {
         let mut v: Vec<_> = a
             .points
             .iter()
@@ -153,7 +152,7 @@ fn stable_vs_stiffness(report: &SuiteReport, family: SweepFamily, path: &Path) -
     let names: Vec<String> = cases[0].results.iter().map(|r| r.integrator.clone()).collect();
     for name in names {
         let color = color_of(&name);
-        let pts: Vec<(f64, f64, &super::stability::StableStep)> = cases
+        let pts: Vec<(f64, f64, &stiff::bench::stability::StableStep)> = cases
             .iter()
             .filter_map(|c| {
                 c.results
@@ -171,10 +170,10 @@ fn stable_vs_stiffness(report: &SuiteReport, family: SweepFamily, path: &Path) -
             .draw_series(pts.iter().map(|p| {
                 let style = color.filled();
                 match p.2 {
-                    super::stability::StableStep::AtLeast { .. } => {
+                    stiff::bench::stability::StableStep::AtLeast { .. } => {
                         TriangleMarker::new((p.0, p.1), 7, style).into_dyn()
                     }
-                    super::stability::StableStep::Below { .. } => {
+                    stiff::bench::stability::StableStep::Below { .. } => {
                         Cross::new((p.0, p.1), 6, color.stroke_width(2)).into_dyn()
                     }
                     _ => Circle::new((p.0, p.1), 3, style).into_dyn(),
