@@ -19,6 +19,7 @@ pub mod minimize;
 pub mod model;
 pub mod motion;
 pub mod nbody;
+pub mod nonlinear;
 pub mod ode;
 pub mod random;
 pub mod sampling;

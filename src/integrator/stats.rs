@@ -1,40 +1,7 @@
 use std::time::Duration;
 
 use crate::linsolve::LinearSolverKind;
-
-/// Residual norms of the Newton iterations of one step (the first 32 are kept, without
-/// allocating).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ResidualHistory {
-    values: [f64; 32],
-    len: usize,
-}
-
-impl Default for ResidualHistory {
-    fn default() -> Self {
-        Self { values: [0.0; 32], len: 0 }
-    }
-}
-
-impl ResidualHistory {
-    /// Records one residual (beyond 32 only the count grows).
-    pub fn push(&mut self, r: f64) {
-        if self.len < self.values.len() {
-            self.values[self.len] = r;
-        }
-        self.len += 1;
-    }
-
-    /// The recorded residuals, oldest first.
-    pub fn as_slice(&self) -> &[f64] {
-        &self.values[..self.len.min(self.values.len())]
-    }
-
-    /// Forgets everything.
-    pub fn clear(&mut self) {
-        self.len = 0;
-    }
-}
+pub use crate::nonlinear::ResidualHistory;
 
 /// What one step (or, accumulated, one run) did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -18,13 +18,11 @@ mod backward_euler;
 mod bdf2;
 mod free_dofs;
 mod implicit_midpoint;
-mod line_search;
 mod linearized_backward_euler;
 mod newton;
 mod options;
 mod problem;
 mod stepper;
-mod system_matrix;
 
 pub use backward_euler::BackwardEuler;
 pub use bdf2::Bdf2;

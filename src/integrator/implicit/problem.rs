@@ -1,6 +1,10 @@
 use super::FreeDofs;
 use crate::model::Model;
+use crate::nonlinear::{AssembledMatrix, MatrixKey, MatrixPattern, NonlinearProblem};
 use crate::state::State;
+
+/// Multiple of ε·(size of the terms of g) below which a residual is rounding noise.
+const ROUNDOFF_FACTOR: f64 = 16.0;
 
 /// The nonlinear system one implicit step hands to [`super::NewtonSolver`], in the unknown
 /// end-of-step velocities v of the free DOFs (length D·n_free).
@@ -55,6 +59,8 @@ pub(crate) struct Evaluator {
     pub(crate) x: Vec<f64>,
     pub(crate) u: Vec<f64>,
     force: Vec<f64>,
+    /// Scratch for the round-off floor.
+    terms: Vec<f64>,
 }
 
 impl Evaluator {
@@ -66,6 +72,7 @@ impl Evaluator {
         self.u.clear();
         self.u.extend_from_slice(state.velocities_flat());
         self.force.resize(self.x.len(), 0.0);
+        self.terms.resize(self.dofs.len(), 0.0);
     }
 
     /// Puts x(v), u(v) into the flat buffers.
@@ -110,6 +117,125 @@ impl Evaluator {
         let u = model.potential_energy(p.t_eval, &self.x, &self.u);
         let r = model.rayleigh_dissipation(p.t_eval, &self.x, &self.u);
         kinetic + p.force_scale / p.x_scale * u + p.force_scale / p.v_scale * r
+    }
+}
+
+/// A [`NewtonProblem`] on a model, as the [`crate::nonlinear`] solvers see it: unknowns are
+/// the free DOFs' end-of-step velocities, weights their masses (so norms are in m/s), the
+/// system matrix A = M − α·h·D − β·h²·K over the model's Jacobian pattern, and — on a
+/// variational scene — the incremental potential.
+pub(crate) struct ParticleProblem<'a, 'p, const D: usize> {
+    pub(crate) model: &'a mut Model<D>,
+    pub(crate) eval: &'a mut Evaluator,
+    pub(crate) problem: &'a NewtonProblem<'p>,
+    /// Assemblies that included D.
+    pub(crate) damping_assemblies: usize,
+}
+
+impl<const D: usize> NonlinearProblem for ParticleProblem<'_, '_, D> {
+    fn len(&self) -> usize {
+        self.eval.dofs.len()
+    }
+
+    fn weights(&self) -> &[f64] {
+        self.eval.dofs.masses()
+    }
+
+    fn residual(&mut self, v: &[f64], g: &mut [f64]) -> f64 {
+        self.eval.residual(self.model, self.problem, v, g)
+    }
+
+    fn step_norm(&self, u: &[f64]) -> f64 {
+        self.eval.dofs.velocity_norm(u)
+    }
+
+    fn is_linear(&self) -> bool {
+        self.model.properties().linear
+    }
+
+    fn is_symmetric(&self) -> bool {
+        self.model.properties().symmetric
+    }
+
+    fn has_potential(&self) -> bool {
+        self.model.properties().variational
+    }
+
+    fn potential(&mut self, v: &[f64]) -> f64 {
+        self.eval.potential(self.model, self.problem, v)
+    }
+
+    fn pattern(&mut self) -> MatrixPattern<'_> {
+        let layout_version = self.model.topology_version();
+        let symbolic_version = self.model.jacobian_topology_version();
+        let pattern = self.model.pattern();
+        MatrixPattern {
+            layout_version,
+            symbolic_version,
+            dim: pattern.dim(),
+            coupled_dim: pattern.coupled_dim(),
+            coupled_nnz: pattern.coupled_nnz(),
+            block: D,
+            col_offsets: pattern.col_offsets(),
+            row_indices: pattern.row_indices(),
+            diagonal: pattern.diagonal_slots(),
+        }
+    }
+
+    fn matrix_key(&self) -> MatrixKey {
+        let p = self.problem;
+        MatrixKey {
+            structure: self.model.topology_version(),
+            parameters: [p.damping_coefficient(), p.stiffness_coefficient().abs().sqrt()],
+        }
+    }
+
+    fn write_matrix(&mut self, v: &[f64], project: bool, values: &mut [f64]) {
+        let p = self.problem;
+        self.eval.set_point(p, v);
+        let (x, u) = (&self.eval.x, &self.eval.u);
+        let scales = (-p.stiffness_coefficient(), -p.damping_coefficient());
+        // One pass over the forces writes A itself (K and D are never formed).
+        let with_d = self.model.assemble_system_matrix(p.t_eval, (x, u), values, scales, project);
+        self.damping_assemblies += usize::from(with_d);
+    }
+
+    /// ROUNDOFF_FACTOR·ε times the norm of m_k(|v_k| + |v_b,k|) + |g_k| + h_f·(Σ_j |K_kj|·|x_j| +
+    /// Σ_j |D_kj|·|u_j|), the terms g is summed from. The force terms are estimated from the
+    /// assembled A = M − c_K·K − c_D·D (c_K = h_f·c_x, c_D = h_f·c_v) as
+    /// Σ_j |(A − M)_kj|·(|x_j|/|c_x| + |u_j|/|c_v|), which equals them where K and D do not
+    /// cancel (the x term is dropped when c_x = 0, the u term when c_v = 0 or nothing depends on
+    /// v), at the last evaluated x, u. A tolerance below it could never be met (e.g. an
+    /// absolute tolerance of 0 on a scene at rest).
+    fn roundoff_floor(&mut self, v: &[f64], g: &[f64], a: AssembledMatrix<'_>) -> f64 {
+        let p = self.problem;
+        let dofs = &self.eval.dofs;
+        let (x, u, full, mass) = (&self.eval.x, &self.eval.u, dofs.full_indices(), dofs.masses());
+        let terms = &mut self.eval.terms;
+        let m = a.matrix;
+        if m.dim() != terms.len() {
+            return 0.0;
+        }
+        let inverse = |c: f64| if c == 0.0 { 0.0 } else { 1.0 / c.abs() };
+        let damping = self.model.properties().velocity_dependent;
+        let (wx, wu) = (inverse(p.x_scale), if damping { inverse(p.v_scale) } else { 0.0 });
+        let (cp, ri, values) = (m.col_offsets(), m.row_indices(), m.values());
+        terms.fill(0.0);
+        for (j, &fj) in full.iter().enumerate() {
+            let w = wx * x[fj].abs() + wu * u[fj].abs();
+            for q in cp[j]..cp[j + 1] {
+                terms[ri[q]] += values[q].abs() * w;
+            }
+        }
+        // The diagonal holds m_k − c_K·K_kk − c_D·D_kk; the mass is not a force term.
+        for (j, &slot) in a.diagonal.iter().enumerate() {
+            let w = wx * x[full[j]].abs() + wu * u[full[j]].abs();
+            terms[j] += ((values[slot] - mass[j]).abs() - values[slot].abs()) * w;
+        }
+        for k in 0..terms.len() {
+            terms[k] += mass[k] * (v[k].abs() + p.v_base[k].abs()) + g[k].abs();
+        }
+        ROUNDOFF_FACTOR * f64::EPSILON * dofs.residual_norm(terms)
     }
 }
 

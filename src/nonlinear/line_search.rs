@@ -6,60 +6,59 @@ use argmin::core::{CostFunction, Error, Executor, Gradient, LineSearch, State};
 use argmin::solver::linesearch::condition::ArmijoCondition;
 use argmin::solver::linesearch::BacktrackingLineSearch;
 
-use super::problem::{Evaluator, NewtonProblem};
-use crate::integrator::StepStats;
-use crate::model::Model;
+use super::{NonlinearProblem, SolveStats};
 
 /// Armijo sufficient-decrease constant c₁ (Nocedal & Wright 2006, §3.1: 1e-4 is customary).
-const ARMIJO_C1: f64 = 1e-4;
+pub(crate) const ARMIJO_C1: f64 = 1e-4;
 
 /// Below this fraction of |Φ| a predicted decrease is rounding noise: differences of Φ cannot
 /// resolve it, so the full Newton step is taken (the iteration is then in its local,
 /// quadratically convergent regime).
 const POTENTIAL_ROUNDOFF: f64 = 1e-12;
 
+/// Energy slack of the approximate Armijo test of [`search_descent`], relative to |Φ(v)|: far
+/// above the rounding of Φ, far below a real increase.
+const ENERGY_SLACK: f64 = 1e-12;
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
 /// Φ and its gradient g on `Vec<f64>`, for argmin (which needs owned parameters; CRATES.md §3).
-struct Potential<'a, 'p, const D: usize> {
-    inner: RefCell<(&'a mut Model<D>, &'a mut Evaluator)>,
-    problem: &'a NewtonProblem<'p>,
+struct Potential<'a, P> {
+    inner: RefCell<&'a mut P>,
     evaluations: Cell<usize>,
 }
 
-impl<const D: usize> CostFunction for Potential<'_, '_, D> {
+impl<P: NonlinearProblem> CostFunction for Potential<'_, P> {
     type Param = Vec<f64>;
     type Output = f64;
     fn cost(&self, v: &Vec<f64>) -> Result<f64, Error> {
-        let mut inner = self.inner.borrow_mut();
-        let (model, eval) = &mut *inner;
         self.evaluations.set(self.evaluations.get() + 1);
-        Ok(eval.potential(model, self.problem, v))
+        Ok(self.inner.borrow_mut().potential(v))
     }
 }
 
-impl<const D: usize> Gradient for Potential<'_, '_, D> {
+impl<P: NonlinearProblem> Gradient for Potential<'_, P> {
     type Param = Vec<f64>;
     type Gradient = Vec<f64>;
     fn gradient(&self, v: &Vec<f64>) -> Result<Vec<f64>, Error> {
-        let mut inner = self.inner.borrow_mut();
-        let (model, eval) = &mut *inner;
         let mut g = vec![0.0; v.len()];
-        eval.residual(model, self.problem, v, &mut g);
+        self.inner.borrow_mut().residual(v, &mut g);
         Ok(g)
     }
 }
 
-/// Armijo line search on the incremental potential Φ along `dir` from `v` (where the residual,
-/// i.e. ∇Φ, is `g` and g·dir < 0). The full step is tested first without argmin (its residual
-/// is `full_step` when the caller has it in `trial`/`g_trial` already); when it fails,
-/// argmin's backtracking search (ρ = ½) continues from step ½. On success the accepted point
-/// is in `trial`, its residual in `g_trial`, and its norm is returned; `None` when no point
+/// Armijo line search on the potential Φ along `dir` from `v` (where the residual, i.e. ∇Φ,
+/// is `g` and g·dir < 0). The full step is tested first without argmin (its residual is
+/// `full_step` when the caller has it in `trial`/`g_trial` already); when it fails, argmin's
+/// backtracking search (ρ = ½) continues from step ½. On success the accepted point is in
+/// `trial`, its residual in `g_trial`, and its norm is returned; `None` when no point
 /// decreasing Φ was found, or when the predicted decrease is below what Φ can resolve (the
 /// caller then searches on the residual norm).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn search_potential<const D: usize>(
-    model: &mut Model<D>,
-    eval: &mut Evaluator,
-    problem: &NewtonProblem<'_>,
+pub(crate) fn search_potential<P: NonlinearProblem>(
+    problem: &mut P,
     v: &[f64],
     g: &[f64],
     dir: &[f64],
@@ -67,16 +66,16 @@ pub(crate) fn search_potential<const D: usize>(
     trial: &mut [f64],
     g_trial: &mut [f64],
     max_backtracks: usize,
-    stats: &mut StepStats,
+    stats: &mut SolveStats,
 ) -> Option<f64> {
-    let slope: f64 = g.iter().zip(dir).map(|(a, b)| a * b).sum();
-    let phi0 = eval.potential(model, problem, v);
+    let slope = dot(g, dir);
+    let phi0 = problem.potential(v);
     if full_step.is_none() {
         for ((t, vk), dk) in trial.iter_mut().zip(v).zip(dir) {
             *t = vk + dk;
         }
     }
-    let phi1 = eval.potential(model, problem, trial);
+    let phi1 = problem.potential(trial);
     if -slope <= POTENTIAL_ROUNDOFF * (phi0.abs() + phi1.abs()) {
         return None;
     }
@@ -84,15 +83,15 @@ pub(crate) fn search_potential<const D: usize>(
         return Some(match full_step {
             Some(r) => r,
             None => {
-                stats.force_evaluations += 1;
-                eval.residual(model, problem, trial, g_trial)
+                stats.residual_evaluations += 1;
+                problem.residual(trial, g_trial)
             }
         });
     }
     if max_backtracks == 0 {
         return None;
     }
-    let potential = Potential { inner: RefCell::new((&mut *model, &mut *eval)), problem, evaluations: Cell::new(0) };
+    let potential = Potential { inner: RefCell::new(&mut *problem), evaluations: Cell::new(0) };
     let mut ls = BacktrackingLineSearch::new(ArmijoCondition::new(ARMIJO_C1).ok()?).rho(0.5).ok()?;
     ls.search_direction(dir.to_vec());
     ls.initial_step_length(0.5).ok()?;
@@ -107,8 +106,8 @@ pub(crate) fn search_potential<const D: usize>(
     let best = state.get_best_param()?;
     if state.get_best_cost() < phi0 {
         trial.copy_from_slice(best);
-        stats.force_evaluations += 1;
-        Some(eval.residual(model, problem, trial, g_trial))
+        stats.residual_evaluations += 1;
+        Some(problem.residual(trial, g_trial))
     } else {
         None
     }
@@ -121,10 +120,8 @@ pub(crate) fn search_potential<const D: usize>(
 /// if it improved on `r0`, else the full step. The accepted point and its residual end up in
 /// `trial` and `g_trial`; returns its norm.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn search_residual<const D: usize>(
-    model: &mut Model<D>,
-    eval: &mut Evaluator,
-    problem: &NewtonProblem<'_>,
+pub(crate) fn search_residual<P: NonlinearProblem>(
+    problem: &mut P,
     v: &[f64],
     dir: &[f64],
     r0: f64,
@@ -132,14 +129,14 @@ pub(crate) fn search_residual<const D: usize>(
     trial: &mut [f64],
     g_trial: &mut [f64],
     max_backtracks: usize,
-    stats: &mut StepStats,
+    stats: &mut SolveStats,
 ) -> f64 {
-    let mut step = |s: f64, trial: &mut [f64], g_trial: &mut [f64], stats: &mut StepStats| {
+    let mut step = |s: f64, trial: &mut [f64], g_trial: &mut [f64], stats: &mut SolveStats| {
         for ((t, vk), dk) in trial.iter_mut().zip(v).zip(dir) {
             *t = vk + s * dk;
         }
-        stats.force_evaluations += 1;
-        eval.residual(model, problem, trial, g_trial)
+        stats.residual_evaluations += 1;
+        problem.residual(trial, g_trial)
     };
     let sufficient = |r: f64, s: f64| r <= (1.0 - ARMIJO_C1 * s) * r0;
     let (mut s, mut best) = (1.0, (f64::INFINITY, 1.0));
@@ -167,4 +164,63 @@ pub(crate) fn search_residual<const D: usize>(
     }
     let s = if best.0 < r0 { best.1 } else { 1.0 };
     step(s, trial, g_trial, stats)
+}
+
+/// What [`search_descent`] found.
+pub(crate) enum Descent {
+    /// A step was accepted: Φ and ‖g‖ there (the point in `trial`, its residual in `g_trial`).
+    Accepted { phi: f64, residual: f64 },
+    /// No step qualified; the last trial's Φ was not finite.
+    NonFinite,
+    /// No step qualified.
+    Failed,
+}
+
+/// Backtracking (halving) on Φ along the descent direction `dir` from `v`, where Φ(v) = `phi`
+/// and ∇Φ = `g`: a step α is accepted under the Armijo condition Φ(v + α·dir) ≤ Φ(v) +
+/// c₁·α·g·dir, or — where Φ is flat to rounding, Φ(v + α·dir) ≤ Φ(v) + ε_Φ·|Φ(v)| — under the
+/// approximate Armijo condition on the directional derivative, ∇Φ(v + α·dir)·dir ≤
+/// (2c₁ − 1)·g·dir (Hager & Zhang 2005). Trials with a non-finite Φ are halved further.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn search_descent<P: NonlinearProblem>(
+    problem: &mut P,
+    v: &[f64],
+    g: &[f64],
+    dir: &[f64],
+    phi: f64,
+    trial: &mut [f64],
+    g_trial: &mut [f64],
+    max_backtracks: usize,
+    stats: &mut SolveStats,
+) -> Descent {
+    let slope = dot(g, dir);
+    let mut alpha = 1.0;
+    let mut non_finite = false;
+    for backtrack in 0..=max_backtracks {
+        if backtrack > 0 {
+            alpha *= 0.5;
+            stats.line_search_backtracks += 1;
+        }
+        for ((t, vk), dk) in trial.iter_mut().zip(v).zip(dir) {
+            *t = vk + alpha * dk;
+        }
+        let phi_t = problem.potential(trial);
+        non_finite = !phi_t.is_finite();
+        if non_finite {
+            continue;
+        }
+        let armijo = phi_t <= phi + ARMIJO_C1 * alpha * slope;
+        if armijo || phi_t <= phi + ENERGY_SLACK * phi.abs() {
+            stats.residual_evaluations += 1;
+            let residual = problem.residual(trial, g_trial);
+            if armijo || !residual.is_finite() || dot(g_trial, dir) <= (2.0 * ARMIJO_C1 - 1.0) * slope {
+                return Descent::Accepted { phi: phi_t, residual };
+            }
+        }
+    }
+    if non_finite {
+        Descent::NonFinite
+    } else {
+        Descent::Failed
+    }
 }

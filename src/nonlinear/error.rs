@@ -1,0 +1,63 @@
+use crate::linsolve::LinearSolveError;
+
+/// What came out non-finite in a nonlinear solve.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NonFiniteQuantity {
+    /// The residual g(v).
+    Residual,
+    /// The potential Φ(v).
+    Potential,
+}
+
+/// Why a nonlinear solve failed. The problem is left at whatever iterate the solver last
+/// evaluated; callers restore their own state.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum NonlinearError {
+    /// The iteration limit was reached above the tolerance.
+    #[error("Newton did not converge in {iterations} iterations: residual {residual:.3e} > tolerance {tolerance:.3e}")]
+    NotConverged {
+        /// Iterations done.
+        iterations: usize,
+        /// Last residual norm.
+        residual: f64,
+        /// The tolerance it had to reach.
+        tolerance: f64,
+    },
+    /// The residual or the potential came out NaN or infinite.
+    #[error("iteration {iteration}: the {quantity:?} is non-finite")]
+    NonFinite {
+        /// Which quantity.
+        quantity: NonFiniteQuantity,
+        /// Iteration at which it happened (0: the initial guess).
+        iteration: usize,
+        /// The residual norm there (NaN or infinite for the residual itself).
+        residual: f64,
+        /// The tolerance of the solve.
+        tolerance: f64,
+    },
+    /// The descent line search found no decrease of the potential.
+    #[error("line search failed at iteration {iteration} (residual {residual:.3e})")]
+    LineSearchFailed {
+        /// Iteration at which it failed.
+        iteration: usize,
+        /// Residual norm there.
+        residual: f64,
+    },
+    /// The matrix stayed indefinite or singular even projected and shifted (definite mode).
+    #[error("iteration {iteration}: the system matrix is not positive definite even shifted by {shift:.3e}")]
+    Indefinite {
+        /// Iteration at which it happened.
+        iteration: usize,
+        /// The largest diagonal shift tried.
+        shift: f64,
+    },
+    /// A linear solve failed.
+    #[error("iteration {iteration}: {source}")]
+    LinearSolve {
+        /// The failure.
+        source: LinearSolveError,
+        /// Iteration at which it happened.
+        iteration: usize,
+    },
+}

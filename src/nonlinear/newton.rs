@@ -1,0 +1,617 @@
+use std::time::Instant;
+
+use super::line_search::{search_descent, search_potential, search_residual, Descent};
+use super::linear_system::LinearSystem;
+use super::{
+    Globalization, LinearSolverChoice, NewtonSettings, NonFiniteQuantity, NonlinearError, NonlinearProblem, SolveStats,
+};
+use crate::linsolve::{CscRef, LinearSolveError, SparseDirectSolver};
+
+/// A full Newton step that shrinks the residual norm by this factor is accepted without a
+/// line search (Newton's local phase; cf. the natural-monotonicity test of Deuflhard,
+/// *Newton Methods for Nonlinear Problems*, 2004, §3.1).
+const LOCAL_CONTRACTION: f64 = 0.5;
+
+/// Diagonal shifts tried in definite mode, in multiples of the largest diagonal entry, when
+/// even the projected matrix is not positive definite: Nocedal & Wright's "Cholesky with added
+/// multiple of the identity" (*Numerical Optimization*, Alg. 3.3: β = 10⁻³, growing ×4 here).
+const SHIFTS: [f64; 6] = [1e-3, 4e-3, 1.6e-2, 6.4e-2, 0.256, 1.0];
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Newton's method on a [`NonlinearProblem`]: time-unaware, and knowing nothing of what the
+/// unknowns are.
+///
+/// Each iteration solves A·Δv = −g with the problem's system matrix A at the current iterate,
+/// then globalizes along Δv ([`Globalization`]). Convergence after an update needs
+/// ‖g‖ ≤ atol + rtol·‖g₀‖ (or ‖g‖ below the problem's round-off floor) and, with
+/// [`NewtonSettings::update_test`], θ/(1 − θ)·‖Δv‖ ≤ update_atol + update_rtol·‖v‖ with θ the
+/// observed contraction (Hairer & Wanner, *Solving ODEs II*, §IV.8). At the initial guess the
+/// residual test alone decides, and nothing is assembled or factored.
+///
+/// What a problem does not need is skipped:
+/// - a **linear** problem with a direct solver takes its one exact step from v = 0 (so that the
+///   result is −A⁻¹g(0), without the cancellation of v₀ + Δv when stiff modes decay), keeps the
+///   factorization while the [`super::MatrixKey`] holds and, once a step with it converged in
+///   one iteration, takes later steps as one residual and one solve, with no test;
+/// - **modified Newton** keeps the factorization across iterations and solves while the
+///   contraction stays at or below [`NewtonSettings::modified_newton_contraction`] (also for
+///   keys within [`NewtonSettings::reuse_step_ratio`]).
+///
+/// In **definite** mode (minimization) the matrix is made positive definite — exact, else the
+/// problem's projection, else shifted by multiples of its largest diagonal entry — so that the
+/// direction descends the potential.
+///
+/// Every vector is owned and resized only when the problem's size changes: an iteration
+/// allocates nothing (argmin's line search, used only when the full step fails the Armijo
+/// test, clones its `Vec<f64>` parameters; faer's LU fallback grows its storage).
+#[derive(Default)]
+pub struct Newton {
+    v: Vec<f64>,
+    g: Vec<f64>,
+    dir: Vec<f64>,
+    trial: Vec<f64>,
+    g_trial: Vec<f64>,
+    rhs: Vec<f64>,
+    cg_weights: Vec<f64>,
+    system: LinearSystem,
+    /// The contraction of the last modified-Newton iteration asks for a new factorization.
+    refactor: bool,
+    /// The factorization in use is only near the current key: one step is not exact even on
+    /// a linear problem.
+    stale: bool,
+    /// An exact step of a linear problem converged with the held factorization: later solves
+    /// with the same key skip the residual check.
+    verified: bool,
+    /// Φ at the current iterate (descent globalization).
+    phi: f64,
+}
+
+impl Newton {
+    /// A solver with empty buffers (sized on the first solve).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Drops the held factorization (the symbolic analysis of the pattern is kept).
+    pub fn reset(&mut self) {
+        self.system.invalidate();
+        self.refactor = false;
+        self.verified = false;
+    }
+
+    /// The last iterate: the root after a successful [`Newton::solve`].
+    pub fn solution(&self) -> &[f64] {
+        &self.v
+    }
+
+    /// The residual at [`Newton::solution`] (after a solve that iterated at least once).
+    pub fn residual(&self) -> &[f64] {
+        &self.g
+    }
+
+    /// The last assembled system matrix (full CSC storage over the problem's pattern).
+    pub fn system_matrix(&self) -> Option<CscRef<'_>> {
+        self.system.matrix()
+    }
+
+    /// The direct solver, for diagnostics (factor storage, supernodal or simplicial).
+    pub fn direct_solver(&self) -> &SparseDirectSolver {
+        self.system.direct()
+    }
+
+    /// Sizes the buffers for `n` unknowns (no allocation when the size is unchanged).
+    pub fn resize(&mut self, n: usize) {
+        for b in [&mut self.v, &mut self.g, &mut self.dir, &mut self.trial, &mut self.g_trial, &mut self.rhs] {
+            b.resize(n, 0.0);
+        }
+        self.cg_weights.resize(n, 0.0);
+    }
+
+    /// Solves `problem` from `guess`; on success the root is [`Newton::solution`]. Counters,
+    /// timings and the residual history are added to `stats`.
+    pub fn solve<P: NonlinearProblem>(
+        &mut self,
+        problem: &mut P,
+        guess: &[f64],
+        settings: &NewtonSettings,
+        stats: &mut SolveStats,
+    ) -> Result<(), NonlinearError> {
+        let s = settings;
+        let n = problem.len();
+        self.resize(n);
+        if n == 0 {
+            return Ok(());
+        }
+        self.system.set_dense_fraction(s.dense_fraction);
+        let total: f64 = problem.weights().iter().sum();
+        for (c, w) in self.cg_weights.iter_mut().zip(problem.weights()) {
+            *c = 1.0 / (w * total);
+        }
+        let linear = problem.is_linear();
+        let direct = !matches!(s.linear_solver, LinearSolverChoice::Pcg(_));
+        // One exact Newton step solves a linear system; the update test is then vacuous.
+        let exact_step = linear && direct;
+        if exact_step && s.reuse_linear_factorization && self.verified && self.holds(problem, s, s.project_definite) {
+            return self.reused_linear_step(problem, s, stats);
+        }
+        self.v.copy_from_slice(guess);
+        let mut r = problem.residual(&self.v, &mut self.g);
+        stats.residual_evaluations += 1;
+        stats.residuals.clear();
+        stats.residuals.push(r);
+        stats.residual = r;
+        let tolerance = s.residual_atol + s.residual_rtol * r;
+        let non_finite =
+            |quantity, iteration, residual| NonlinearError::NonFinite { quantity, iteration, residual, tolerance };
+        if !r.is_finite() {
+            return Err(non_finite(NonFiniteQuantity::Residual, 0, r));
+        }
+        if s.globalization == Globalization::Descent {
+            self.phi = problem.potential(&self.v);
+            if !self.phi.is_finite() {
+                return Err(non_finite(NonFiniteQuantity::Potential, 0, r));
+            }
+        }
+        if r <= tolerance {
+            return Ok(());
+        }
+        if exact_step {
+            // From v = 0 the one step computes −A⁻¹·g(0) directly; from the guess v₀ it would
+            // form v₀ + Δv and lose log₁₀(1 + h·|λ|) digits when a stiff mode decays.
+            self.v.fill(0.0);
+            r = problem.residual(&self.v, &mut self.g);
+            stats.residual_evaluations += 1;
+            stats.residual = r;
+        }
+        let max_iterations = if s.single_iteration { 1 } else { s.max_iterations };
+        for iteration in 1..=max_iterations {
+            if s.definite {
+                let projected = self.factor_definite(problem, s, iteration, stats)?;
+                stats.projected_iterations += usize::from(projected);
+            } else {
+                self.ensure_factorization(problem, s, linear, s.project_definite, false, iteration, stats)?;
+            }
+            let target = match s.linear_solver {
+                LinearSolverChoice::Pcg(p) => (p.forcing * r).max(0.1 * tolerance),
+                _ => 0.0,
+            };
+            self.system
+                .solve(&self.g, &mut self.dir, &mut self.rhs, &self.cg_weights, target, stats)
+                .map_err(|source| NonlinearError::LinearSolve { source, iteration })?;
+            stats.iterations += 1;
+            if s.single_iteration {
+                for (vk, dk) in self.v.iter_mut().zip(&self.dir) {
+                    *vk += dk;
+                }
+                return Ok(());
+            }
+            let r_new = match s.globalization {
+                Globalization::Descent => self.descend(problem, s, r, tolerance, iteration, stats)?,
+                _ => self.update(problem, s, linear, r, target, iteration, stats)?,
+            };
+            stats.residuals.push(r_new);
+            stats.residual = r_new;
+            if !r_new.is_finite() {
+                return Err(non_finite(NonFiniteQuantity::Residual, iteration, r_new));
+            }
+            let contraction = r_new / r;
+            if s.modified_newton {
+                // A fresh matrix that contracts poorly is far from the root, not stale;
+                // refactoring at the next iterate is then what full Newton would do anyway.
+                self.refactor = contraction > s.modified_newton_contraction;
+            }
+            r = r_new;
+            let update = !s.update_test || {
+                // The error left after the update, estimated from the observed contraction.
+                let left = if contraction < 1.0 { contraction / (1.0 - contraction) } else { f64::INFINITY };
+                left * self.update_norm(problem) <= s.update_atol + s.update_rtol * problem.step_norm(&self.v)
+            };
+            let exact = exact_step && !self.stale;
+            // The rounding level is only worth computing once the update test passes.
+            if (exact || update) && (r <= tolerance || r <= self.roundoff_floor(problem)) {
+                self.verified = exact && iteration == 1;
+                return Ok(());
+            }
+        }
+        Err(NonlinearError::NotConverged { iterations: max_iterations, residual: r, tolerance })
+    }
+
+    /// The problem's round-off floor at the current iterate, from the held matrix (0 when none
+    /// is held).
+    fn roundoff_floor<P: NonlinearProblem>(&mut self, problem: &mut P) -> f64 {
+        match self.system.assembled() {
+            Some(m) => problem.roundoff_floor(&self.v, &self.g, m),
+            None => 0.0,
+        }
+    }
+
+    /// True when the held factorization is of this problem's matrix.
+    fn holds<P: NonlinearProblem>(&self, problem: &P, s: &NewtonSettings, project: bool) -> bool {
+        self.system.holds(problem.matrix_key(), project, s.linear_solver, problem.weights())
+    }
+
+    /// The step of a linear problem whose matrix is held and was verified: g(v) = A·v + g(0)
+    /// exactly, so v₁ = −A⁻¹·g(0) is one residual and one solve. The residual at v₁ is not
+    /// evaluated — the factorization's first step showed that it is at rounding level, and
+    /// nothing it depends on has changed since.
+    fn reused_linear_step<P: NonlinearProblem>(
+        &mut self,
+        problem: &mut P,
+        s: &NewtonSettings,
+        stats: &mut SolveStats,
+    ) -> Result<(), NonlinearError> {
+        self.v.fill(0.0);
+        let r = problem.residual(&self.v, &mut self.g);
+        stats.residual_evaluations += 1;
+        stats.residuals.clear();
+        stats.residuals.push(r);
+        stats.residual = r;
+        if !r.is_finite() {
+            let (quantity, tolerance) = (NonFiniteQuantity::Residual, s.residual_atol);
+            return Err(NonlinearError::NonFinite { quantity, iteration: 0, residual: r, tolerance });
+        }
+        stats.factorization_reuses += 1;
+        stats.linear_solver = self.system.kind();
+        self.system
+            .solve(&self.g, &mut self.v, &mut self.rhs, &self.cg_weights, 0.0, stats)
+            .map_err(|source| NonlinearError::LinearSolve { source, iteration: 1 })?;
+        stats.iterations += 1;
+        Ok(())
+    }
+
+    /// ‖Δv‖ of the update just taken (`trial` holds the previous iterate after the swap).
+    fn update_norm<P: NonlinearProblem>(&mut self, problem: &P) -> f64 {
+        for ((d, v), old) in self.dir.iter_mut().zip(&self.v).zip(&self.trial) {
+            *d = v - old;
+        }
+        problem.step_norm(&self.dir)
+    }
+
+    /// Writes the problem's matrix at the current iterate.
+    fn assemble<P: NonlinearProblem>(&mut self, problem: &mut P, project: bool, stats: &mut SolveStats) {
+        let start = Instant::now();
+        self.system.fit(problem.pattern());
+        problem.write_matrix(&self.v, project, self.system.values_mut());
+        stats.matrix_assemblies += 1;
+        stats.time_assembly += start.elapsed();
+    }
+
+    /// Makes a factorization valid for this problem available, reusing the held one when the
+    /// problem is linear or modified Newton allows it (never with `force`).
+    #[allow(clippy::too_many_arguments)]
+    fn ensure_factorization<P: NonlinearProblem>(
+        &mut self,
+        problem: &mut P,
+        s: &NewtonSettings,
+        linear: bool,
+        project: bool,
+        force: bool,
+        iteration: usize,
+        stats: &mut SolveStats,
+    ) -> Result<(), NonlinearError> {
+        let key = problem.matrix_key();
+        let held = self.holds(problem, s, project);
+        // Modified Newton may also keep a factorization for a nearby key.
+        let near = s.modified_newton
+            && s.reuse_step_ratio > 0.0
+            && !held
+            && self.system.holds_near(key, project, s.linear_solver, problem.weights(), s.reuse_step_ratio);
+        let reuse = !force
+            && ((held && ((linear && s.reuse_linear_factorization) || (s.modified_newton && !self.refactor)))
+                || (near && !self.refactor));
+        if reuse {
+            stats.factorization_reuses += 1;
+            stats.linear_solver = self.system.kind();
+            self.stale = !held;
+            return Ok(());
+        }
+        self.stale = false;
+        self.verified = false;
+        self.assemble(problem, project, stats);
+        let symmetric = problem.is_symmetric();
+        let result = self.system.factor(key, project, s.linear_solver, symmetric, problem.weights(), stats);
+        self.refactor = false;
+        result.map(|_| ()).map_err(|source| NonlinearError::LinearSolve { source, iteration })
+    }
+
+    /// Definite mode: factorizes the exact matrix, else the projected one, else the projected
+    /// one shifted by [`SHIFTS`] times its largest diagonal entry, until Cholesky succeeds.
+    /// Returns whether the exact matrix was not used.
+    fn factor_definite<P: NonlinearProblem>(
+        &mut self,
+        problem: &mut P,
+        s: &NewtonSettings,
+        iteration: usize,
+        stats: &mut SolveStats,
+    ) -> Result<bool, NonlinearError> {
+        let key = problem.matrix_key();
+        let err = |source: LinearSolveError| NonlinearError::LinearSolve { source, iteration };
+        for project in [false, true] {
+            self.assemble(problem, project, stats);
+            let indefinite =
+                self.system.factor(key, project, s.linear_solver, true, problem.weights(), stats).map_err(err)?;
+            if !indefinite {
+                return Ok(project);
+            }
+        }
+        // Even the projected matrix is indefinite (e.g. attractive all-pairs forces) or singular
+        // (a free mode): shift its diagonal by μ·max|A_kk| until Cholesky succeeds.
+        let scale = self.system.diagonal_scale();
+        let mut added = 0.0;
+        for mu in SHIFTS {
+            let extra = mu * scale - added;
+            self.system.shift_diagonal(extra);
+            added += extra;
+            let indefinite =
+                self.system.factor(key, true, s.linear_solver, true, problem.weights(), stats).map_err(err)?;
+            if !indefinite {
+                return Ok(true);
+            }
+        }
+        Err(NonlinearError::Indefinite { iteration, shift: added })
+    }
+
+    /// Descent globalization: a backtracking search on Φ (see [`search_descent`]); leaves the
+    /// previous iterate in `trial` and returns the residual norm at the new one.
+    fn descend<P: NonlinearProblem>(
+        &mut self,
+        problem: &mut P,
+        s: &NewtonSettings,
+        r: f64,
+        tolerance: f64,
+        iteration: usize,
+        stats: &mut SolveStats,
+    ) -> Result<f64, NonlinearError> {
+        let (v, g, dir) = (&self.v, &self.g, &self.dir);
+        let found =
+            search_descent(problem, v, g, dir, self.phi, &mut self.trial, &mut self.g_trial, s.max_backtracks, stats);
+        match found {
+            Descent::Accepted { phi, residual } => {
+                self.phi = phi;
+                std::mem::swap(&mut self.v, &mut self.trial);
+                std::mem::swap(&mut self.g, &mut self.g_trial);
+                Ok(residual)
+            }
+            Descent::NonFinite => Err(NonlinearError::NonFinite {
+                quantity: NonFiniteQuantity::Potential,
+                iteration,
+                residual: r,
+                tolerance,
+            }),
+            Descent::Failed => Err(NonlinearError::LineSearchFailed { iteration, residual: r }),
+        }
+    }
+
+    /// Moves v along dir, globalized as [`Globalization::Merit`] says; leaves the previous
+    /// iterate in `trial`, the residual at the new v in `g`, and returns its norm.
+    ///
+    /// The full step is evaluated first and accepted when it contracts the residual by
+    /// [`LOCAL_CONTRACTION`]: Newton is then in its local phase, where merit tests only slow it
+    /// down. Otherwise, when the problem has a potential Φ, an Armijo search on Φ runs along a
+    /// direction that descends Φ — the Newton direction, or, when A is indefinite and that
+    /// direction ascends Φ, the direction of the projected (definite) matrix. Everywhere else,
+    /// and when Φ cannot resolve the decrease, the search is on ‖g‖.
+    #[allow(clippy::too_many_arguments)]
+    fn update<P: NonlinearProblem>(
+        &mut self,
+        problem: &mut P,
+        s: &NewtonSettings,
+        linear: bool,
+        r: f64,
+        cg_target: f64,
+        iteration: usize,
+        stats: &mut SolveStats,
+    ) -> Result<f64, NonlinearError> {
+        for ((t, vk), dk) in self.trial.iter_mut().zip(&self.v).zip(&self.dir) {
+            *t = vk + dk;
+        }
+        let r_full = problem.residual(&self.trial, &mut self.g_trial);
+        stats.residual_evaluations += 1;
+        let mut r_new = r_full;
+        let local_phase = r_full <= LOCAL_CONTRACTION * r;
+        if s.globalization == Globalization::Merit && !linear && !local_phase {
+            let mut full_step = Some(r_full);
+            let mut accepted = None;
+            if problem.has_potential() {
+                let mut slope = dot(&self.g, &self.dir);
+                let descends = slope < 0.0;
+                if !descends && !s.project_definite {
+                    self.ensure_factorization(problem, s, false, true, true, iteration, stats)?;
+                    self.system
+                        .solve(&self.g, &mut self.dir, &mut self.rhs, &self.cg_weights, cg_target, stats)
+                        .map_err(|source| NonlinearError::LinearSolve { source, iteration })?;
+                    slope = dot(&self.g, &self.dir);
+                    full_step = None;
+                }
+                if slope < 0.0 {
+                    accepted = search_potential(
+                        problem,
+                        &self.v,
+                        &self.g,
+                        &self.dir,
+                        full_step,
+                        &mut self.trial,
+                        &mut self.g_trial,
+                        s.max_backtracks,
+                        stats,
+                    );
+                }
+            }
+            r_new = match accepted {
+                Some(r_accepted) => r_accepted,
+                None => search_residual(
+                    problem,
+                    &self.v,
+                    &self.dir,
+                    r,
+                    full_step,
+                    &mut self.trial,
+                    &mut self.g_trial,
+                    s.max_backtracks,
+                    stats,
+                ),
+            };
+        }
+        std::mem::swap(&mut self.v, &mut self.trial);
+        std::mem::swap(&mut self.g, &mut self.g_trial);
+        Ok(r_new)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nonlinear::{AssembledMatrix, MatrixKey, MatrixPattern};
+
+    /// The discrete 1-D problem g(v) = L·v + c·v³ − b (L = tridiag(−1, 2, −1)), the gradient of
+    /// Φ(v) = ½vᵀLv + (c/4)Σv_k⁴ − bᵀv, with Hessian L + 3c·diag(v²): no particles, no time.
+    struct Cubic {
+        n: usize,
+        c: f64,
+        b: Vec<f64>,
+        weights: Vec<f64>,
+        col_offsets: Vec<usize>,
+        row_indices: Vec<usize>,
+        diagonal: Vec<usize>,
+    }
+
+    impl Cubic {
+        fn new(n: usize, c: f64) -> Self {
+            let (mut col_offsets, mut row_indices, mut diagonal) = (vec![0], Vec::new(), Vec::new());
+            for j in 0..n {
+                for i in j.saturating_sub(1)..(j + 2).min(n) {
+                    if i == j {
+                        diagonal.push(row_indices.len());
+                    }
+                    row_indices.push(i);
+                }
+                col_offsets.push(row_indices.len());
+            }
+            let b = (0..n).map(|k| 3.0 + (k as f64).sin()).collect();
+            Self { n, c, b, weights: vec![1.0; n], col_offsets, row_indices, diagonal }
+        }
+    }
+
+    impl NonlinearProblem for Cubic {
+        fn len(&self) -> usize {
+            self.n
+        }
+        fn weights(&self) -> &[f64] {
+            &self.weights
+        }
+        fn residual(&mut self, v: &[f64], g: &mut [f64]) -> f64 {
+            for k in 0..self.n {
+                let left = if k > 0 { v[k - 1] } else { 0.0 };
+                let right = if k + 1 < self.n { v[k + 1] } else { 0.0 };
+                g[k] = 2.0 * v[k] - left - right + self.c * v[k].powi(3) - self.b[k];
+            }
+            (g.iter().map(|x| x * x).sum::<f64>() / self.n as f64).sqrt()
+        }
+        fn is_linear(&self) -> bool {
+            self.c == 0.0
+        }
+        fn is_symmetric(&self) -> bool {
+            true
+        }
+        fn has_potential(&self) -> bool {
+            true
+        }
+        fn potential(&mut self, v: &[f64]) -> f64 {
+            let mut phi = 0.0;
+            for k in 0..self.n {
+                let right = if k + 1 < self.n { v[k + 1] } else { 0.0 };
+                phi += v[k] * v[k] - v[k] * right + 0.25 * self.c * v[k].powi(4) - self.b[k] * v[k];
+            }
+            phi
+        }
+        fn pattern(&mut self) -> MatrixPattern<'_> {
+            MatrixPattern {
+                layout_version: 1,
+                symbolic_version: 1,
+                dim: self.n,
+                coupled_dim: self.n,
+                coupled_nnz: self.row_indices.len(),
+                block: 1,
+                col_offsets: &self.col_offsets,
+                row_indices: &self.row_indices,
+                diagonal: &self.diagonal,
+            }
+        }
+        fn matrix_key(&self) -> MatrixKey {
+            MatrixKey { structure: 1, parameters: [1.0, 1.0] }
+        }
+        fn write_matrix(&mut self, v: &[f64], _project: bool, values: &mut [f64]) {
+            for (j, (cols, vj)) in self.col_offsets.windows(2).zip(v).enumerate() {
+                for (value, &i) in values[cols[0]..cols[1]].iter_mut().zip(&self.row_indices[cols[0]..cols[1]]) {
+                    *value = if i == j { 2.0 + 3.0 * self.c * vj * vj } else { -1.0 };
+                }
+            }
+        }
+        fn roundoff_floor(&mut self, _v: &[f64], _g: &[f64], _m: AssembledMatrix<'_>) -> f64 {
+            0.0
+        }
+    }
+
+    fn settings(globalization: Globalization) -> NewtonSettings {
+        NewtonSettings {
+            residual_rtol: 0.0,
+            residual_atol: 1e-12,
+            update_test: true,
+            update_rtol: 0.0,
+            update_atol: 1e-12,
+            max_iterations: 40,
+            single_iteration: false,
+            globalization,
+            max_backtracks: 12,
+            modified_newton: false,
+            modified_newton_contraction: 0.5,
+            reuse_step_ratio: 0.0,
+            project_definite: false,
+            definite: globalization == Globalization::Descent,
+            linear_solver: LinearSolverChoice::Direct,
+            dense_fraction: 2.0,
+            reuse_linear_factorization: true,
+        }
+    }
+
+    #[test]
+    fn converges_quadratically_without_knowing_the_problem() {
+        for globalization in [Globalization::Merit, Globalization::Descent, Globalization::None] {
+            let mut p = Cubic::new(8, 1.0);
+            let mut newton = Newton::new();
+            let mut stats = SolveStats::default();
+            newton.solve(&mut p, &[0.0; 8], &settings(globalization), &mut stats).unwrap();
+            let mut g = [0.0; 8];
+            let v = newton.solution().to_vec();
+            assert!(p.residual(&v, &mut g) <= 1e-12, "{globalization:?}: {stats:?}");
+            // Quadratic local convergence: r_{k+1} ≤ C·r_k² once r_k < 0.1. The ratio tends to
+            // about ‖J⁻¹‖·‖J''‖/2 at the root; measured 0.18–0.22 on every path, so C = 1.
+            let r = stats.residuals.as_slice();
+            for w in r.windows(2).filter(|w| w[0] < 1e-1 && w[1] > 1e-14) {
+                assert!(w[1] <= w[0] * w[0], "{globalization:?}: residuals {r:?}");
+            }
+            assert_eq!(stats.iterations, stats.factorizations, "{globalization:?}");
+        }
+    }
+
+    #[test]
+    fn a_linear_problem_reuses_its_factorization() {
+        let mut p = Cubic::new(6, 0.0);
+        let mut newton = Newton::new();
+        let s = settings(Globalization::Merit);
+        let mut first = SolveStats::default();
+        newton.solve(&mut p, &[1.0; 6], &s, &mut first).unwrap();
+        assert_eq!((first.iterations, first.factorizations), (1, 1), "{first:?}");
+        let mut second = SolveStats::default();
+        newton.solve(&mut p, &[0.5; 6], &s, &mut second).unwrap();
+        // Verified by the first solve: one residual, one solve with the held factor.
+        assert_eq!((second.iterations, second.factorizations, second.factorization_reuses), (1, 0, 1));
+        let mut g = [0.0; 6];
+        let v = newton.solution().to_vec();
+        // One exact step of a well-conditioned 6×6 system: rounding only.
+        assert!(p.residual(&v, &mut g) <= 1e-14);
+    }
+}
