@@ -5,7 +5,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use stiff::integrator::IntegratorKind;
-use stiff::scene::library::{hanging_cloth, ClothOptions};
+use stiff::scene::library::{hanging_cloth, stiff_chain, ChainOptions, ClothOptions};
 
 struct Counting;
 
@@ -72,17 +72,45 @@ fn force_evaluation_and_assembly_do_not_allocate() {
 
 #[test]
 fn explicit_steps_do_not_allocate_in_steady_state() {
+    // Energy tracking on (the ledger's fused evaluation handed to the next step, the rollback
+    // buffers swapped) and off, on the damped cloth and on the conservative chain (whose
+    // ledger evaluates nothing).
+    let chain = || stiff_chain(&ChainOptions { n: 30, ..ChainOptions::default() }).build::<3>().unwrap().0;
     for kind in IntegratorKind::ALL.iter().filter(|k| !k.is_implicit()) {
-        let mut sys = damped_cloth();
-        let mut integrator = kind.build::<3>();
-        // The first two steps size the stage buffers, caches and the energy ledger's buffers.
-        sys.step(integrator.as_mut(), 1e-5).unwrap();
-        sys.step(integrator.as_mut(), 1e-5).unwrap();
-        let n = allocations_during(|| {
-            for _ in 0..20 {
-                sys.step(integrator.as_mut(), 1e-5).unwrap();
-            }
-        });
-        assert_eq!(n, 0, "{kind}: 20 steady-state steps allocated {n} times");
+        for (scene, track) in [("cloth", true), ("cloth", false), ("chain", true)] {
+            let mut sys = if scene == "cloth" { damped_cloth() } else { chain() };
+            sys.set_energy_tracking(track);
+            let mut integrator = kind.build::<3>();
+            // The first two steps size the stage buffers, caches and the energy ledger's buffers.
+            sys.step(integrator.as_mut(), 1e-5).unwrap();
+            sys.step(integrator.as_mut(), 1e-5).unwrap();
+            let n = allocations_during(|| {
+                for _ in 0..20 {
+                    sys.step(integrator.as_mut(), 1e-5).unwrap();
+                }
+            });
+            assert_eq!(
+                n, 0,
+                "{kind} on the {scene}, energy tracking {track}: 20 steady-state steps allocated {n} times"
+            );
+        }
     }
+}
+
+#[test]
+fn a_failed_step_does_not_allocate() {
+    // The rollback restores from the buffer kept by the last step; no copy is made anew.
+    let mut sys = damped_cloth();
+    let mut integrator = IntegratorKind::SymplecticEuler.build::<3>();
+    sys.step(integrator.as_mut(), 1e-5).unwrap();
+    sys.step(integrator.as_mut(), 1e-5).unwrap();
+    let before = sys.state().clone();
+    let n = allocations_during(|| {
+        // A step far past the stability limit overflows to a non-finite state.
+        for _ in 0..3 {
+            assert!(sys.step(integrator.as_mut(), 1e200).is_err());
+        }
+    });
+    assert_eq!(n, 0, "failed steps allocated {n} times");
+    assert!(sys.state() == &before);
 }

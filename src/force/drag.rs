@@ -57,6 +57,17 @@ impl<const D: usize> Force<D> for Drag<D> {
         }
     }
 
+    // All of the drag is non-conservative: computed once, added to both.
+    fn add_force_and_nonconservative(&self, ctx: &EvalContext<'_, D>, f: &mut [[f64; D]], f_nc: &mut [[f64; D]]) {
+        for ((fi, ni), vi) in f.iter_mut().zip(f_nc.iter_mut()).zip(ctx.v) {
+            for r in 0..D {
+                let w = self.coefficient * (vi[r] - self.wind[r]);
+                fi[r] -= w;
+                ni[r] -= w;
+            }
+        }
+    }
+
     fn has_rayleigh_dissipation(&self) -> bool {
         true
     }

@@ -154,6 +154,32 @@ impl<const D: usize> Force<D> for HookeanSprings {
         }
     }
 
+    fn add_force_and_nonconservative(&self, ctx: &EvalContext<'_, D>, f: &mut [[f64; D]], f_nc: &mut [[f64; D]]) {
+        for s in &self.springs {
+            let d = sub(&ctx.x[s.i], &ctx.x[s.j]);
+            let l2 = dot(&d, &d);
+            let l = l2.sqrt();
+            if l == 0.0 {
+                continue;
+            }
+            let u = sub(&ctx.v[s.i], &ctx.v[s.j]);
+            let ud = dot(&u, &d);
+            // Term for term what `add_force` and `add_nonconservative_force` compute.
+            let scale = (s.stiffness * (l - s.rest_length) + s.damping * ud / l) / l;
+            for r in 0..D {
+                f[s.i][r] -= scale * d[r];
+                f[s.j][r] += scale * d[r];
+            }
+            if s.damping != 0.0 {
+                let scale_nc = s.damping * ud / l2;
+                for r in 0..D {
+                    f_nc[s.i][r] -= scale_nc * d[r];
+                    f_nc[s.j][r] += scale_nc * d[r];
+                }
+            }
+        }
+    }
+
     fn has_rayleigh_dissipation(&self) -> bool {
         true
     }

@@ -100,6 +100,17 @@ pub trait Force<const D: usize>: Send + Sync {
         }
     }
 
+    /// Adds f to `f` and its non-conservative part to `f_nc` in one call: what
+    /// [`Force::add_force`] and [`Force::add_nonconservative_force`] add, for the energy
+    /// ledger's evaluation of the end of a step, which the next step reuses as its first force
+    /// evaluation. What goes into `f` must be bitwise what [`Force::add_force`] adds (so that a
+    /// trajectory does not depend on whether energy is tracked). The default calls the two;
+    /// override it when one pass over the elements is cheaper.
+    fn add_force_and_nonconservative(&self, ctx: &EvalContext<'_, D>, f: &mut [[f64; D]], f_nc: &mut [[f64; D]]) {
+        self.add_force(ctx, f);
+        self.add_nonconservative_force(ctx, f_nc);
+    }
+
     /// Rayleigh dissipation function R(x, v) with f_v = −∂R/∂v, for velocity-linear damping
     /// (drag, along-spring dampers). Implicit solves use it in the incremental potential.
     fn rayleigh_dissipation(&self, ctx: &EvalContext<'_, D>) -> Option<f64> {

@@ -28,6 +28,19 @@ pub trait Integrator<const D: usize> {
     /// Advances `state` from `state.t` to `state.t + h`.
     fn step(&mut self, model: &mut Model<D>, state: &mut State<D>, h: f64) -> Result<StepStats, StepError>;
 
+    /// True when the first force evaluation of `step` is a(t₀, x₀, v₀) on `state` as handed in
+    /// (through [`Model::eval_accelerations`], positions and velocities read in place before any
+    /// change): Runge–Kutta schemes, symplectic Euler, velocity Verlet. The caller may then hand
+    /// the model that acceleration beforehand when it has it —
+    /// [`crate::system::ParticleSystem::step`] does when its energy ledger evaluated the end of
+    /// the previous step — and that evaluation becomes a copy. The hand-over is keyed on t₀ and
+    /// the addresses of the state's positions and velocities, and any other evaluation first
+    /// drops it; a scheme that changes x or v in place before evaluating at t₀ must answer
+    /// `false`. Default `false`.
+    fn first_evaluation_at_start(&self) -> bool {
+        false
+    }
+
     /// Forgets any history (multistep schemes, cached factorizations).
     ///
     /// [`crate::system::ParticleSystem::step`] calls it whenever

@@ -8,6 +8,7 @@
 mod error;
 #[allow(clippy::module_inception)]
 mod model;
+mod power;
 mod topology;
 
 pub use error::SystemError;

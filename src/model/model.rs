@@ -31,22 +31,35 @@ pub struct SceneProperties {
 /// Kept apart from the [`crate::state::State`] so that integrators borrow the model and the
 /// state at once. Vectors are flat over all particles (`D·n`); the Jacobian is over free DOFs.
 pub struct Model<const D: usize> {
-    masses: Vec<f64>,
-    kinds: Vec<ParticleKind<D>>,
-    forces: Vec<Box<dyn Force<D>>>,
+    pub(super) masses: Vec<f64>,
+    pub(super) kinds: Vec<ParticleKind<D>>,
+    pub(super) forces: Vec<Box<dyn Force<D>>>,
     n_kinematic: usize,
     topo: Topology<D>,
-    properties: SceneProperties,
+    pub(super) properties: SceneProperties,
     /// Forces were handed out mutably since `properties` was computed.
     properties_stale: bool,
-    x_eff: Vec<f64>,
-    v_eff: Vec<f64>,
-    buf_total: Vec<f64>,
-    buf_dissipative: Vec<f64>,
-    buf_external: Vec<f64>,
+    /// Every force is conservative and no particle is kinematic: the ledger's powers are zero
+    /// at every state (see [`Model::power_is_zero`]).
+    pub(super) power_free: bool,
+    pub(super) x_eff: Vec<f64>,
+    pub(super) v_eff: Vec<f64>,
+    pub(super) buf_total: Vec<f64>,
+    pub(super) buf_dissipative: Vec<f64>,
+    pub(super) buf_external: Vec<f64>,
+    /// 1/m of each free particle's coordinates (`D·n`), 0 for held ones: a = f/m as one flat,
+    /// vectorizable product, the held particles then zeroed from `held`.
+    inv_mass: Vec<f64>,
+    /// Pinned and kinematic particles, in index order.
+    held: Vec<usize>,
+    /// a(t, x, v) handed over by [`Model::prime_accelerations`] for the evaluation keyed by
+    /// `primed_key` = (t's bits, address of x, address of v); consumed by the next evaluation.
+    pub(super) primed: Vec<f64>,
+    primed_key: Option<(u64, usize, usize)>,
+    pub(super) force_evaluations: u64,
     /// First free particle whose acceleration came out non-finite since the last
     /// [`Model::take_non_finite_force`]: the origin of a NaN, before integrator stages spread it.
-    non_finite_force: Option<usize>,
+    pub(super) non_finite_force: Option<usize>,
 }
 
 impl<const D: usize> Default for Model<D> {
@@ -59,11 +72,17 @@ impl<const D: usize> Default for Model<D> {
             topo: Topology::default(),
             properties: SceneProperties::default(),
             properties_stale: false,
+            power_free: true,
             x_eff: Vec::new(),
             v_eff: Vec::new(),
             buf_total: Vec::new(),
             buf_dissipative: Vec::new(),
             buf_external: Vec::new(),
+            inv_mass: Vec::new(),
+            held: Vec::new(),
+            primed: Vec::new(),
+            primed_key: None,
+            force_evaluations: 0,
             non_finite_force: None,
         };
         m.update_properties();
@@ -73,7 +92,7 @@ impl<const D: usize> Default for Model<D> {
 
 /// Builds the evaluation context, substituting kinematic particles' prescribed motion at `t`.
 #[allow(clippy::too_many_arguments)]
-fn context<'a, const D: usize>(
+pub(super) fn context<'a, const D: usize>(
     kinds: &[ParticleKind<D>],
     masses: &'a [f64],
     has_kinematic: bool,
@@ -205,6 +224,11 @@ impl<const D: usize> Model<D> {
 
     pub(crate) fn push_particle(&mut self, mass: f64, kind: ParticleKind<D>) {
         self.n_kinematic += usize::from(matches!(kind, ParticleKind::Kinematic(_)));
+        let inv = if kind.is_free() { 1.0 / mass } else { 0.0 };
+        if !kind.is_free() {
+            self.held.push(self.masses.len());
+        }
+        self.inv_mass.extend([inv; D]);
         self.masses.push(mass);
         self.kinds.push(kind);
         self.topo.push_particle(&self.kinds);
@@ -215,11 +239,13 @@ impl<const D: usize> Model<D> {
         self.kinds[p] = kind;
         self.n_kinematic = self.kinds.iter().filter(|k| matches!(k, ParticleKind::Kinematic(_))).count();
         self.topo.set_kind(p, &self.kinds);
+        self.update_mass_cache();
         self.update_properties();
     }
 
     pub(crate) fn set_mass(&mut self, p: usize, mass: f64) {
         self.masses[p] = mass;
+        self.update_mass_cache();
         // The pattern does not depend on masses, but cached a = f/m and factorizations of
         // M − a·h·D − b·h²·K do.
         self.topo.masses_changed();
@@ -259,7 +285,21 @@ impl<const D: usize> Model<D> {
         }
         self.n_kinematic = self.kinds.iter().filter(|k| matches!(k, ParticleKind::Kinematic(_))).count();
         self.topo.retain(&self.forces, &self.kinds);
+        self.update_mass_cache();
         self.update_properties();
+    }
+
+    /// Recomputes the inverse masses and the list of held particles (O(n), between steps).
+    fn update_mass_cache(&mut self) {
+        self.inv_mass.clear();
+        self.held.clear();
+        for (p, (kind, &m)) in self.kinds.iter().zip(&self.masses).enumerate() {
+            let inv = if kind.is_free() { 1.0 / m } else { 0.0 };
+            self.inv_mass.extend([inv; D]);
+            if !kind.is_free() {
+                self.held.push(p);
+            }
+        }
     }
 
     /// Applies edits made through [`Model::forces_mut`] to the scene properties.
@@ -280,8 +320,10 @@ impl<const D: usize> Model<D> {
         };
         p.has_kinematic = self.n_kinematic > 0;
         p.time_dependent = p.has_kinematic;
+        self.power_free = !p.has_kinematic;
         for f in &self.forces {
             let fp = f.properties();
+            self.power_free &= fp.conservative && !fp.velocity_dependent;
             p.velocity_dependent |= fp.velocity_dependent;
             p.time_dependent |= fp.time_dependent;
             p.linear &= fp.linear;
@@ -296,13 +338,15 @@ impl<const D: usize> Model<D> {
         self.properties = p;
         self.properties_stale = false;
         let n = D * self.masses.len();
-        for b in [&mut self.buf_total, &mut self.buf_dissipative, &mut self.buf_external] {
+        for b in [&mut self.buf_total, &mut self.buf_dissipative, &mut self.buf_external, &mut self.primed] {
             b.resize(n, 0.0);
         }
+        self.primed_key = None;
     }
 
     /// Writes the total force f(x, v, t) on every particle into `f` (flat, `D·n`).
     pub fn eval_forces(&mut self, t: f64, x: &[f64], v: &[f64], f: &mut [f64]) {
+        self.force_evaluations += 1;
         f.fill(0.0);
         let ctx = ctx!(self, t, x, v);
         let fp = as_points_mut::<D>(f);
@@ -311,22 +355,75 @@ impl<const D: usize> Model<D> {
         }
     }
 
+    /// How many times the forces have been evaluated at a state ([`Model::eval_forces`],
+    /// [`Model::eval_accelerations`] and the energy ledger's evaluations; an acceleration handed
+    /// over by [`crate::system::ParticleSystem::step`] is not an evaluation). A count of work
+    /// that does not depend on the machine.
+    pub fn force_evaluations(&self) -> u64 {
+        self.force_evaluations
+    }
+
     /// Writes accelerations f/m of free particles into `a`, zero for others. The first free
     /// particle with a non-finite acceleration is remembered (see
     /// [`Model::take_non_finite_force`]).
+    ///
+    /// When the step wrapper has handed over a(t, x, v) for exactly these `t`, `x` and `v`
+    /// buffers ([`crate::integrator::Integrator::first_evaluation_at_start`]), it is copied
+    /// instead of evaluated, bitwise the same.
     pub fn eval_accelerations(&mut self, t: f64, x: &[f64], v: &[f64], a: &mut [f64]) {
-        self.eval_forces(t, x, v, a);
-        for (p, (ap, kind)) in as_points_mut::<D>(a).iter_mut().zip(&self.kinds).enumerate() {
-            if kind.is_free() {
-                let inv = 1.0 / self.masses[p];
-                ap.iter_mut().for_each(|c| *c *= inv);
-                if self.non_finite_force.is_none() && !ap.iter().all(|c| c.is_finite()) {
-                    self.non_finite_force = Some(p);
-                }
-            } else {
-                *ap = [0.0; D];
+        if let Some(key) = self.primed_key.take() {
+            if key == (t.to_bits(), x.as_ptr() as usize, v.as_ptr() as usize) && a.len() == self.primed.len() {
+                a.copy_from_slice(&self.primed);
+                return;
             }
         }
+        self.eval_forces(t, x, v, a);
+        self.forces_to_accelerations(a);
+    }
+
+    /// Turns forces into accelerations in place: a = f/m for free particles, 0 for held ones;
+    /// returns the first free particle whose acceleration is not finite (also remembered for
+    /// [`Model::take_non_finite_force`]).
+    pub(super) fn forces_to_accelerations(&mut self, a: &mut [f64]) -> Option<usize> {
+        // Eight independent lanes, so the product and the NaN/∞ probe (c·0 is NaN exactly when c
+        // is not finite) vectorize.
+        let mut probe = [0.0f64; 8];
+        let (a8, a_rest) = a.as_chunks_mut::<8>();
+        let (m8, m_rest) = self.inv_mass.as_chunks::<8>();
+        for (ac, mc) in a8.iter_mut().zip(m8) {
+            for l in 0..8 {
+                ac[l] *= mc[l];
+                probe[l] += ac[l] * 0.0;
+            }
+        }
+        for (ac, mc) in a_rest.iter_mut().zip(m_rest) {
+            *ac *= mc;
+            probe[0] += *ac * 0.0;
+        }
+        let points = as_points_mut::<D>(a);
+        for &p in &self.held {
+            points[p] = [0.0; D];
+        }
+        if probe.iter().sum::<f64>().is_finite() {
+            return None;
+        }
+        // Held particles' forces may be what was not finite (0·∞): look at free ones only.
+        let first = points.iter().position(|ap| !ap.iter().all(|c| c.is_finite()))?;
+        if self.non_finite_force.is_none() {
+            self.non_finite_force = Some(first);
+        }
+        Some(first)
+    }
+
+    /// Hands a(t, x, v), already in the priming buffer, to the next [`Model::eval_accelerations`]
+    /// at exactly `t` and these `x`, `v` buffers (any other evaluation first drops it).
+    pub(crate) fn prime_accelerations(&mut self, t: f64, x: &[f64], v: &[f64]) {
+        self.primed_key = Some((t.to_bits(), x.as_ptr() as usize, v.as_ptr() as usize));
+    }
+
+    /// Drops a handed-over acceleration that was not used.
+    pub(crate) fn clear_primed(&mut self) {
+        self.primed_key = None;
     }
 
     /// The first free particle whose acceleration was non-finite in an evaluation since the
@@ -437,68 +534,6 @@ impl<const D: usize> Model<D> {
         self.forces.iter().filter_map(|f| f.rayleigh_dissipation(&ctx)).sum()
     }
 
-    /// (dissipated power, external power) at a state, split so that
-    /// d/dt(kinetic + potential) = external − dissipated (the potential depends on kinematic
-    /// particles' positions too):
-    /// - dissipated = −Σ f_d·v over free *and* kinematic particles, f_d the non-conservative part
-    ///   of velocity-dependent forces (dampers, drag): their whole heat, 2R for linear dampers;
-    /// - external = Σ_free f_e·v for the other non-conservative forces, minus Σ_kinematic (f − f_e)·v:
-    ///   the work drivers do on the system through every interaction, dampers included.
-    ///
-    /// Both are NaN when some force is not finite at the state.
-    pub fn power(&mut self, t: f64, x: &[f64], v: &[f64]) -> (f64, f64) {
-        self.power_checked(t, x, v).unwrap_or((f64::NAN, f64::NAN))
-    }
-
-    /// [`Model::power`], or `Err(p)` naming the first particle whose power term is not finite.
-    pub(crate) fn power_checked(&mut self, t: f64, x: &[f64], v: &[f64]) -> Result<(f64, f64), usize> {
-        let ctx = ctx!(self, t, x, v);
-        let total = as_points_mut::<D>(&mut self.buf_total);
-        let diss = as_points_mut::<D>(&mut self.buf_dissipative);
-        let ext = as_points_mut::<D>(&mut self.buf_external);
-        for b in [&mut *total, &mut *diss, &mut *ext] {
-            b.fill([0.0; D]);
-        }
-        for force in &self.forces {
-            if force.properties().velocity_dependent {
-                force.add_nonconservative_force(&ctx, diss);
-            } else {
-                force.add_nonconservative_force(&ctx, ext);
-            }
-            if self.properties.has_kinematic {
-                force.add_force(&ctx, total);
-            }
-        }
-        let dot = |a: &[f64; D], b: &[f64; D]| (0..D).map(|r| a[r] * b[r]).sum::<f64>();
-        let (mut p_diss, mut p_ext) = (0.0, 0.0);
-        // The largest term, to blame when finite terms overflow the sums.
-        let (mut largest, mut largest_at) = (0.0, 0);
-        for (p, kind) in self.kinds.iter().enumerate() {
-            let vp = &ctx.v[p];
-            let (d, e) = match kind {
-                ParticleKind::Free => (-dot(&diss[p], vp), dot(&ext[p], vp)),
-                ParticleKind::Kinematic(_) => {
-                    let f_driver: [f64; D] = std::array::from_fn(|r| total[p][r] - ext[p][r]);
-                    (-dot(&diss[p], vp), -dot(&f_driver, vp))
-                }
-                ParticleKind::Pinned => continue,
-            };
-            if !(d.is_finite() && e.is_finite()) {
-                return Err(p);
-            }
-            if d.abs().max(e.abs()) > largest {
-                (largest, largest_at) = (d.abs().max(e.abs()), p);
-            }
-            p_diss += d;
-            p_ext += e;
-        }
-        if p_diss.is_finite() && p_ext.is_finite() {
-            Ok((p_diss, p_ext))
-        } else {
-            Err(largest_at)
-        }
-    }
-
     /// Moves kinematic particles to their prescribed state at `t`.
     pub(crate) fn snap_kinematic(&self, t: f64, x: &mut [f64], v: &mut [f64]) {
         if !self.properties.has_kinematic {
@@ -535,12 +570,12 @@ impl<const D: usize> SecondOrderSystem for Model<D> {
     }
 
     fn position_rate(&mut self, t: f64, v: &[f64], xdot: &mut [f64]) {
-        let (vp, xd) = (as_points::<D>(v), as_points_mut::<D>(xdot));
-        for (p, kind) in self.kinds.iter().enumerate() {
-            xd[p] = match kind {
-                ParticleKind::Free => vp[p],
-                ParticleKind::Pinned => [0.0; D],
+        xdot.copy_from_slice(v);
+        let xd = as_points_mut::<D>(xdot);
+        for &p in &self.held {
+            xd[p] = match &self.kinds[p] {
                 ParticleKind::Kinematic(path) => path.velocity(t),
+                _ => [0.0; D],
             };
         }
     }

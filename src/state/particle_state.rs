@@ -114,6 +114,13 @@ impl<const D: usize> State<D> {
         self.y = y;
     }
 
+    /// The flat `(x, v)` resized to `len` coordinates (new ones zero; allocates only when the
+    /// length grows past the capacity), for a caller that overwrites all of it.
+    pub(crate) fn resize_y(&mut self, len: usize) -> &mut [f64] {
+        self.y.resize(len, 0.0);
+        &mut self.y
+    }
+
     /// Copies `other` into `self` without reallocating when the sizes agree.
     pub(crate) fn copy_from(&mut self, other: &Self) {
         self.t = other.t;

@@ -27,7 +27,16 @@ pub struct ParticleSystem<const D: usize> {
     state: State<D>,
     model: Model<D>,
     ledger: EnergyLedger,
+    /// A copy of `state` whenever `fresh`: the rollback of a failed step.
     backup: State<D>,
+    /// Where a step's result is copied while its finiteness is checked; swapped with `backup`
+    /// when the step succeeds, so a successful step copies the state once.
+    spare: State<D>,
+    /// `backup` holds the current state (nothing changed it since the last step).
+    fresh: bool,
+    /// The model's priming buffer holds a(t, x, v) at the current state (the ledger evaluated
+    /// it at the end of the last step).
+    accel_ready: bool,
     track_energy: bool,
     stepped_version: u64,
     /// Stable identity of each particle, increasing with the index (see `particle_ids`).
@@ -49,6 +58,9 @@ impl<const D: usize> ParticleSystem<D> {
             model: Model::default(),
             ledger: EnergyLedger::default(),
             backup: State::default(),
+            spare: State::default(),
+            fresh: false,
+            accel_ready: false,
             track_energy: true,
             stepped_version: 0,
             ids: Vec::new(),
@@ -112,8 +124,16 @@ impl<const D: usize> ParticleSystem<D> {
             self.ids.push(self.next_id);
             self.next_id += 1;
         }
-        self.ledger.power = None;
+        self.invalidate();
         Ok(first..self.state.len())
+    }
+
+    /// The state or the model changed between steps: the ledger's power, the rollback copy and
+    /// the reusable accelerations no longer describe it.
+    fn invalidate(&mut self) {
+        self.ledger.power = None;
+        self.fresh = false;
+        self.accel_ready = false;
     }
 
     fn push(&mut self, x: [f64; D], v: [f64; D], mass: f64, kind: ParticleKind<D>) {
@@ -121,7 +141,7 @@ impl<const D: usize> ParticleSystem<D> {
         self.model.push_particle(mass, kind);
         self.ids.push(self.next_id);
         self.next_id += 1;
-        self.ledger.power = None;
+        self.invalidate();
     }
 
     /// A stable identity for every particle, in index order: ids are assigned 0, 1, 2, … as
@@ -156,7 +176,7 @@ impl<const D: usize> ParticleSystem<D> {
             self.state.velocities_mut()[p] = [0.0; D];
         }
         self.model.set_kind(p, kind);
-        self.ledger.power = None;
+        self.invalidate();
         Ok(())
     }
 
@@ -183,7 +203,7 @@ impl<const D: usize> ParticleSystem<D> {
         self.model.retain_particles(&keep);
         let mut i = 0;
         self.ids.retain(|_| (keep[i], i += 1).0);
-        self.ledger.power = None;
+        self.invalidate();
         // A force whose `remap_particles` does not renumber would now point past the end; say so
         // here (stepping refuses such a system too, see `step`).
         self.validate_forces()
@@ -201,14 +221,14 @@ impl<const D: usize> ParticleSystem<D> {
         let index = self.model.forces().len();
         force.validate(self.state.len()).map_err(|source| SystemError::Force { index, source })?;
         self.model.push_force(force);
-        self.ledger.power = None;
+        self.invalidate();
         Ok(index)
     }
 
     /// Mutable access to the forces. The forces' Jacobian declarations are re-run on next use;
     /// the pattern's coupled prefix is rebuilt only if the declared blocks changed.
     pub fn forces_mut(&mut self) -> &mut [Box<dyn Force<D>>] {
-        self.ledger.power = None;
+        self.invalidate();
         self.model.forces_mut()
     }
 
@@ -232,18 +252,29 @@ impl<const D: usize> ParticleSystem<D> {
         self.validate_forces()
     }
 
-    /// Turns energy tracking on or off (it costs one extra force evaluation per step).
+    /// Turns energy tracking on or off. It costs no force evaluation in a scene where every force
+    /// is conservative and no particle is kinematic (the powers are zero), and one evaluation per
+    /// step otherwise — which the next step reuses as its first evaluation when its scheme starts
+    /// at the start state ([`Integrator::first_evaluation_at_start`]: symplectic Euler, velocity
+    /// Verlet, the Runge–Kutta schemes), so that a step costs what the scheme alone costs.
     pub fn set_energy_tracking(&mut self, on: bool) {
         self.track_energy = on;
-        self.ledger.power = None;
+        self.invalidate();
     }
 
     /// Advances by one step of size `h` with `integrator`.
     ///
     /// On any error the state (time, positions, velocities) and the energy ledger are exactly
     /// as before the call. A step whose result is non-finite is an error naming the first such
-    /// particle; with energy tracking on, so is a step whose end state has a non-finite force
-    /// (its power would poison the ledger, and the next step would fail anyway).
+    /// particle; with energy tracking on in a scene where some force does work (one that is not
+    /// conservative, or a kinematic particle), so is a step whose end state has a non-finite
+    /// force (its power would poison the ledger, and the next step would fail anyway).
+    ///
+    /// What a step costs beyond the scheme (see `benches/step.rs`): one pass over the state that
+    /// checks its finiteness while copying it into the rollback buffer (a failed step restores
+    /// from it; a successful one swaps it in); with energy tracking, the ledger's evaluation of
+    /// the end state, fused with the accelerations there, which the next step's scheme takes
+    /// instead of evaluating them again.
     pub fn step(&mut self, integrator: &mut dyn Integrator<D>, h: f64) -> Result<StepStats, StepError> {
         if !(h.is_finite() && h > 0.0) {
             return Err(StepError::InvalidStepSize { h });
@@ -256,20 +287,35 @@ impl<const D: usize> ParticleSystem<D> {
             self.validate_forces()?;
             // Cached accelerations, factorizations and multistep history describe another model.
             integrator.reset();
+            self.invalidate();
             self.stepped_version = self.model.topology_version();
         }
-        if self.track_energy && self.ledger.power.is_none() {
-            let (x, v) = (self.state.positions_flat(), self.state.velocities_flat());
-            let p0 = self.model.power_checked(t0, x, v).map_err(|particle| StepError::NonFinite {
-                particle,
-                quantity: "force",
-                t: t0,
-            })?;
-            self.ledger.power = Some(p0);
+        if !self.fresh {
+            self.backup.copy_from(&self.state);
+            self.fresh = true;
         }
-        self.backup.copy_from(&self.state);
+        let reuse = integrator.first_evaluation_at_start();
+        if self.track_energy {
+            if self.model.power_is_zero() {
+                self.ledger.power = Some((0.0, 0.0));
+            } else if self.ledger.power.is_none() || (reuse && !self.accel_ready) {
+                let p0 = self.ledger_power(t0, reuse).map_err(|particle| StepError::NonFinite {
+                    particle,
+                    quantity: "force",
+                    t: t0,
+                })?;
+                self.ledger.power = Some(p0);
+            }
+            if reuse && self.accel_ready {
+                let (x, v) = (self.state.positions_flat(), self.state.velocities_flat());
+                self.model.prime_accelerations(t0, x, v);
+            }
+        }
+        self.accel_ready = false;
         self.model.take_non_finite_force();
-        let stats = match integrator.step(&mut self.model, &mut self.state, h) {
+        let result = integrator.step(&mut self.model, &mut self.state, h);
+        self.model.clear_primed();
+        let stats = match result {
             Ok(stats) => stats,
             Err(e) => {
                 self.state.copy_from(&self.backup);
@@ -280,7 +326,8 @@ impl<const D: usize> ParticleSystem<D> {
         let t1 = self.state.t;
         let (x, v) = self.state.split_mut();
         self.model.snap_kinematic(t1, x, v);
-        if let Some(err) = first_non_finite(&self.state, t1) {
+        if !copy_if_finite(&self.state, &mut self.spare) {
+            let err = first_non_finite(&self.state, t1);
             self.state.copy_from(&self.backup);
             // Blame the particle whose force went non-finite first, when one did: stages spread
             // a NaN through springs to neighbours with lower indices.
@@ -290,10 +337,11 @@ impl<const D: usize> ParticleSystem<D> {
             });
         }
         if self.track_energy {
-            let (x, v) = (self.state.positions_flat(), self.state.velocities_flat());
-            let p1 = match self.model.power_checked(t1, x, v) {
+            let p1 = if self.model.power_is_zero() { Ok((0.0, 0.0)) } else { self.ledger_power(t1, reuse) };
+            let p1 = match p1 {
                 Ok(p1) => p1,
                 Err(particle) => {
+                    self.accel_ready = false;
                     self.state.copy_from(&self.backup);
                     return Err(StepError::NonFinite { particle, quantity: "force", t: t1 });
                 }
@@ -303,7 +351,21 @@ impl<const D: usize> ParticleSystem<D> {
             self.ledger.external_work += 0.5 * h * (p0.1 + p1.1);
             self.ledger.power = Some(p1);
         }
+        std::mem::swap(&mut self.backup, &mut self.spare);
         Ok(stats)
+    }
+
+    /// The ledger's power at the current state (time `t`); with `with_accelerations`, fused
+    /// with the accelerations there, kept for the next step (`accel_ready`).
+    fn ledger_power(&mut self, t: f64, with_accelerations: bool) -> Result<(f64, f64), usize> {
+        let (x, v) = (self.state.positions_flat(), self.state.velocities_flat());
+        if with_accelerations {
+            let p = self.model.accelerations_and_power(t, x, v);
+            self.accel_ready = p.is_ok();
+            p
+        } else {
+            self.model.power_checked(t, x, v)
+        }
     }
 
     /// Steps with `h` until `t_end` (the last step is shortened to land on it exactly), calling
@@ -365,7 +427,7 @@ impl<const D: usize> ParticleSystem<D> {
 
     /// Mutable state (e.g. to set velocities); the energy ledger's cached power is dropped.
     pub fn state_mut(&mut self) -> &mut State<D> {
-        self.ledger.power = None;
+        self.invalidate();
         &mut self.state
     }
 
@@ -381,7 +443,7 @@ impl<const D: usize> ParticleSystem<D> {
 
     /// The model and the state at once (what [`Integrator::step`] takes).
     pub fn parts_mut(&mut self) -> (&mut Model<D>, &mut State<D>) {
-        self.ledger.power = None;
+        self.invalidate();
         (&mut self.model, &mut self.state)
     }
 
@@ -426,11 +488,34 @@ fn check_finite<const D: usize>(particle: usize, quantity: &'static str, x: &[f6
     }
 }
 
-fn first_non_finite<const D: usize>(state: &State<D>, t: f64) -> Option<StepError> {
+/// The first particle with a non-finite position, else velocity (called once a check failed).
+fn first_non_finite<const D: usize>(state: &State<D>, t: f64) -> StepError {
     for (quantity, points) in [("position", state.positions()), ("velocity", state.velocities())] {
         if let Some(particle) = points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-            return Some(StepError::NonFinite { particle, quantity, t });
+            return StepError::NonFinite { particle, quantity, t };
         }
     }
-    None
+    StepError::NonFinite { particle: 0, quantity: "position", t }
+}
+
+/// Copies `src` into `dst` (reallocating only when the length changes) and returns whether
+/// every coordinate is finite: one pass that reads the state once for both.
+fn copy_if_finite<const D: usize>(src: &State<D>, dst: &mut State<D>) -> bool {
+    dst.t = src.t;
+    let (from, to) = (src.y(), dst.resize_y(src.y().len()));
+    // c·0 is NaN exactly when c is ±∞ or NaN; eight lanes so that the loop vectorizes.
+    let mut probe = [0.0f64; 8];
+    let (f8, f_rest) = from.as_chunks::<8>();
+    let (t8, t_rest) = to.as_chunks_mut::<8>();
+    for (tc, fc) in t8.iter_mut().zip(f8) {
+        *tc = *fc;
+        for l in 0..8 {
+            probe[l] += fc[l] * 0.0;
+        }
+    }
+    for (tc, fc) in t_rest.iter_mut().zip(f_rest) {
+        *tc = *fc;
+        probe[0] += fc * 0.0;
+    }
+    probe.iter().sum::<f64>().is_finite()
 }

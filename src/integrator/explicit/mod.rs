@@ -49,14 +49,19 @@ macro_rules! first_order_integrator {
                 self.step_ode(model, t, state.y_mut(), h);
                 Ok($crate::integrator::StepStats::explicit($evals))
             }
+            fn first_evaluation_at_start(&self) -> bool {
+                true
+            }
         }
     };
 }
 pub(crate) use first_order_integrator;
 
-/// Same for a second-order scheme with `step_second_order(&mut self, sys, t, x, v, h) -> evals`.
+/// Same for a second-order scheme with `step_second_order(&mut self, sys, t, x, v, h) -> evals`;
+/// `$starts_at_start` says whether its first evaluation is at the start state
+/// ([`crate::integrator::Integrator::first_evaluation_at_start`]).
 macro_rules! second_order_integrator {
-    ($ty:ty, $name:literal) => {
+    ($ty:ty, $name:literal, $starts_at_start:expr) => {
         impl<const D: usize> $crate::integrator::Integrator<D> for $ty {
             fn name(&self) -> &'static str {
                 $name
@@ -71,6 +76,9 @@ macro_rules! second_order_integrator {
                 let (x, v) = state.split_mut();
                 let evals = self.step_second_order(model, t, x, v, h);
                 Ok($crate::integrator::StepStats::explicit(evals))
+            }
+            fn first_evaluation_at_start(&self) -> bool {
+                $starts_at_start
             }
             fn reset(&mut self) {
                 self.forget();

@@ -64,5 +64,6 @@ impl SymplecticEulerAdjoint {
     fn forget(&mut self) {}
 }
 
-second_order_integrator!(SymplecticEuler, "symplectic-euler");
-second_order_integrator!(SymplecticEulerAdjoint, "symplectic-euler-adjoint");
+second_order_integrator!(SymplecticEuler, "symplectic-euler", true);
+// Its only evaluation is at (t₀ + h, x₁, v₀).
+second_order_integrator!(SymplecticEulerAdjoint, "symplectic-euler-adjoint", false);

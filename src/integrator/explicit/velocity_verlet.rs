@@ -70,4 +70,5 @@ impl VelocityVerlet {
     }
 }
 
-second_order_integrator!(VelocityVerlet, "velocity-verlet");
+// With velocity-dependent forces (or an empty cache) the first evaluation is a(t₀, x₀, v₀).
+second_order_integrator!(VelocityVerlet, "velocity-verlet", true);
