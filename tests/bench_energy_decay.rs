@@ -1,5 +1,5 @@
 //! Measured energy factors per step on the undamped unit oscillator match the exact ones of
-//! ORACLES.md (ρ(iθ)² from the amplification model) to 1e-10, for every registered scheme
+//! docs/oracles.md (ρ(iθ)² from the amplification model) to 1e-10, for every registered scheme
 //! with a Runge–Kutta-type or two-step model.
 
 use stiff::analysis::StabilityModel;
@@ -42,7 +42,7 @@ fn energy_factors_match_exact_to_1e_10() {
 
 #[test]
 fn forward_euler_factor_is_one_plus_theta_squared() {
-    // ORACLES: E multiplies by exactly 1 + θ² per step.
+    // docs/oracles.md: E multiplies by exactly 1 + θ² per step.
     let mut case = find_case("oscillator").unwrap();
     case.default_h = 0.3;
     case.horizon = 30.0;

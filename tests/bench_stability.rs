@@ -1,5 +1,5 @@
 //! The stability search on a small chain: the symplectic schemes' measured limits match the
-//! ORACLES chain formula 2/ω_max, and the A-stable schemes (when registered) are stable at the
+//! chain formula 2/ω_max of docs/oracles.md, and the A-stable schemes (when registered) are stable at the
 //! largest step tried and ≥ 1000× forward Euler at k = 10⁶.
 
 use stiff::bench::{largest_stable_step, BenchError, StabilityOptions, StableStep};

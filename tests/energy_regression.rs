@@ -42,7 +42,7 @@ fn forward_euler_decay_rate_on_the_oscillator() {
     let mut sys = case.scene.build().unwrap();
     let mut fe = IntegratorKind::ForwardEuler.build::<3>();
     let (series, _) = EnergySeries::record(&mut sys, fe.as_mut(), 0.1, 2.0, 1).unwrap();
-    // ORACLES: exactly 1 + θ² per step with θ = hω = 0.1; the tolerance is rounding.
+    // docs/oracles.md: exactly 1 + θ² per step with θ = hω = 0.1; the tolerance is rounding.
     assert_decay_factor(&series, EnergyQuantity::Mechanical, 1.01, 1e-12).unwrap();
     assert!(assert_decay_factor(&series, EnergyQuantity::Mechanical, 1.0, 1e-6).is_err());
 }

@@ -1,5 +1,5 @@
 //! Amplification factors of the explicit Runge–Kutta schemes on the Dahlquist problem
-//! y' = a·y (ORACLES.md, "Amplification on y' = λy"): one step multiplies y by the scheme's
+//! y' = a·y (docs/oracles.md, "Amplification on y' = λy"): one step multiplies y by the scheme's
 //! stability polynomial R(z), z = a·h, and the stability limits on the negative real axis are
 //! where |R| crosses 1.
 

@@ -1,4 +1,4 @@
-//! The explicit schemes on the undamped oscillator x'' = −ω²x (ORACLES.md, "Undamped
+//! The explicit schemes on the undamped oscillator x'' = −ω²x (docs/oracles.md, "Undamped
 //! oscillator, per step"), θ = hω, E = ½(v² + ω²x²) per unit mass. Every check runs on the
 //! plain ODE (`ode::HarmonicOscillator`) and on a particle of mass m on an anchor spring of
 //! stiffness k = mω² in a `ParticleSystem` (D = 2 and 3), where each coordinate of x − c is an

@@ -1,10 +1,11 @@
-//! Implicit schemes against the exact oracles of ../shared/ORACLES.md.
+//! Implicit schemes against the exact oracles of docs/oracles.md.
 
 mod common;
 
 use approx::assert_relative_eq;
 use common::oscillator;
 use stiff::prelude::*;
+use stiff::force::{ZeroLengthSpring, ZeroLengthSprings};
 
 /// y' = a·y as a particle of mass m under linear drag c: m·v' = −c·v, a = −c/m.
 fn drag_particle(a: f64) -> ParticleSystem<1> {
@@ -142,7 +143,7 @@ fn bdf2_dominant_modulus_squared(theta: f64) -> f64 {
 
 #[test]
 fn bdf2_energy_ratio_matches_dominant_root() {
-    // ORACLES.md: dominant |ξ|² per step on the undamped oscillator.
+    // docs/oracles.md: dominant |ξ|² per step on the undamped oscillator.
     let table = [(0.1, 0.999951), (0.5, 0.980895), (1.0, 0.871088), (2.0, 0.581002), (10.0, 0.090450)];
     for (theta, tabulated) in table {
         // ω = 1: E = ½(v² + x²) = ½|v − i·x|², and v − i·x is one complex mode that BDF2 steps
@@ -160,7 +161,7 @@ fn bdf2_energy_ratio_matches_dominant_root() {
             e = e1;
         }
         let exact = bdf2_dominant_modulus_squared(theta);
-        println!("BDF2 θ = {theta}: E ratio {ratio:.9}, |ξ₁|² = {exact:.9}, ORACLES.md {tabulated}");
+        println!("BDF2 θ = {theta}: E ratio {ratio:.9}, |ξ₁|² = {exact:.9}, docs/oracles.md {tabulated}");
         // Linear scene, one exact solve per step: only rounding, amplified by nothing.
         assert_relative_eq!(ratio, exact, max_relative = 1e-10);
         // The table has six significant digits.

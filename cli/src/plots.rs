@@ -186,7 +186,7 @@ fn stable_vs_stiffness(report: &SuiteReport, family: SweepFamily, path: &Path) -
         chart
             .draw_series(LineSeries::new(analytic, BLACK.stroke_width(1)))
             .map_err(&e)?
-            .label("2/ω_max (ORACLES chain formula)")
+            .label("2/ω_max (chain formula)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
     }
     chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(&e)?;

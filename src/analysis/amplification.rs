@@ -8,7 +8,7 @@
 //! ρ(ξ) − z·σ(ξ) (ibid. §V.1); partitioned second-order schemes (symplectic Euler, Verlet) are
 //! given by their 2×2 step matrix in (x, h·v). The scheme is stable at z iff ρ(z) ≤ 1.
 //! On the undamped oscillator (z = iθ) the energy per step is multiplied by ρ(iθ)², exactly
-//! for the Runge–Kutta types (ORACLES: forward Euler 1 + θ², backward Euler 1/(1 + θ²)) and
+//! for the Runge–Kutta types (docs/oracles.md: forward Euler 1 + θ², backward Euler 1/(1 + θ²)) and
 //! asymptotically for multistep ones (BDF2: the dominant root).
 //!
 //! Not covered: schemes without a model here ([`StabilityModel::for_kind`] returns `None`), and
@@ -75,7 +75,7 @@ impl StabilityModel {
             "forward-euler" => rational(&[1.0, 1.0], &[1.0]),
             "explicit-midpoint" => rational(&[1.0, 1.0, 0.5], &[1.0]),
             "rk4" => rational(RK4, &[1.0]),
-            // A linearized backward-Euler step solves a linear problem exactly (ORACLES).
+            // A linearized backward-Euler step solves a linear problem exactly (docs/oracles.md).
             "backward-euler" | "linearized-backward-euler" => rational(&[1.0], &[1.0, -1.0]),
             "implicit-midpoint" => rational(&[1.0, 0.5], &[1.0, -0.5]),
             // (3/2)ξ² − 2ξ + 1/2 = z·ξ².
@@ -181,7 +181,7 @@ mod tests {
 
     #[test]
     fn oscillator_energy_factors_match_oracles() {
-        // ORACLES.md closed forms; 1e-14 allows a few roundings.
+        // docs/oracles.md closed forms; 1e-14 allows a few roundings.
         for theta in [0.1, 0.5, 1.0, 2.0] {
             let t2 = theta * theta;
             let fe = model("forward-euler").oscillator_energy_factor(theta);
@@ -209,7 +209,7 @@ mod tests {
 
     #[test]
     fn damped_symplectic_euler_matches_oracle_region() {
-        // ORACLES: stable iff h²ω² + 2hc < 4 and hc < 2; sample away from the boundary.
+        // docs/oracles.md: stable iff h²ω² + 2hc < 4 and hc < 2; sample away from the boundary.
         let m = model("symplectic-euler");
         for (q, s) in [(1.0, 0.5), (3.0, 0.4), (3.5, 0.3), (1.0, 1.9), (0.2, 2.1)] {
             let stable = q + 2.0 * s < 4.0 && s < 2.0;
@@ -223,7 +223,7 @@ mod tests {
 
     #[test]
     fn bdf2_dominant_root_matches_oracle_table() {
-        // ORACLES table, given to 6 digits.
+        // docs/oracles.md table, given to 6 digits.
         for (theta, expected) in [(0.1, 0.999951), (0.5, 0.980895), (1.0, 0.871088), (2.0, 0.581002), (10.0, 0.090450)]
         {
             let f = StabilityModel::TwoStep { alpha: [0.5, -2.0, 1.5], beta: [0.0, 0.0, 1.0] }

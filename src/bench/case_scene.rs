@@ -41,7 +41,7 @@ pub struct CaseScene {
     pub file: SceneFile,
     /// Its closed-form solution, when it is linear with one.
     pub exact: Option<ExactSolution>,
-    /// The chain's options, for ORACLES.md's top frequency.
+    /// The chain's options, for docs/oracles.md's top frequency.
     pub chain: Option<ChainOptions>,
     /// The single oscillator (ω, c), for exact energy factors.
     pub oscillator: Option<(f64, f64)>,
@@ -68,7 +68,7 @@ impl CaseScene {
         self.exact.as_ref().map(|e| e.positions(t))
     }
 
-    /// Top angular frequency of the chain (ORACLES.md, one end fixed):
+    /// Top angular frequency of the chain (docs/oracles.md, one end fixed):
     /// ω_max = 2√(k/m)·sin((2N − 1)π / (2(2N + 1))) with N free particles.
     pub fn chain_omega_max(&self) -> Option<f64> {
         self.chain.as_ref().map(chain_highest_frequency)

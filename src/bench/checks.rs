@@ -30,7 +30,7 @@ fn a_stable_at_h_max(cases: &[CaseReport]) -> Vec<Check> {
 
 /// Explicit schemes with a finite imaginary-axis limit match θ*/ω_max on the chain within 5%.
 fn chain_limits_match_theory(cases: &[CaseReport]) -> Check {
-    let claim = "explicit limits on the chain match θ*/ω_max (ORACLES chain formula) within 5%".to_string();
+    let claim = "explicit limits on the chain match θ*/ω_max (chain formula of docs/oracles.md) within 5%".to_string();
     let mut worst: Option<(f64, String)> = None;
     let mut count = 0;
     let mut unresolved = Vec::new();

@@ -112,7 +112,7 @@ pub struct IntegratorReport {
     pub stability: StabilityResult,
     /// The limit over forward Euler's.
     pub ratio_to_forward_euler: Option<StepRatio>,
-    /// θ*/ω_max from ORACLES.md's chain frequencies (chain cases).
+    /// θ*/ω_max from docs/oracles.md's chain frequencies (chain cases).
     pub analytic_limit: Option<AnalyticLimit>,
     /// The run at the case's default step.
     pub default_point: WorkPoint,
@@ -154,7 +154,7 @@ pub struct CaseReport {
     pub particles: usize,
     /// The reference.
     pub reference: ReferenceSummary,
-    /// 2/ω_max of the chain (ORACLES.md, one end fixed).
+    /// 2/ω_max of the chain (docs/oracles.md, one end fixed).
     pub two_over_omega_max: Option<f64>,
     /// One entry per integrator.
     pub results: Vec<IntegratorReport>,

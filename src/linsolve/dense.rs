@@ -7,7 +7,7 @@ use faer::{Conj, Mat, MatMut, Par};
 
 use super::LinearSolveError;
 
-/// Single-threaded, like the sparse solver: on 2 shared cores rayon did not pay (CRATES.md §1).
+/// Single-threaded, like the sparse solver: on 2 shared cores rayon did not pay (see `direct.rs`).
 const PAR: Par = Par::Seq;
 
 /// Which dense factorization is held.

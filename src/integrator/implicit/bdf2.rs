@@ -157,6 +157,6 @@ implicit_integrator! {
     /// backward-Euler step, and restarted that way whenever the history does not continue the
     /// current state (after [`crate::integrator::Integrator::reset`], a topology change, or a
     /// state edited between steps). Dissipative: on x'' = −ω²x the energy ratio per step tends
-    /// to the dominant |ξ|² of (3/2 − z)ξ² − 2ξ + 1/2 = 0, z = ±ihω (ORACLES.md).
+    /// to the dominant |ξ|² of (3/2 − z)ξ² − 2ξ + 1/2 = 0, z = ±ihω (docs/oracles.md).
     Bdf2, Bdf2Scheme, "bdf2"
 }

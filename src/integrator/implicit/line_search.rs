@@ -18,7 +18,8 @@ const ARMIJO_C1: f64 = 1e-4;
 /// quadratically convergent regime).
 const POTENTIAL_ROUNDOFF: f64 = 1e-12;
 
-/// Φ and its gradient g on `Vec<f64>`, for argmin (which needs owned parameters; CRATES.md §3).
+/// Φ and its gradient g on `Vec<f64>`, for argmin (which takes the problem by value and
+/// owned `Vec<f64>` parameters).
 struct Potential<'a, 'p, const D: usize> {
     inner: RefCell<(&'a mut Model<D>, &'a mut Evaluator)>,
     problem: &'a NewtonProblem<'p>,
