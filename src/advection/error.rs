@@ -1,5 +1,6 @@
 /// An advection step or set-up that failed. A failed step leaves the tracers as they were.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum AdvectionError {
     /// The step size is NaN or infinite.
     #[error("step size h = {h} must be finite")]

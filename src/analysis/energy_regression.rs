@@ -35,6 +35,7 @@ impl EnergyTolerance {
 
 /// Why an energy check failed.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum EnergyRegressionError {
     /// The golden file could not be read or written.
     #[error("golden file {path}: {source}")]

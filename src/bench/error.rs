@@ -5,6 +5,7 @@ use crate::scene::SceneError;
 
 /// Why the benchmark suite (or one of its measurements) could not run.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum BenchError {
     /// `--case` names no registered case.
     #[error("unknown case '{name}' (see `stiff bench --list`)")]

@@ -1,5 +1,6 @@
 /// A force that cannot act on the system it was given.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ForceError {
     /// An interaction names a particle that does not exist.
     #[error("{force}: element {element} refers to particle {particle}, but the system has {n_particles} particles")]

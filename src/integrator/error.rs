@@ -3,6 +3,7 @@ use crate::model::SystemError;
 
 /// A step that could not be taken. The state is left as it was before the step.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum StepError {
     /// The step size is not a positive finite number.
     #[error("step size h = {h} must be positive and finite")]

@@ -3,6 +3,7 @@ use crate::model::SystemError;
 
 /// An emitter that cannot be built as asked.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum EmitterError {
     /// The emission rate must be finite and ≥ 0 particles per second.
     #[error("emission rate {rate} particles/s must be finite and >= 0")]
@@ -56,6 +57,7 @@ impl EmitterError {
 
 /// A lifecycle update that could not be applied. The particle system is left as it was.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum LifecycleError {
     /// The time interval to emit over is negative or not finite.
     #[error("lifecycle interval dt = {dt} must be finite and >= 0")]

@@ -1,5 +1,6 @@
 /// A linear solve that failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum LinearSolveError {
     /// Every factorization tried hit a zero pivot: the system matrix is singular.
     #[error("system matrix is singular (zero pivot at row {row}, dimension {dim})")]

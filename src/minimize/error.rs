@@ -3,6 +3,7 @@ use crate::model::SystemError;
 
 /// Why a minimization or gradient-flow step failed. The system is left as it was.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum MinimizeError {
     /// A force has no potential energy, so the scene has no energy to minimise.
     #[error("force {force} ('{name}') is not conservative: {reason}")]

@@ -2,6 +2,7 @@ use crate::force::ForceError;
 
 /// A particle system that cannot be built or changed as asked.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum SystemError {
     /// A free particle must have a positive, finite mass.
     #[error("particle {particle}: mass {mass} must be positive and finite for a free particle")]

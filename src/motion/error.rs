@@ -1,5 +1,6 @@
 /// A prescribed motion that cannot be built as asked.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum MotionError {
     /// Keyframe interpolation needs at least two keys.
     #[error("keyframes need at least 2 keys, got {count}")]

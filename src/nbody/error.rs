@@ -2,6 +2,7 @@ use crate::model::SystemError;
 
 /// An N-body problem that cannot be built as asked.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum NBodyError {
     /// A parameter is outside its range (or not finite).
     #[error("{name} = {value} must be {requirement}")]

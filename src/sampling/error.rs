@@ -1,6 +1,7 @@
 /// Surface sampling that cannot go on. The sampler's particles are left as they were before
 /// the failing call.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum SamplingError {
     /// ∇d vanishes (or nearly) at a particle: the surface has no tangent plane there, so the
     /// particle can be neither constrained nor projected.

@@ -45,6 +45,7 @@ impl std::error::Error for SceneError {
 
 /// What is wrong with a scene file.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum SceneErrorKind {
     /// The file could not be read.
     #[error("cannot read the scene file {}: {source}", file.display())]

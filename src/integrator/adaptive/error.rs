@@ -2,6 +2,7 @@ use crate::integrator::StepError;
 
 /// Why an error-controlled run stopped early. The state is that of the last accepted step.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum AdaptiveError {
     /// An option is out of range.
     #[error("adaptive option {field} = {value} is out of range")]
