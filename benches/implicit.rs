@@ -45,7 +45,7 @@ fn group_enabled(name: &str) -> bool {
 }
 
 fn cloth(n: usize) -> ParticleSystem<3> {
-    let mut sys = common::cloth(n, K, 0.1 / (n * n) as f64);
+    let mut sys = common::cloth(n, K, 0.1);
     sys.set_energy_tracking(false);
     sys
 }

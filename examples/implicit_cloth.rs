@@ -6,12 +6,11 @@
 //!     [project_definite=0] [line_search=1]
 //! ```
 //! (`project_definite` and `line_search` are the [`NewtonOptions`] fields of those names, 0 or 1.)
-//! The cloth is the one of the tests: an n×n grid (6 561 particles at n = 81) in the xy-plane,
-//! 1 kg in total, two corners of one edge pinned, structural + shear + bend springs of
-//! k = 10⁶ N/m, gravity, light drag; h = 1/30 s; Newton to a relative residual `rtol`.
-
-#[path = "../tests/common/mod.rs"]
-mod common;
+//! The cloth is the one of the tests and the README's implicit figures,
+//! `Cloth::new(n).stiffness(1e6).bend_stiffness(1e6)`: an n×n grid (6 561 particles at n = 81) in
+//! the xy-plane, 1 kg in total, two corners of one edge pinned, structural + shear + bend springs
+//! of k = 10⁶ N/m, gravity, light drag (0.1 kg/s in total); h = 1/30 s; Newton to a relative
+//! residual `rtol`.
 
 use std::time::Instant;
 
@@ -28,7 +27,13 @@ fn main() {
     let line_search = arg(5, 1.0) != 0.0;
     let h = 1.0 / 30.0;
 
-    let mut sys = common::cloth(n, 1e6, 0.1 / (n * n) as f64);
+    let mut sys = match Cloth::new(n).stiffness(1e6).bend_stiffness(1e6).build() {
+        Ok(sys) => sys,
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(2);
+        }
+    };
     sys.set_energy_tracking(false);
     let options = NewtonOptions {
         residual_rtol: rtol,

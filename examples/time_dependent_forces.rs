@@ -11,6 +11,7 @@
 
 use stiff::force::{OscillatingAnchor, OscillatingAnchors, Wind, WindDrag};
 use stiff::prelude::*;
+use stiff::model::SystemError;
 
 const N: usize = 10;
 

@@ -13,6 +13,7 @@ use stiff::integrator::adaptive::implicit::Esdirk;
 use stiff::integrator::adaptive::{embedded_scheme, AdaptiveError, AdaptiveOptions, AdaptiveStepper, EmbeddedScheme};
 use stiff::integrator::implicit::NewtonOptions;
 use stiff::prelude::*;
+use stiff::force::{ForceProperties, UserForce};
 
 const T: f64 = 1.0;
 

@@ -7,7 +7,8 @@ use stiff::force::{
     AnchorSpring, AnchorSprings, Coulomb, Drag, Force, ForceError, ForceProperties, Gravitation, Gravity,
     HookeanSpring, HookeanSprings, UserForce, ZeroLengthSpring, ZeroLengthSprings,
 };
-use stiff::prelude::{ParticleSystem, SystemError};
+use stiff::model::SystemError;
+use stiff::prelude::ParticleSystem;
 
 /// Four free particles on a line with one valid force already added (so the rejected force
 /// would be index 1).

@@ -5,11 +5,12 @@ mod common;
 use common::{cloth, cloth_scaled};
 use stiff::linsolve::LinearSolverKind;
 use stiff::prelude::*;
+use stiff::state::ParticleKind;
 
 #[test]
 fn hanging_cloth_backward_euler_is_stable_dissipative_and_keeps_pins() {
     let (n, k, h): (usize, f64, f64) = (32, 1e6, 1.0 / 30.0);
-    let mut sys = cloth(n, k, 0.1 / (n * n) as f64);
+    let mut sys = cloth(n, k, 0.1);
     let pinned: Vec<usize> =
         (0..sys.len()).filter(|&p| matches!(sys.model().kinds()[p], ParticleKind::Pinned)).collect();
     assert_eq!(pinned.len(), 2);
@@ -60,9 +61,9 @@ fn hanging_cloth_backward_euler_is_stable_dissipative_and_keeps_pins() {
 fn compressed_cloth_takes_the_indefinite_path_and_converges() {
     // Every spring's rest length is longer than its current length (0.2 %): compressed, so the
     // cross term −k(1 − L/ℓ)(I − d̂d̂ᵀ) makes A = M − h²K indefinite once h²k(L/ℓ − 1) exceeds
-    // m (ORACLES.md): here 1111·0.002 ≫ 1/256.
+    // m (docs/oracles.md): here 1111·0.002 ≫ 1/256.
     let (n, k, h): (usize, f64, f64) = (16, 1e6, 1.0 / 30.0);
-    let mut sys = cloth_scaled(n, k, 0.1 / (n * n) as f64, 1.002);
+    let mut sys = cloth_scaled(n, k, 0.1, 1.002);
     let mut be = BackwardEuler::default();
     let mut total = StepStats::default();
     for _ in 0..3 {
@@ -81,7 +82,7 @@ fn compressed_cloth_takes_the_indefinite_path_and_converges() {
     assert!(sys.positions().iter().all(|p| p.iter().all(|c| c.is_finite())));
 
     // Projected spring Jacobians keep A definite: Cholesky always applies.
-    let mut sys = cloth_scaled(n, k, 0.1 / (n * n) as f64, 1.002);
+    let mut sys = cloth_scaled(n, k, 0.1, 1.002);
     let options = NewtonOptions { project_definite: true, ..Default::default() };
     let mut be = BackwardEuler::new(options);
     for _ in 0..3 {

@@ -4,6 +4,7 @@ mod common;
 
 use common::{swinging_chain, tight};
 use stiff::prelude::*;
+use stiff::force::{ZeroLengthSpring, ZeroLengthSprings};
 
 /// Builds a fresh integrator.
 type MakeIntegrator = fn() -> Box<dyn Integrator<2>>;

@@ -9,6 +9,7 @@ use stiff::force::DampingJacobian;
 use stiff::integrator::implicit::PcgOptions;
 use stiff::linsolve::{LinearSolverKind, Preconditioner};
 use stiff::prelude::*;
+use stiff::integrator::implicit::LinearSolverChoice;
 use stiff::state::LinearPath;
 
 #[test]
@@ -58,7 +59,7 @@ fn velocity_independent_scene_never_assembles_damping() {
     assert!(total.jacobian_assemblies > 0);
     assert_eq!(total.damping_assemblies, 0);
     // With drag, every assembly includes D.
-    let mut sys = cloth(8, 1e4, 0.01);
+    let mut sys = cloth(8, 1e4, 0.01 * 64.0);
     let total = sys.run_until(&mut be, 1.0 / 30.0, 0.5, |_, _| {}).unwrap();
     assert_eq!(total.damping_assemblies, total.jacobian_assemblies);
 }
@@ -153,13 +154,13 @@ fn modified_newton_reuses_factorizations_and_agrees_with_full_newton() {
 fn conjugate_gradients_solve_without_factorization() {
     let h = 1.0 / 30.0;
     let direct = {
-        let mut sys = cloth(8, 1e3, 0.01);
+        let mut sys = cloth(8, 1e3, 0.01 * 64.0);
         let mut be = BackwardEuler::new(NewtonOptions { residual_rtol: 1e-10, ..Default::default() });
         sys.run_until(&mut be, h, 0.2, |_, _| {}).unwrap();
         sys.positions().to_vec()
     };
     for preconditioner in [Preconditioner::Jacobi, Preconditioner::BlockJacobi] {
-        let mut sys = cloth(8, 1e3, 0.01);
+        let mut sys = cloth(8, 1e3, 0.01 * 64.0);
         let pcg = LinearSolverChoice::Pcg(PcgOptions { preconditioner, ..Default::default() });
         let options =
             NewtonOptions { linear_solver: pcg, project_definite: true, residual_rtol: 1e-10, ..Default::default() };
@@ -238,7 +239,7 @@ fn registry_builds_the_implicit_schemes() {
 #[test]
 fn uncoupled_particles_join_without_a_new_symbolic_analysis() {
     let (h, c) = (1.0 / 30.0, 0.01);
-    let mut sys = cloth(6, 1e4, c);
+    let mut sys = cloth(6, 1e4, c * 36.0);
     let mut be = BackwardEuler::default();
     let first = sys.step(&mut be, h).unwrap();
     assert_eq!(first.symbolic_analyses, 1);

@@ -3,6 +3,7 @@
 //! JSON path and the line of the file.
 
 use stiff::prelude::*;
+use stiff::scene::{RunSettings, SceneError, SceneFile};
 use stiff::scene::library::{
     hanging_cloth, jelly_cube, oscillator_bank, stiff_chain, BankOptions, ChainOptions, ClothOptions, JellyOptions,
     StandardScene,
@@ -114,7 +115,7 @@ fn cloth_has_the_expected_particles_springs_and_masses() {
     assert_eq!(sys.len(), n * n);
     assert_eq!(sys.model().forces().len(), 3, "springs, gravity, drag");
     for (p, kind) in sys.model().kinds().iter().enumerate() {
-        let pinned = p == 0 || p == n - 1;
+        let pinned = p == n * (n - 1) || p == n * n - 1;
         assert_eq!(matches!(kind, ParticleKind::Pinned), pinned, "particle {p}");
         if !pinned {
             assert_eq!(sys.model().masses()[p], 1.0 / (n * n) as f64);

@@ -91,15 +91,17 @@ fn cloth_pinned_corners_never_move() {
     let scene = hanging_cloth(&ClothOptions { n, ..Default::default() });
     for kind in [IntegratorKind::SymplecticEuler, IntegratorKind::Rk4, IntegratorKind::VelocityVerlet] {
         let (mut sys, run) = scene.build::<3>().unwrap();
-        let corners = [sys.positions()[0], sys.positions()[n - 1]];
+        // The corners of the edge y = 1.
+        let (a, b) = (n * (n - 1), n * n - 1);
+        let corners = [sys.positions()[a], sys.positions()[b]];
         let mut integrator = kind.build::<3>();
         sys.run_until(integrator.as_mut(), run.dt, 0.05, |s, _| {
             // Pinned particles have ẋ = 0 in every scheme: their coordinates are never changed.
-            assert_eq!([s.positions()[0], s.positions()[n - 1]], corners, "{kind}");
-            assert_eq!([s.velocities()[0], s.velocities()[n - 1]], [[0.0; 3]; 2], "{kind}");
+            assert_eq!([s.positions()[a], s.positions()[b]], corners, "{kind}");
+            assert_eq!([s.velocities()[a], s.velocities()[b]], [[0.0; 3]; 2], "{kind}");
         })
         .unwrap();
-        assert!(sys.positions()[n * n - 1][2] < -1e-3, "{kind}: the free edge falls");
+        assert!(sys.positions()[0][2] < -1e-3, "{kind}: the free edge falls");
     }
 }
 

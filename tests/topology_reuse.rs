@@ -8,6 +8,8 @@ use faer::Side;
 use stiff::assembly::JacobianPattern;
 use stiff::lifecycle::{Emitter, Lifecycle, Lifetime, PositionDistribution, VelocityDistribution};
 use stiff::prelude::*;
+use stiff::force::Gravitation;
+use stiff::state::ParticleKind;
 
 const SPACING: f64 = 0.1;
 

@@ -103,3 +103,38 @@ impl StepStats {
         Self { steps: 1, force_evaluations: evals, ..Self::default() }
     }
 }
+
+/// One line with the counts a reader looks at first, e.g.
+/// `60 steps, 644 Newton iterations (10.7 per step), 700 factorizations (cholesky), 2 step halvings, 644 force evaluations`
+/// (solver, fallbacks, CG iterations, backtracks and halvings only when there are any).
+impl std::fmt::Display for StepStats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} steps", self.steps)?;
+        if self.newton_iterations > 0 {
+            let per_step = self.newton_iterations as f64 / self.steps.max(1) as f64;
+            write!(f, ", {} Newton iterations ({per_step:.1} per step)", self.newton_iterations)?;
+        }
+        if self.factorizations > 0 || self.factorization_reuses > 0 {
+            write!(f, ", {} factorizations", self.factorizations)?;
+            if let Some(kind) = self.linear_solver {
+                write!(f, " ({kind})")?;
+            }
+            if self.factorization_reuses > 0 {
+                write!(f, ", {} reused", self.factorization_reuses)?;
+            }
+        }
+        if self.indefinite_fallbacks > 0 {
+            write!(f, ", {} indefinite fallbacks", self.indefinite_fallbacks)?;
+        }
+        if self.cg_iterations > 0 {
+            write!(f, ", {} CG iterations", self.cg_iterations)?;
+        }
+        if self.line_search_backtracks > 0 {
+            write!(f, ", {} line-search backtracks", self.line_search_backtracks)?;
+        }
+        if self.step_halvings > 0 {
+            write!(f, ", {} step halvings", self.step_halvings)?;
+        }
+        write!(f, ", {} force evaluations", self.force_evaluations)
+    }
+}

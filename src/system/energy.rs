@@ -29,6 +29,23 @@ impl EnergyReport {
     }
 }
 
+/// `kinetic 0.0123 J, potential -4.5600 J, dissipated 0.2000 J, external work 0.0000 J,
+/// balance -4.3477 J` (4 decimals, or the precision asked for: `{:.6}`).
+impl std::fmt::Display for EnergyReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let p = f.precision().unwrap_or(4);
+        write!(
+            f,
+            "kinetic {:.p$} J, potential {:.p$} J, dissipated {:.p$} J, external work {:.p$} J, balance {:.p$} J",
+            self.kinetic,
+            self.potential,
+            self.dissipated,
+            self.external_work,
+            self.balance()
+        )
+    }
+}
+
 /// Running integrals of dissipated power and external power (trapezoidal rule per step, so the
 /// balance of an exact trajectory drifts by (h²/12)·[P′]₀ᵗ, the rule's leading error).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

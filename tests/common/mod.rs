@@ -4,6 +4,7 @@
 #![allow(dead_code)]
 
 use stiff::prelude::*;
+use stiff::force::{ZeroLengthSpring, ZeroLengthSprings};
 
 /// Unit round-off of f64 (half the machine epsilon).
 pub const U: f64 = f64::EPSILON / 2.0;
@@ -106,61 +107,17 @@ pub use random_scenes::*;
 
 // ---- Scenes of the implicit-integrator tests, benchmark and example. ----
 
-/// The hanging cloth: an n×n grid in the xy-plane (z = 0), spacing 1/(n−1), total mass 1 kg,
-/// the two corners of the y = 1 edge pinned, structural + shear + bend Hookean springs of
-/// stiffness `k` at rest, gravity along −z and drag `drag` kg/s per particle.
+/// The hanging cloth of the implicit tests, the implicit benchmark and the README's implicit
+/// figures: [`Cloth`] with structural, shear **and bend** springs all of stiffness `k`
+/// (the library's default bend stiffness is 0.1·k), total drag `drag` kg/s, two corners of
+/// the y = 1 edge pinned, 1 kg, gravity along −z.
 pub fn cloth(n: usize, k: f64, drag: f64) -> ParticleSystem<3> {
     cloth_scaled(n, k, drag, 1.0)
 }
 
 /// [`cloth`] with every spring's rest length multiplied by `rest_scale` (> 1: compressed).
 pub fn cloth_scaled(n: usize, k: f64, drag: f64, rest_scale: f64) -> ParticleSystem<3> {
-    let mut sys = ParticleSystem::<3>::new();
-    let dx = 1.0 / (n - 1) as f64;
-    let m = 1.0 / (n * n) as f64;
-    let id = |i: usize, j: usize| j * n + i;
-    for j in 0..n {
-        for i in 0..n {
-            let x = [i as f64 * dx, j as f64 * dx, 0.0];
-            if j == n - 1 && (i == 0 || i == n - 1) {
-                sys.add_pinned(x).unwrap();
-            } else {
-                sys.add_particle(x, [0.0; 3], m).unwrap();
-            }
-        }
-    }
-    let mut springs = HookeanSprings::new();
-    let mut add = |a: usize, b: usize, sys: &ParticleSystem<3>| {
-        let (pa, pb) = (sys.positions()[a], sys.positions()[b]);
-        let l = ((pa[0] - pb[0]).powi(2) + (pa[1] - pb[1]).powi(2) + (pa[2] - pb[2]).powi(2)).sqrt();
-        springs.add(HookeanSpring { i: a, j: b, stiffness: k, rest_length: rest_scale * l, damping: 0.0 });
-    };
-    for j in 0..n {
-        for i in 0..n {
-            if i + 1 < n {
-                add(id(i, j), id(i + 1, j), &sys);
-            }
-            if j + 1 < n {
-                add(id(i, j), id(i, j + 1), &sys);
-            }
-            if i + 1 < n && j + 1 < n {
-                add(id(i, j), id(i + 1, j + 1), &sys);
-                add(id(i + 1, j), id(i, j + 1), &sys);
-            }
-            if i + 2 < n {
-                add(id(i, j), id(i + 2, j), &sys);
-            }
-            if j + 2 < n {
-                add(id(i, j), id(i, j + 2), &sys);
-            }
-        }
-    }
-    sys.add_force(Box::new(springs)).unwrap();
-    sys.add_force(Box::new(Gravity::earth())).unwrap();
-    if drag > 0.0 {
-        sys.add_force(Box::new(Drag::new(drag))).unwrap();
-    }
-    sys
+    Cloth::new(n).stiffness(k).bend_stiffness(k).drag(drag).rest_length_scale(rest_scale).build().unwrap()
 }
 
 /// Linear 3-D cloth: zero-length springs between grid neighbours, two corners on anchors,

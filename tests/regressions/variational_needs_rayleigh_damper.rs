@@ -5,6 +5,7 @@
 
 use stiff::force::{DampingJacobian, HookeanSpring, HookeanSprings};
 use stiff::prelude::*;
+use stiff::force::{ForceProperties, UserForce};
 
 fn base() -> ParticleSystem<3> {
     let mut sys = ParticleSystem::<3>::new();

@@ -1,6 +1,7 @@
-use super::{last_axis, RunOptions};
+use super::{last_axis, BuildError, RunOptions};
 use crate::scene::file::{ParticleSpec, RunSpec, SceneFile};
 use crate::scene::forces::{ForceSpec, GravitySpec, SpringSpec, SpringsSpec};
+use crate::system::ParticleSystem;
 
 /// Options of [`stiff_chain`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,4 +90,87 @@ pub fn chain_highest_frequency(opts: &ChainOptions) -> f64 {
     let f = (n - 1) as f64;
     let m = opts.mass / n as f64;
     2.0 * (opts.stiffness / m).sqrt() * ((2.0 * f - 1.0) * std::f64::consts::PI / (2.0 * (2.0 * f + 1.0))).sin()
+}
+
+/// Builder of the [`stiff_chain`] as a [`ParticleSystem`] in 2 or 3 dimensions.
+///
+/// ```
+/// use stiff::prelude::*;
+///
+/// let chain: ParticleSystem<2> = Chain::new(20).stiffness(1e6).build()?;
+/// assert_eq!(chain.len(), 20);
+/// # Ok::<(), stiff::scene::library::BuildError>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[must_use = "a builder does nothing until `build` is called"]
+pub struct Chain {
+    opts: ChainOptions,
+}
+
+impl Chain {
+    /// A chain of `n` particles (the pinned one included) with the defaults of [`ChainOptions`].
+    pub fn new(n: usize) -> Self {
+        Self { opts: ChainOptions { n, ..ChainOptions::default() } }
+    }
+
+    /// A builder starting from `opts`.
+    pub fn with_options(opts: ChainOptions) -> Self {
+        Self { opts }
+    }
+
+    /// Spring stiffness k in N/m.
+    pub fn stiffness(mut self, k: f64) -> Self {
+        self.opts.stiffness = k;
+        self
+    }
+
+    /// Along-spring damping in N·s/m.
+    pub fn damping(mut self, kd: f64) -> Self {
+        self.opts.damping = kd;
+        self
+    }
+
+    /// Total length in m.
+    pub fn length(mut self, metres: f64) -> Self {
+        self.opts.length = metres;
+        self
+    }
+
+    /// Total mass in kg.
+    pub fn mass(mut self, kg: f64) -> Self {
+        self.opts.mass = kg;
+        self
+    }
+
+    /// Gravitational acceleration along the last axis, downwards, in m/s².
+    pub fn gravity(mut self, g: f64) -> Self {
+        self.opts.gravity = g;
+        self
+    }
+
+    /// The options this builder holds ([`chain_highest_frequency`] takes them).
+    pub fn options(&self) -> &ChainOptions {
+        &self.opts
+    }
+
+    /// Highest angular frequency of the chain's linear oscillations ([`chain_highest_frequency`]).
+    pub fn highest_frequency(&self) -> f64 {
+        chain_highest_frequency(&self.opts)
+    }
+
+    /// The chain as a scene file in `dimension` 2 or 3 (`stiff scene chain`).
+    pub fn scene(&self, dimension: usize) -> SceneFile {
+        stiff_chain(&ChainOptions { dimension, ..self.opts })
+    }
+
+    /// Builds the particle system in D = 2 or 3 dimensions.
+    ///
+    /// # Errors
+    /// [`BuildError::Size`] when n is below 2 or above [`super::MAX_PARTICLES`];
+    /// [`BuildError::Scene`] for a bad number (negative stiffness, non-positive mass, …) or a
+    /// dimension other than 2 or 3.
+    pub fn build<const D: usize>(&self) -> Result<ParticleSystem<D>, BuildError> {
+        BuildError::check_size("chain", "n", self.opts.n, 2, super::MAX_PARTICLES)?;
+        Ok(self.scene(D).build::<D>()?.0)
+    }
 }

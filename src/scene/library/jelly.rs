@@ -1,6 +1,7 @@
-use super::{last_axis, RunOptions};
+use super::{last_axis, BuildError, RunOptions};
 use crate::scene::file::{ParticleSpec, RunSpec, SceneFile};
 use crate::scene::forces::{ForceSpec, GravitySpec, SpringSpec, SpringsSpec};
+use crate::system::ParticleSystem;
 
 /// Options of [`jelly_cube`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -109,4 +110,88 @@ pub fn jelly_cube(opts: &JellyOptions) -> SceneFile {
     };
     scene.run = opts.run.spec_for(&scene);
     scene
+}
+
+/// Builder of the [`jelly_cube`] as a [`ParticleSystem`].
+///
+/// ```
+/// use stiff::prelude::*;
+///
+/// let jelly = Jelly::new(4).stiffness(1e4).spin([0.0, 0.0, 2.0]).build()?;
+/// assert_eq!(jelly.len(), 64);
+/// # Ok::<(), stiff::scene::library::BuildError>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[must_use = "a builder does nothing until `build` is called"]
+pub struct Jelly {
+    opts: JellyOptions,
+}
+
+impl Jelly {
+    /// An m×m×m cube with the defaults of [`JellyOptions`].
+    pub fn new(m: usize) -> Self {
+        Self { opts: JellyOptions { m, ..JellyOptions::default() } }
+    }
+
+    /// A builder starting from `opts`.
+    pub fn with_options(opts: JellyOptions) -> Self {
+        Self { opts }
+    }
+
+    /// Stiffness of every spring in N/m.
+    pub fn stiffness(mut self, k: f64) -> Self {
+        self.opts.stiffness = k;
+        self
+    }
+
+    /// Along-spring damping of every spring in N·s/m.
+    pub fn damping(mut self, kd: f64) -> Self {
+        self.opts.damping = kd;
+        self
+    }
+
+    /// Edge length in m.
+    pub fn side(mut self, metres: f64) -> Self {
+        self.opts.side = metres;
+        self
+    }
+
+    /// Total mass in kg.
+    pub fn mass(mut self, kg: f64) -> Self {
+        self.opts.mass = kg;
+        self
+    }
+
+    /// Initial angular velocity Ω in rad/s about the centre.
+    pub fn spin(mut self, omega: [f64; 3]) -> Self {
+        self.opts.spin = omega;
+        self
+    }
+
+    /// Gravitational acceleration along −z in m/s².
+    pub fn gravity(mut self, g: f64) -> Self {
+        self.opts.gravity = g;
+        self
+    }
+
+    /// The options this builder holds.
+    pub fn options(&self) -> &JellyOptions {
+        &self.opts
+    }
+
+    /// The cube as a scene file (`stiff scene jelly`).
+    pub fn scene(&self) -> SceneFile {
+        jelly_cube(&self.opts)
+    }
+
+    /// Builds the particle system.
+    ///
+    /// # Errors
+    /// [`BuildError::Size`] when m is below 2 or m³ above [`super::MAX_PARTICLES`];
+    /// [`BuildError::Scene`] for a bad number.
+    pub fn build(&self) -> Result<ParticleSystem<3>, BuildError> {
+        // 100³ = MAX_PARTICLES.
+        BuildError::check_size("jelly", "m", self.opts.m, 2, 100)?;
+        Ok(self.scene().build::<3>()?.0)
+    }
 }

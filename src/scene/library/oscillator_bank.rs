@@ -1,4 +1,5 @@
-use super::RunOptions;
+use super::{BuildError, RunOptions};
+use crate::system::ParticleSystem;
 use crate::integrator::IntegratorKind;
 use crate::scene::file::{ParticleSpec, RunSpec, SceneFile};
 use crate::scene::forces::{AnchorSpec, AnchorsSpec, ForceSpec};
@@ -139,4 +140,96 @@ impl OscillatorBank {
 /// The scene of [`OscillatorBank::new`]; keep the bank to get the exact solution.
 pub fn oscillator_bank(opts: &BankOptions) -> SceneFile {
     OscillatorBank::new(opts).scene()
+}
+
+impl OscillatorBank {
+    /// The bank as a particle system in D = [`BankOptions::dimension`] dimensions.
+    ///
+    /// # Errors
+    /// [`BuildError::Scene`] when D is not the bank's dimension or a number is bad (a
+    /// non-positive mass or frequency).
+    pub fn system<const D: usize>(&self) -> Result<ParticleSystem<D>, BuildError> {
+        Ok(self.scene().build::<D>()?.0)
+    }
+}
+
+/// Builder of the [`oscillator_bank`] as a [`ParticleSystem`], keeping its exact solution.
+///
+/// ```
+/// use stiff::prelude::*;
+///
+/// let bank = Bank::new(8).frequencies(1.0, 100.0);
+/// let mut sys: ParticleSystem<3> = bank.build()?;
+/// sys.run_until(&mut Rk4::default(), 1e-3, 0.1, |_, _| {})?;
+/// let (exact, _) = bank.exact(sys.time());
+/// let error = sys.state().positions_flat().iter().zip(&exact).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+/// assert!(error < 1e-6);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[must_use = "a builder does nothing until `build` is called"]
+pub struct Bank {
+    opts: BankOptions,
+}
+
+impl Bank {
+    /// A bank of `n` oscillators with the defaults of [`BankOptions`].
+    pub fn new(n: usize) -> Self {
+        Self { opts: BankOptions { n, ..BankOptions::default() } }
+    }
+
+    /// A builder starting from `opts`.
+    pub fn with_options(opts: BankOptions) -> Self {
+        Self { opts }
+    }
+
+    /// Lowest and highest angular frequency in rad/s (log-spaced in between).
+    pub fn frequencies(mut self, omega_min: f64, omega_max: f64) -> Self {
+        self.opts.omega_min = omega_min;
+        self.opts.omega_max = omega_max;
+        self
+    }
+
+    /// Total mass in kg.
+    pub fn mass(mut self, kg: f64) -> Self {
+        self.opts.mass = kg;
+        self
+    }
+
+    /// Velocity amplitude in m/s of every component.
+    pub fn velocity_amplitude(mut self, a: f64) -> Self {
+        self.opts.velocity_amplitude = a;
+        self
+    }
+
+    /// The options this builder holds.
+    pub fn options(&self) -> &BankOptions {
+        &self.opts
+    }
+
+    /// Dimension, 2 or 3 (default 3); [`Bank::build`] must be asked for the same D.
+    pub fn dimension(mut self, d: usize) -> Self {
+        self.opts.dimension = d;
+        self
+    }
+
+    /// The bank with its frequencies and exact solution ([`OscillatorBank::exact`]).
+    pub fn bank(&self) -> OscillatorBank {
+        OscillatorBank::new(&self.opts)
+    }
+
+    /// The exact positions and velocities at time `t`, flat ([`OscillatorBank::exact`]).
+    pub fn exact(&self, t: f64) -> (Vec<f64>, Vec<f64>) {
+        self.bank().exact(t)
+    }
+
+    /// Builds the particle system in D = [`Bank::dimension`] dimensions.
+    ///
+    /// # Errors
+    /// [`BuildError::Size`] when n is 0 or above [`super::MAX_PARTICLES`]; [`BuildError::Scene`]
+    /// for a bad number or a D other than the bank's dimension.
+    pub fn build<const D: usize>(&self) -> Result<ParticleSystem<D>, BuildError> {
+        BuildError::check_size("bank", "n", self.opts.n, 1, super::MAX_PARTICLES)?;
+        self.bank().system::<D>()
+    }
 }
