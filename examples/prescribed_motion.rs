@@ -8,9 +8,9 @@
 
 use std::sync::Arc;
 
+use stiff::force::{ZeroLengthSpring, ZeroLengthSprings};
 use stiff::motion::{check_derivative, CurvePath, Interpolation, Keyframes, HEART_PERIOD};
 use stiff::prelude::*;
-use stiff::force::{ZeroLengthSpring, ZeroLengthSprings};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let heart = CurvePath::<2, _, _>::heart().with_rate(HEART_PERIOD / 4.0)?.with_scale(1.0 / 32.0)?;

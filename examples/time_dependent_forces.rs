@@ -10,8 +10,8 @@
 //! Run: `cargo run --release --example time_dependent_forces`
 
 use stiff::force::{OscillatingAnchor, OscillatingAnchors, Wind, WindDrag};
-use stiff::prelude::*;
 use stiff::model::SystemError;
+use stiff::prelude::*;
 
 const N: usize = 10;
 

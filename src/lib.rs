@@ -90,7 +90,9 @@ pub mod prelude {
     pub use crate::force::{AnchorSpring, AnchorSprings, Drag, Force, Gravity, HookeanSpring, HookeanSprings};
     pub use crate::integrator::adaptive::{AdaptiveOptions, AdaptiveStepper};
     pub use crate::integrator::explicit::{ForwardEuler, Rk4, SymplecticEuler, VelocityVerlet};
-    pub use crate::integrator::implicit::{BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler, NewtonOptions};
+    pub use crate::integrator::implicit::{
+        BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler, NewtonOptions,
+    };
     pub use crate::integrator::{Integrator, IntegratorKind, StepError, StepStats};
     pub use crate::scene::library::{Bank, Chain, Cloth, Jelly};
     pub use crate::system::{EnergyReport, ParticleSystem};

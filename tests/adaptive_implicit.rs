@@ -9,11 +9,11 @@ use common::pendulum_chain;
 use stiff::analysis::fit_power_law;
 use stiff::assembly::JacobianWriter;
 use stiff::bench::case_scene::damped_oscillator;
+use stiff::force::{ForceProperties, UserForce};
 use stiff::integrator::adaptive::implicit::Esdirk;
 use stiff::integrator::adaptive::{embedded_scheme, AdaptiveError, AdaptiveOptions, AdaptiveStepper, EmbeddedScheme};
 use stiff::integrator::implicit::NewtonOptions;
 use stiff::prelude::*;
-use stiff::force::{ForceProperties, UserForce};
 
 const T: f64 = 1.0;
 

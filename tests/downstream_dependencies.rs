@@ -24,15 +24,19 @@ fn downstream_tree(default_features: bool) -> Vec<String> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("downstream-{default_features}"));
     std::fs::create_dir_all(dir.join("src")).unwrap();
-    let dependency = format!("stiff = {{ path = {:?}, default-features = {default_features} }}", root.display().to_string());
+    let dependency =
+        format!("stiff = {{ path = {:?}, default-features = {default_features} }}", root.display().to_string());
     // The empty [workspace] keeps Cargo from treating the crate as part of a workspace above it.
     let manifest = format!(
         "[package]\nname = \"downstream\"\nversion = \"0.0.0\"\nedition = \"2021\"\npublish = false\n\n\
          [dependencies]\n{dependency}\n\n[workspace]\n"
     );
     std::fs::write(dir.join("Cargo.toml"), manifest).unwrap();
-    std::fs::write(dir.join("src/main.rs"), "use stiff::prelude::*;\nfn main() { let _ = ParticleSystem::<3>::new(); }\n")
-        .unwrap();
+    std::fs::write(
+        dir.join("src/main.rs"),
+        "use stiff::prelude::*;\nfn main() { let _ = ParticleSystem::<3>::new(); }\n",
+    )
+    .unwrap();
     std::fs::copy(root.join("Cargo.lock"), dir.join("Cargo.lock")).unwrap();
     let out = Command::new(env!("CARGO"))
         .args(["tree", "--offline", "-e", "normal", "--prefix", "none", "--manifest-path"])

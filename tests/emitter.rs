@@ -3,8 +3,8 @@
 use stiff::lifecycle::{
     Emitter, EmitterError, Lifecycle, LifecycleError, Lifetime, PositionDistribution, Spawn, VelocityDistribution,
 };
-use stiff::prelude::*;
 use stiff::model::SystemError;
+use stiff::prelude::*;
 
 fn point_jet(rate: f64) -> Emitter<3> {
     Emitter::new(rate, PositionDistribution::Point([0.0; 3]), VelocityDistribution::Fixed([1.0, 0.0, 0.0]), 0.1)

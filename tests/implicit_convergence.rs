@@ -3,8 +3,8 @@
 mod common;
 
 use common::{swinging_chain, tight};
-use stiff::prelude::*;
 use stiff::force::{ZeroLengthSpring, ZeroLengthSprings};
+use stiff::prelude::*;
 
 /// Builds a fresh integrator.
 type MakeIntegrator = fn() -> Box<dyn Integrator<2>>;

@@ -4,8 +4,8 @@ mod common;
 
 use approx::assert_relative_eq;
 use common::oscillator;
-use stiff::prelude::*;
 use stiff::force::{ZeroLengthSpring, ZeroLengthSprings};
+use stiff::prelude::*;
 
 /// y' = a·y as a particle of mass m under linear drag c: m·v' = −c·v, a = −c/m.
 fn drag_particle(a: f64) -> ParticleSystem<1> {

@@ -6,10 +6,10 @@ use std::sync::Arc;
 
 use common::{cloth, linear_cloth, swinging_chain};
 use stiff::force::DampingJacobian;
+use stiff::integrator::implicit::LinearSolverChoice;
 use stiff::integrator::implicit::PcgOptions;
 use stiff::linsolve::{LinearSolverKind, Preconditioner};
 use stiff::prelude::*;
-use stiff::integrator::implicit::LinearSolverChoice;
 use stiff::state::LinearPath;
 
 #[test]

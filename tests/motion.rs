@@ -4,9 +4,9 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use approx::assert_relative_eq;
+use stiff::force::{ZeroLengthSpring, ZeroLengthSprings};
 use stiff::motion::{check_derivative, heart_curve, CurvePath, Interpolation, Keyframes, MotionError, HEART_PERIOD};
 use stiff::prelude::*;
-use stiff::force::{ZeroLengthSpring, ZeroLengthSprings};
 use stiff::state::Trajectory;
 
 // Derivative checks: central differences with δ = 1e-5 are accurate to ~1e-9 relative on these

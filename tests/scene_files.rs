@@ -3,12 +3,12 @@
 //! JSON path and the line of the file.
 
 use stiff::prelude::*;
-use stiff::scene::{RunSettings, SceneError, SceneFile};
 use stiff::scene::library::{
     hanging_cloth, jelly_cube, oscillator_bank, stiff_chain, BankOptions, ChainOptions, ClothOptions, JellyOptions,
     StandardScene,
 };
 use stiff::scene::{load_str, ForceSpec, SceneErrorKind};
+use stiff::scene::{RunSettings, SceneError, SceneFile};
 use stiff::state::ParticleKind;
 
 const BASE: &str = r#"{

@@ -6,8 +6,8 @@ mod common;
 
 use common::{down, snapshot};
 use stiff::force::{EvalContext, ForceError, ForceProperties};
-use stiff::prelude::*;
 use stiff::model::SystemError;
+use stiff::prelude::*;
 use stiff::state::ParticleKind;
 
 /// A force that turns NaN on one particle once t ≥ `from` (a user force gone wrong).

@@ -9,9 +9,9 @@ use stiff::force::{ForceError, Gust, OscillatingAnchor, OscillatingAnchors, Wind
 use stiff::integrator::explicit::Rk4;
 use stiff::integrator::Integrator;
 use stiff::model::Model;
+use stiff::model::SystemError;
 use stiff::ode::{Autonomous, OdeSystem};
 use stiff::prelude::*;
-use stiff::model::SystemError;
 
 fn gusty() -> Wind<3> {
     Wind::steady([1.0, 0.0, -0.2]).with_gust([0.0, 2.0, 0.5], 0.8, 0.2).with_gust([0.4, 0.0, 0.0], 2.3, -1.0)

@@ -13,9 +13,9 @@ use std::f64::consts::TAU;
 
 use common::tight;
 use stiff::assembly::{BlockDeclarer, JacobianWriter};
+use stiff::force::ForceProperties;
 use stiff::force::{EvalContext, ForceError, Gust, OscillatingAnchor, OscillatingAnchors, Wind, WindDrag};
 use stiff::prelude::*;
-use stiff::force::ForceProperties;
 
 /// Builds a fresh integrator.
 type MakeIntegrator = fn(NewtonOptions) -> Box<dyn Integrator<3>>;

@@ -6,9 +6,9 @@ use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::Side;
 use stiff::assembly::JacobianPattern;
+use stiff::force::Gravitation;
 use stiff::lifecycle::{Emitter, Lifecycle, Lifetime, PositionDistribution, VelocityDistribution};
 use stiff::prelude::*;
-use stiff::force::Gravitation;
 use stiff::state::ParticleKind;
 
 const SPACING: f64 = 0.1;

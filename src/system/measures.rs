@@ -41,12 +41,7 @@ impl<const D: usize> ParticleSystem<D> {
             return None;
         }
         let dist = |(a, b): (&[f64; D], &[f64; D])| a.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum::<f64>().sqrt();
-        self.positions()
-            .iter()
-            .zip(reference)
-            .map(dist)
-            .enumerate()
-            .max_by(|(_, a), (_, b)| a.total_cmp(b))
+        self.positions().iter().zip(reference).map(dist).enumerate().max_by(|(_, a), (_, b)| a.total_cmp(b))
     }
 
     /// ½ mᵢ|vᵢ|² of every particle, in particle order, into `out` (cleared first; 0 for

@@ -3,8 +3,8 @@
 // Each test binary uses a different subset of these helpers.
 #![allow(dead_code)]
 
-use stiff::prelude::*;
 use stiff::force::{ZeroLengthSpring, ZeroLengthSprings};
+use stiff::prelude::*;
 
 /// Unit round-off of f64 (half the machine epsilon).
 pub const U: f64 = f64::EPSILON / 2.0;

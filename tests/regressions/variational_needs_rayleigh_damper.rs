@@ -4,8 +4,8 @@
 //! Rayleigh function is complete (`Force::has_rayleigh_dissipation`).
 
 use stiff::force::{DampingJacobian, HookeanSpring, HookeanSprings};
-use stiff::prelude::*;
 use stiff::force::{ForceProperties, UserForce};
+use stiff::prelude::*;
 
 fn base() -> ParticleSystem<3> {
     let mut sys = ParticleSystem::<3>::new();

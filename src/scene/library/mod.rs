@@ -68,7 +68,13 @@ pub enum BuildError {
 }
 
 impl BuildError {
-    fn check_size(scene: &'static str, parameter: &'static str, value: usize, min: usize, max: usize) -> Result<(), Self> {
+    fn check_size(
+        scene: &'static str,
+        parameter: &'static str,
+        value: usize,
+        min: usize,
+        max: usize,
+    ) -> Result<(), Self> {
         if (min..=max).contains(&value) {
             Ok(())
         } else {

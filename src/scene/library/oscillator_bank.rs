@@ -1,8 +1,8 @@
 use super::{BuildError, RunOptions};
-use crate::system::ParticleSystem;
 use crate::integrator::IntegratorKind;
 use crate::scene::file::{ParticleSpec, RunSpec, SceneFile};
 use crate::scene::forces::{AnchorSpec, AnchorsSpec, ForceSpec};
+use crate::system::ParticleSystem;
 
 /// Options of [`oscillator_bank`].
 #[derive(Clone, Copy, Debug, PartialEq)]
