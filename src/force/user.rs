@@ -25,6 +25,7 @@ type JacobianFn<const D: usize> = dyn Fn(&EvalContext<'_, D>, &mut JacobianWrite
 ///
 /// ```
 /// use stiff::assembly::JacobianWriter;
+/// use stiff::force::{ForceProperties, UserForce};
 /// use stiff::prelude::*;
 /// // A linear spring of stiffness 2 from particle 0 to the origin, with its exact Jacobian.
 /// let spring = UserForce::<2>::new("tether", |ctx, f| {
