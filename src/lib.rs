@@ -46,7 +46,7 @@
 //! - Underneath: particles and states ([`state`]), forces with Jacobians K = ∂f/∂x and
 //!   D = ∂f/∂v written into a sparse [`assembly::JacobianPattern`] built once per scene, the
 //!   [`model`] that assembles them, linear solves ([`linsolve`]).
-//! - Tools: the benchmark suite ([`bench`]), amplification factors and energy regression tests
+//! - Tools: the benchmark suite ([`bench`](mod@bench)), amplification factors and energy regression tests
 //!   ([`analysis`]), static equilibria ([`minimize`]), and the particle toolbox ([`motion`],
 //!   [`lifecycle`], [`advection`], [`sampling`], [`nbody`], [`ode`]).
 //!
