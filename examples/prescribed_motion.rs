@@ -8,6 +8,7 @@
 
 use std::sync::Arc;
 
+use stiff::force::{ZeroLengthSpring, ZeroLengthSprings};
 use stiff::motion::{check_derivative, CurvePath, Interpolation, Keyframes, HEART_PERIOD};
 use stiff::prelude::*;
 

@@ -3,6 +3,7 @@
 mod common;
 
 use common::{swinging_chain, tight};
+use stiff::force::{ZeroLengthSpring, ZeroLengthSprings};
 use stiff::prelude::*;
 
 /// Builds a fresh integrator.

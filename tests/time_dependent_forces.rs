@@ -9,6 +9,7 @@ use stiff::force::{ForceError, Gust, OscillatingAnchor, OscillatingAnchors, Wind
 use stiff::integrator::explicit::Rk4;
 use stiff::integrator::Integrator;
 use stiff::model::Model;
+use stiff::model::SystemError;
 use stiff::ode::{Autonomous, OdeSystem};
 use stiff::prelude::*;
 

@@ -24,7 +24,8 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Φ and its gradient g on `Vec<f64>`, for argmin (which needs owned parameters; CRATES.md §3).
+/// Φ and its gradient g on `Vec<f64>`, for argmin (which takes the problem by value and
+/// owned `Vec<f64>` parameters).
 struct Potential<'a, P> {
     inner: RefCell<&'a mut P>,
     evaluations: Cell<usize>,
