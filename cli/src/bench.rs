@@ -275,7 +275,7 @@ pub fn stability(args: &StabilityArgs) -> Result<(), CliError> {
                 .trials
                 .iter()
                 .find(|t| !t.outcome.is_stable())
-                .map(|t| format!("h = {:.3e}: {:?}", t.h, t.outcome))
+                .map(|t| format!("h = {:.3e}: {}", t.h, t.outcome))
                 .unwrap_or_default(),
         };
         println!("{:<26} {:>12} {:>12} {:>8}  {}", k.name(), r.limit.display(), linear, r.trials.len(), why);

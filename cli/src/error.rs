@@ -1,6 +1,5 @@
 use std::path::PathBuf;
 
-use stiff::integrator::StepError;
 use stiff::scene::SceneError;
 
 /// Everything that can stop the command-line tool.
@@ -14,27 +13,23 @@ pub enum CliError {
         /// What is wrong.
         source: SceneError,
     },
-    /// A scene file that cannot be read.
-    #[error("cannot read {}: {source}", file.display())]
-    Read {
-        /// The file.
-        file: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
     /// A scene generated in memory that does not build (bad generator options).
     #[error("{0}")]
     Generated(SceneError),
-    /// A step failed; the state is the last good one.
-    #[error("the run stopped at t = {t} after {steps} steps: {source}{}", hint(source))]
-    Step {
-        /// Time of the last good state.
-        t: f64,
-        /// Steps completed.
-        steps: usize,
-        /// Why the step failed.
-        source: StepError,
+    /// A scene too large to generate.
+    #[error("{0}")]
+    Size(#[from] stiff::scene::SizeError),
+    /// `--output` names the scene file (possibly through a link): it would be overwritten.
+    #[error("--output {} is the scene file {}: writing the report would overwrite the scene", output.display(), scene.display())]
+    OutputIsInput {
+        /// The scene file.
+        scene: PathBuf,
+        /// The output file asked for.
+        output: PathBuf,
     },
+    /// The run stopped early or was not started (limits, a failed step, the energy check).
+    #[error(transparent)]
+    Run(stiff::scene::RunError),
     /// An error-controlled run stopped; the state is the last accepted one.
     #[error("the adaptive run stopped after {steps} accepted steps: {source}")]
     Adaptive {
@@ -63,13 +58,6 @@ pub enum CliError {
     /// Writing to stdout failed.
     #[error("cannot write to stdout: {0}")]
     Stdout(std::io::Error),
-}
-
-fn hint(e: &StepError) -> &'static str {
-    match e {
-        StepError::NonFinite { .. } => " (the step size is probably above the stability limit: try a smaller --dt)",
-        _ => "",
-    }
 }
 
 impl CliError {

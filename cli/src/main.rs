@@ -3,13 +3,17 @@
 //!
 //! ```text
 //! stiff run SCENE.json [--integrator NAME] [--dt H] [--t-end T] [--rtol R] [--atol A] [--output FINAL.json]
+//!           [--max-steps N] [--max-samples N] [--energy-tolerance R] [--max-scene-bytes B] [--linear-solver NAME]
 //! stiff scene cloth|chain|jelly|bank [--n N] [--stiffness K] [--damping C] ... > scene.json
 //! stiff bench [--suite quick|full] [--case NAME] [--integrator NAME] [--out DIR] [--format table|json|csv]
 //! stiff bench --list
 //! stiff stability SCENE.json --integrator NAME [--t-end T] [--h-max H]
 //! stiff
 //! ```
-//! Errors go to stderr with a non-zero exit status.
+//! Errors go to stderr with a non-zero exit status: 1 for every error, among them a run that
+//! stopped early (a failed step, a limit, a non-finite energy, an energy balance that rose
+//! beyond `--energy-tolerance`), whose summary is still printed and whose `--output` holds the
+//! last good state marked partial; 2 for command-line usage errors (clap's).
 
 mod bench;
 mod error;
@@ -37,6 +41,8 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scene file and print a summary.
+    // Negative numbers are values (`--rtol -1` is then refused by its parser, not taken for a flag).
+    #[command(allow_negative_numbers = true)]
     Run(run::RunArgs),
     /// Write one of the standard scenes as JSON to stdout.
     Scene(scene_cmd::SceneArgs),

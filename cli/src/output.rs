@@ -36,14 +36,10 @@ pub struct Sample {
     pub max_abs_x: f64,
 }
 
-impl Sample {
-    pub fn of<const D: usize>(sys: &mut ParticleSystem<D>) -> Self {
-        Self { t: sys.time(), energy: sys.energy().into(), max_abs_x: max_abs_x(sys.positions()) }
+impl From<stiff::scene::Sample> for Sample {
+    fn from(s: stiff::scene::Sample) -> Self {
+        Self { t: s.t, energy: s.energy.into(), max_abs_x: s.max_abs_x }
     }
-}
-
-fn max_abs_x<const D: usize>(x: &[[f64; D]]) -> f64 {
-    x.iter().map(|p| p.iter().map(|c| c * c).sum::<f64>().sqrt()).fold(0.0, f64::max)
 }
 
 /// Counters of the whole run (from the accumulated [`StepStats`]) and its wall time.
@@ -119,15 +115,31 @@ impl Counts {
     }
 }
 
+/// Whether a run reached its end time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Status {
+    /// It reached t_end and passed every check.
+    Complete,
+    /// It stopped early (see `error`); the state is the last one that passed the checks.
+    Failed,
+}
+
 /// Everything `--output` writes: the final state, energy at start and end, statistics and
-/// (with an output interval) the energy history.
+/// (with an output interval) the energy history. A failed run writes the last state that
+/// passed the checks, with `partial` true and the reason in `error`.
 #[derive(Clone, Debug, Serialize)]
 pub struct RunReport {
+    pub status: Status,
+    pub partial: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
     pub scene: String,
     pub dimension: usize,
     pub counts: Counts,
     pub integrator: String,
-    pub dt: f64,
+    /// The fixed step (none for an error-controlled run).
+    pub dt: Option<f64>,
     pub t_end: f64,
     pub t: f64,
     pub positions: Vec<Vec<f64>>,
@@ -154,6 +166,8 @@ pub struct AdaptiveSummary {
     pub non_finite_failures: usize,
     pub smallest_step: f64,
     pub largest_step: f64,
+    /// The first step tried (given with --dt, or chosen from the derivatives at the start).
+    pub initial_step: f64,
 }
 
 impl AdaptiveSummary {
@@ -167,6 +181,7 @@ impl AdaptiveSummary {
             non_finite_failures: s.non_finite_failures,
             smallest_step: s.smallest_step,
             largest_step: s.largest_step,
+            initial_step: s.initial_step,
         }
     }
 }

@@ -6,7 +6,7 @@ use clap::{Args, Subcommand};
 use stiff::scene::library::{
     hanging_cloth, jelly_cube, oscillator_bank, stiff_chain, BankOptions, ChainOptions, ClothOptions, JellyOptions,
 };
-use stiff::scene::SceneFile;
+use stiff::scene::{available_memory, write_pretty, SceneFile, SceneSize, SizeError};
 
 use crate::error::CliError;
 use crate::run::{non_negative, positive, RunOverrides};
@@ -52,12 +52,16 @@ pub struct SceneArgs {
 #[derive(Subcommand)]
 enum SceneKind {
     /// Hanging cloth: n×n grid, 1 m square, 1 kg, two corners pinned, structural/shear/bend springs.
+    #[command(allow_negative_numbers = true)]
     Cloth(ClothArgs),
     /// Stiff chain: n particles along +x, first pinned, under gravity.
+    #[command(allow_negative_numbers = true)]
     Chain(ChainArgs),
     /// Jelly cube: a spinning m×m×m lattice with edge and diagonal springs, falling freely.
+    #[command(allow_negative_numbers = true)]
     Jelly(JellyArgs),
     /// Linear oscillator bank: anchored oscillators with log-spaced frequencies (exact solution known).
+    #[command(allow_negative_numbers = true)]
     Bank(BankArgs),
 }
 
@@ -142,6 +146,17 @@ struct BankArgs {
     run: RunOverrides,
 }
 
+/// The size of the scene the arguments ask for, checked for overflow.
+fn size(kind: &SceneKind) -> Result<SceneSize, SizeError> {
+    let overflow = |what, value| SizeError::Overflow { what, parameter: "--n", value };
+    match kind {
+        SceneKind::Cloth(a) => ClothOptions { n: a.n, ..ClothOptions::default() }.size().ok_or(overflow("cloth", a.n)),
+        SceneKind::Chain(a) => ChainOptions { n: a.n, ..ChainOptions::default() }.size().ok_or(overflow("chain", a.n)),
+        SceneKind::Jelly(a) => JellyOptions { m: a.n, ..JellyOptions::default() }.size().ok_or(overflow("jelly", a.n)),
+        SceneKind::Bank(a) => BankOptions { n: a.n, ..BankOptions::default() }.size().ok_or(overflow("bank", a.n)),
+    }
+}
+
 /// Builds the scene the arguments ask for.
 fn generate(kind: &SceneKind) -> SceneFile {
     let (mut scene, run) = match kind {
@@ -189,12 +204,17 @@ fn generate(kind: &SceneKind) -> SceneFile {
     scene
 }
 
-/// `stiff scene`.
+/// `stiff scene`: checks the size against the memory available, generates the scene, checks
+/// that it builds, and streams it to stdout.
 pub fn scene(args: &SceneArgs) -> Result<(), CliError> {
+    size(&args.kind)?.check(available_memory())?;
     let scene = generate(&args.kind);
     // A scene the builder rejects (e.g. a stiffness that is not finite) is not written.
-    scene.build_dyn().map_err(CliError::Generated)?;
+    drop(scene.build_dyn().map_err(CliError::Generated)?);
     let stdout = std::io::stdout();
-    let mut out = stdout.lock();
-    out.write_all(scene.to_json_string().as_bytes()).and_then(|()| out.flush()).map_err(CliError::stdout)
+    let mut out = std::io::BufWriter::with_capacity(1 << 16, stdout.lock());
+    match write_pretty(&mut out, &scene).map_err(std::io::Error::from).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) => Err(CliError::stdout(e)),
+    }
 }

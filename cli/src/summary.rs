@@ -2,6 +2,8 @@
 
 use std::io::{self, Write};
 
+use stiff::scene::Num;
+
 use crate::output::{Energy, RunReport};
 
 fn energy_row(w: &mut impl Write, label: &str, e: &Energy) -> io::Result<()> {
@@ -17,13 +19,19 @@ pub fn print(r: &RunReport, w: &mut impl Write) -> io::Result<()> {
         "scene        {}: {}D, {} particles ({} free, {} pinned, {} kinematic), {} forces",
         r.scene, r.dimension, c.particles, c.free, c.pinned, c.kinematic, c.forces
     )?;
-    match &r.adaptive {
-        None => writeln!(w, "integrator   {}, dt = {} s, t_end = {} s", r.integrator, r.dt, r.t_end)?,
-        Some(a) => {
+    match (&r.adaptive, r.dt) {
+        (None, dt) => {
+            let dt = Num(dt.unwrap_or(f64::NAN));
+            writeln!(w, "integrator   {}, dt = {dt} s, t_end = {} s", r.integrator, Num(r.t_end))?
+        }
+        (Some(a), _) => {
             writeln!(
                 w,
                 "integrator   {}, adaptive: rtol = {:e}, atol = {:e}, t_end = {} s",
-                r.integrator, a.rtol, a.atol, r.t_end
+                r.integrator,
+                a.rtol,
+                a.atol,
+                Num(r.t_end)
             )?;
             writeln!(
                 w,
@@ -48,7 +56,7 @@ pub fn print(r: &RunReport, w: &mut impl Write) -> io::Result<()> {
     )?;
     writeln!(w, "energy [J]    {:>14}{:>14}{:>14}{:>14}", "kinetic", "potential", "dissipated", "balance")?;
     energy_row(w, "t = 0", &r.energy_start)?;
-    energy_row(w, &format!("t = {}", r.t), &r.energy)?;
+    energy_row(w, &format!("t = {}", Num(r.t)), &r.energy)?;
     let change = r.energy.balance - r.energy_start.balance;
     let scale = [r.energy_start, r.energy].iter().map(|e| e.kinetic.abs() + e.potential.abs()).fold(0.0, f64::max);
     let relative = if scale > 0.0 { change / scale } else { 0.0 };
@@ -56,7 +64,19 @@ pub fn print(r: &RunReport, w: &mut impl Write) -> io::Result<()> {
     if r.energy.external_work != 0.0 || r.energy_start.external_work != 0.0 {
         writeln!(w, "  external work {:.6e} J", r.energy.external_work)?;
     }
-    writeln!(w, "max |x|      {:.6} m", r.max_abs_x)?;
+    if r.max_abs_x < 1e9 {
+        writeln!(w, "max |x|      {:.6} m", r.max_abs_x)?;
+    } else {
+        writeln!(w, "max |x|      {:.6e} m", r.max_abs_x)?;
+    }
+    if let Some(error) = &r.error {
+        writeln!(
+            w,
+            "status       failed at t = {} s (the state above is the last one that passed the checks)",
+            Num(r.t)
+        )?;
+        writeln!(w, "             {error}")?;
+    }
     if !r.history.is_empty() {
         writeln!(
             w,

@@ -147,10 +147,16 @@ fn bad_arguments_fail_cleanly() {
 #[test]
 fn an_unstable_run_stops_with_the_particle_named() {
     // Forward Euler grows every undamped mode by √(1 + h²ω²) per step: with hω ≈ 3.6 the
-    // chain overflows to infinity within a few hundred steps.
+    // chain overflows to infinity within a few hundred steps. The energy check stops it first
+    // (its balance rises by the whole energy scale); with the check out of the way a step
+    // fails on the non-finite state and names the particle.
     let scene = generated("unstable.json", &["scene", "chain", "--n", "4", "--integrator", "forward-euler"]);
     let out = stiff(&["run", scene.to_str().unwrap(), "--dt", "0.01", "--t-end", "100"]);
-    assert!(!out.status.success());
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(err.contains("energy balance") && err.contains("stability limit"), "{err}");
+    let out = stiff(&["run", scene.to_str().unwrap(), "--dt", "0.01", "--t-end", "100", "--energy-tolerance", "1e300"]);
+    assert_eq!(out.status.code(), Some(1));
     let err = text(&out.stderr);
     assert!(err.contains("particle") && err.contains("non-finite") && err.contains("--dt"), "{err}");
 }
@@ -185,4 +191,199 @@ fn run_with_tolerances_is_adaptive_and_reports_its_decisions() {
     assert!(!out.status.success());
     let err = text(&out.stderr);
     assert!(err.contains("minimum h_min = 1.000e-12"), "{err}");
+}
+
+/// A 1D-ish scene (3D) written to the scratch directory from JSON text.
+fn scene_file(name: &str, json: &str) -> PathBuf {
+    let path = scratch(name);
+    std::fs::write(&path, json).unwrap();
+    path
+}
+
+fn failure(args: &[&str]) -> String {
+    let out = stiff(args);
+    assert_eq!(out.status.code(), Some(1), "{args:?}: {}", text(&out.stderr));
+    let err = text(&out.stderr);
+    assert!(err.starts_with("error: ") && !err.contains("panicked"), "{args:?}: {err}");
+    err
+}
+
+#[test]
+fn generators_refuse_sizes_that_overflow_or_exceed_memory() {
+    // These aborted (capacity overflow, SIGABRT after allocating 4.6 GB).
+    for args in [
+        &["scene", "chain", "--n", "18446744073709551615"][..],
+        &["scene", "cloth", "--n", "100000"],
+        &["scene", "cloth", "--n", "4294967296"],
+        &["scene", "jelly", "--n", "2642246"],
+        &["scene", "bank", "--n", "18446744073709551615"],
+    ] {
+        let err = failure(args);
+        assert!(err.contains("memory") || err.contains("usize"), "{args:?}: {err}");
+    }
+    let err = failure(&["scene", "cloth", "--n", "4294967296"]);
+    assert!(err.contains("cloth with --n = 4294967296"), "{err}");
+}
+
+#[test]
+fn a_step_longer_than_the_run_is_an_error() {
+    // Took 0 steps, wrote the t = 0 state and exited 0.
+    let scene = generated("short.json", &["scene", "chain", "--n", "3"]);
+    let err = failure(&["run", scene.to_str().unwrap(), "--dt", "1e7"]);
+    assert!(err.contains("run.dt") && err.contains("longer than the run"), "{err}");
+}
+
+#[test]
+fn runs_beyond_the_limits_are_refused_before_they_start() {
+    // These ran forever or grew to gigabytes of history.
+    let scene = generated("limits.json", &["scene", "chain", "--n", "3"]);
+    let s = scene.to_str().unwrap();
+    let err = failure(&["run", s, "--dt", "1e-300"]);
+    assert!(err.contains("e299 steps") && err.contains("--max-steps"), "{err}");
+    let err = failure(&["run", s, "--t-end", "1e300"]);
+    assert!(err.contains("--max-steps"), "{err}");
+    for interval in ["1e-9", "1e-300"] {
+        let err = failure(&["run", s, "--output-interval", interval]);
+        assert!(err.contains("samples") && err.contains("--max-samples"), "{err}");
+    }
+    // Refused runs print no summary.
+    assert!(stiff(&["run", s, "--dt", "1e-300"]).stdout.is_empty());
+    // The limits can be raised (and lowered).
+    let out = stiff(&["run", s, "--dt", "1e-3", "--t-end", "0.01", "--max-steps", "10"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let err = failure(&["run", s, "--dt", "1e-3", "--t-end", "0.01", "--max-steps", "9"]);
+    assert!(err.contains("needs 10 steps"), "{err}");
+    let out = stiff(&["run", s, "--t-end", "0.01", "--output-interval", "1e-4", "--max-samples", "101"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    // An adaptive run stops at the limit, with its last good state.
+    let output = scratch("limits-adaptive.json");
+    let err = failure(&["run", s, "--rtol", "1e-8", "--max-steps", "5", "--output", output.to_str().unwrap()]);
+    assert!(err.contains("limit of 5 steps"), "{err}");
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&output).unwrap()).unwrap();
+    assert_eq!((report["status"].as_str(), report["partial"].as_bool()), (Some("failed"), Some(true)));
+    assert_eq!(report["adaptive"]["accepted"].as_u64(), Some(5));
+}
+
+#[test]
+fn negative_numbers_are_values_not_flags() {
+    let scene = generated("negative.json", &["scene", "chain", "--n", "3"]);
+    let out = stiff(&["run", scene.to_str().unwrap(), "--rtol", "-1"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(err.contains("-1 is not a non-negative finite number"), "{err}");
+    let out = stiff(&["scene", "cloth", "--stiffness", "-5"]);
+    assert!(text(&out.stderr).contains("-5 is not a non-negative finite number"), "{}", text(&out.stderr));
+    // A relative tolerance of 1 or more accepts any answer (dopri5 ended at |x| = 2.8e33 m).
+    let out = stiff(&["run", scene.to_str().unwrap(), "--rtol", "1e300"]);
+    assert!(text(&out.stderr).contains("is not below 1"), "{}", text(&out.stderr));
+}
+
+#[test]
+fn output_never_overwrites_the_scene() {
+    let scene = generated("precious.json", &["scene", "chain", "--n", "3"]);
+    let before = std::fs::read(&scene).unwrap();
+    let err = failure(&["run", scene.to_str().unwrap(), "--output", scene.to_str().unwrap()]);
+    assert!(err.contains("would overwrite the scene"), "{err}");
+    let link = scratch("precious-link.json");
+    let _ = std::fs::remove_file(&link);
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink(&scene, &link).unwrap();
+        let err = failure(&["run", scene.to_str().unwrap(), "--output", link.to_str().unwrap()]);
+        assert!(err.contains("would overwrite the scene"), "{err}");
+        // The other way round: the scene read through the link.
+        let err = failure(&["run", link.to_str().unwrap(), "--output", scene.to_str().unwrap()]);
+        assert!(err.contains("would overwrite the scene"), "{err}");
+    }
+    assert_eq!(std::fs::read(&scene).unwrap(), before);
+}
+
+#[test]
+fn a_non_finite_energy_is_an_error() {
+    // A free particle with velocity 1e300: kinetic energy inf, "balance change NaN J", exit 0.
+    let fast = scene_file(
+        "fast.json",
+        r#"{"dimension": 3, "particles": [{"position": [0, 0, 0], "velocity": [1e300, 0, 0], "mass": 1}],
+  "run": {"integrator": "symplectic-euler", "dt": 0.01, "t_end": 1}}"#,
+    );
+    let err = failure(&["run", fast.to_str().unwrap()]);
+    assert!(err.contains("t = 0 s the kinetic energy is not finite (inf)"), "{err}");
+    // A mass of 1e308 under gravity: the force overflows; the message names the mass, not dt.
+    let heavy = scene_file(
+        "heavy.json",
+        r#"{"dimension": 2, "particles": [{"position": [0, 0], "mass": 1e308}],
+  "forces": [{"type": "gravity", "g": [0, -9.81]}],
+  "run": {"integrator": "symplectic-euler", "dt": 0.01, "t_end": 1}}"#,
+    );
+    let err = failure(&["run", heavy.to_str().unwrap()]);
+    assert!(err.contains("force on particle 0") && err.contains("1e308 kg") && !err.contains("--dt"), "{err}");
+}
+
+#[test]
+fn an_energy_balance_that_rises_fails_and_writes_the_last_good_state() {
+    // Linearized backward Euler on a k = 1e12 cloth ended with the balance at +3.3e11 J from 0,
+    // exit 0. One Newton iteration per step is not backward Euler on such springs.
+    let scene = generated(
+        "stiff-cloth.json",
+        &[
+            "scene",
+            "cloth",
+            "--n",
+            "8",
+            "--stiffness",
+            "1e12",
+            "--integrator",
+            "linearized-backward-euler",
+            "--dt",
+            "0.0333",
+        ],
+    );
+    let output = scratch("stiff-cloth-final.json");
+    let args = ["run", scene.to_str().unwrap(), "--output", output.to_str().unwrap(), "--output-interval", "0.0333"];
+    let err = failure(&args);
+    assert!(err.contains("energy balance") && err.contains("rose by"), "{err}");
+    let out = stiff(&args);
+    assert!(text(&out.stdout).contains("status       failed"), "{}", text(&out.stdout));
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&output).unwrap()).unwrap();
+    assert_eq!(report["status"], "failed");
+    assert_eq!(report["partial"], true);
+    assert!(report["error"].as_str().unwrap().contains("energy balance"));
+    // The state written is the last sample that passed, and its energy is finite.
+    let t = report["t"].as_f64().unwrap();
+    let history = report["history"].as_array().unwrap();
+    assert_eq!(history.last().unwrap()["t"].as_f64(), Some(t));
+    assert!(report["energy"]["balance"].as_f64().unwrap().is_finite());
+    assert_eq!(report["positions"].as_array().map(Vec::len), Some(64));
+}
+
+#[test]
+fn an_adaptive_run_records_no_dt_and_takes_dt_as_its_first_step() {
+    // `--dt 0.5 --rtol 1e-4`: dt was ignored but the output recorded "dt": 0.5.
+    let scene = generated("adaptive-dt.json", &["scene", "chain", "--n", "4"]);
+    let output = scratch("adaptive-dt-final.json");
+    let args = ["run", scene.to_str().unwrap(), "--dt", "0.001", "--rtol", "1e-4", "--t-end", "0.1"];
+    let out = stiff(&[&args[..], &["--output", output.to_str().unwrap()]].concat());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&output).unwrap()).unwrap();
+    assert!(report["dt"].is_null(), "{}", report["dt"]);
+    assert_eq!(report["adaptive"]["initial_step"].as_f64(), Some(0.001));
+    assert_eq!(report["status"], "complete");
+}
+
+#[test]
+fn a_tolerance_below_the_representable_fails_with_the_minimum_step() {
+    // `--rtol 0 --atol 1e-300` said "step size h = NaN must be positive".
+    let scene = generated("tiny-atol.json", &["scene", "chain", "--n", "4"]);
+    let err = failure(&["run", scene.to_str().unwrap(), "--rtol", "0", "--atol", "1e-300"]);
+    assert!(err.contains("minimum h_min") && !err.contains("NaN"), "{err}");
+}
+
+#[test]
+fn stability_prints_failures_as_text() {
+    // The table printed Rust Debug text: `StepFailed { t: 0.0, message: … }`.
+    let scene = generated("stability.json", &["scene", "chain", "--n", "4"]);
+    let out = stiff(&["stability", scene.to_str().unwrap(), "--integrator", "forward-euler", "--t-end", "0.05"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let table = text(&out.stdout);
+    assert!(!table.contains("StepFailed {") && !table.contains("EnergyGrowth {"), "{table}");
 }

@@ -117,6 +117,16 @@ pub enum TrialOutcome {
     },
 }
 
+impl std::fmt::Display for TrialOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Stable { max_rise } => write!(f, "stable (largest energy rise {max_rise:.3e} S)"),
+            Self::EnergyGrowth { t, rise } => write!(f, "energy rose by {rise:.3e} S at t = {t:.4e} s"),
+            Self::StepFailed { t, message } => write!(f, "step failed at t = {t:.4e} s: {message}"),
+        }
+    }
+}
+
 impl TrialOutcome {
     /// True for [`TrialOutcome::Stable`].
     pub fn is_stable(&self) -> bool {

@@ -2,6 +2,7 @@
 
 use std::sync::Arc;
 
+use super::echo;
 use super::error::{SceneError, SceneErrorKind};
 use super::file::{ParticleSpec, PathSpec, RunSpec, SceneFile};
 use super::forces::{AnchorsSpec, DragSpec, ForceSpec, SpringsSpec, ZeroLengthSpringsSpec};
@@ -11,7 +12,8 @@ use crate::force::{
     ZeroLengthSprings,
 };
 use crate::integrator::IntegratorKind;
-use crate::state::{LinearPath, OscillatingPath, Trajectory};
+use crate::model::SystemError;
+use crate::state::{LinearPath, NewParticle, OscillatingPath, Trajectory};
 use crate::system::ParticleSystem;
 
 /// The `run` section of a scene, checked.
@@ -54,45 +56,73 @@ impl DynScene {
 
 type Result<T> = std::result::Result<T, SceneError>;
 
-fn err<T>(path: JsonPath, kind: SceneErrorKind) -> Result<T> {
-    Err(SceneError::at(path, kind))
+/// A place in the file as a chain of borrowed segments: free to make, and turned into a
+/// [`JsonPath`] only when an error needs one (a million particles would otherwise allocate a
+/// few million paths that are never shown).
+#[derive(Clone, Copy)]
+enum At<'a> {
+    Root,
+    Key(&'a At<'a>, &'static str),
+    Index(&'a At<'a>, usize),
 }
 
-fn finite(x: f64, path: &JsonPath) -> Result<f64> {
+impl<'a> At<'a> {
+    fn key(&'a self, key: &'static str) -> At<'a> {
+        At::Key(self, key)
+    }
+
+    fn index(&'a self, index: usize) -> At<'a> {
+        At::Index(self, index)
+    }
+
+    fn path(&self) -> JsonPath {
+        match self {
+            At::Root => JsonPath::root(),
+            At::Key(parent, key) => parent.path().key(key),
+            At::Index(parent, index) => parent.path().index(*index),
+        }
+    }
+}
+
+fn err<T>(at: At<'_>, kind: SceneErrorKind) -> Result<T> {
+    Err(SceneError::at(at.path(), kind))
+}
+
+fn finite(x: f64, path: At<'_>) -> Result<f64> {
     if x.is_finite() {
         Ok(x)
     } else {
-        err(path.clone(), SceneErrorKind::NonFinite { value: x })
+        err(path, SceneErrorKind::NonFinite { value: x })
     }
 }
 
-fn non_negative(x: f64, quantity: &'static str, path: &JsonPath) -> Result<f64> {
+fn non_negative(x: f64, quantity: &'static str, path: At<'_>) -> Result<f64> {
     if finite(x, path)? >= 0.0 {
         Ok(x)
     } else {
-        err(path.clone(), SceneErrorKind::Negative { quantity, value: x })
+        err(path, SceneErrorKind::Negative { quantity, value: x })
     }
 }
 
-fn positive(x: f64, quantity: &'static str, path: &JsonPath) -> Result<f64> {
+fn positive(x: f64, quantity: &'static str, path: At<'_>) -> Result<f64> {
     if finite(x, path)? > 0.0 {
         Ok(x)
     } else {
-        err(path.clone(), SceneErrorKind::NotPositive { quantity, value: x })
+        err(path, SceneErrorKind::NotPositive { quantity, value: x })
     }
 }
 
-fn vector<const D: usize>(v: &[f64], path: &JsonPath) -> Result<[f64; D]> {
+fn vector<const D: usize>(v: &[f64], path: At<'_>) -> Result<[f64; D]> {
     if v.len() != D {
-        return err(path.clone(), SceneErrorKind::DimensionMismatch { expected: D, found: v.len() });
+        return err(path, SceneErrorKind::DimensionMismatch { expected: D, found: v.len() });
     }
     for (k, &x) in v.iter().enumerate() {
-        finite(x, &path.index(k))?;
+        finite(x, path.index(k))?;
     }
     Ok(std::array::from_fn(|k| v[k]))
 }
 
-fn endpoint(particle: usize, spring: usize, n_particles: usize, path: JsonPath) -> Result<usize> {
+fn endpoint(particle: usize, spring: usize, n_particles: usize, path: At<'_>) -> Result<usize> {
     if particle < n_particles {
         Ok(particle)
     } else {
@@ -103,11 +133,12 @@ fn endpoint(particle: usize, spring: usize, n_particles: usize, path: JsonPath) 
 impl SceneFile {
     /// Builds the particle system in dimension `D` and checks the run settings.
     ///
-    /// Every number is checked (finite; masses of free particles positive; stiffness, damping
-    /// and rest lengths not negative; dt and t_end positive), every vector has `D` components
+    /// Every number is checked (finite; masses of free particles at least [`MIN_MASS`], so that
+    /// 1/m is finite; stiffness, damping and rest lengths not negative; dt and t_end positive,
+    /// dt ≤ t_end), every vector has `D` components
     /// and every particle index exists; the first violation is returned with its path.
     pub fn build<const D: usize>(&self) -> Result<(ParticleSystem<D>, RunSettings)> {
-        let dim_path = JsonPath::root().key("dimension");
+        let dim_path = At::Root.key("dimension");
         if !matches!(self.dimension, 2 | 3) {
             return err(dim_path, SceneErrorKind::UnsupportedDimension { dimension: self.dimension });
         }
@@ -115,15 +146,26 @@ impl SceneFile {
             return err(dim_path, SceneErrorKind::WrongDimension { file: self.dimension, requested: D });
         }
         let mut sys = ParticleSystem::<D>::new();
-        let particles = JsonPath::root().key("particles");
+        let particles = At::Root.key("particles");
+        let mut batch = Vec::with_capacity(self.particles.len());
         for (p, spec) in self.particles.iter().enumerate() {
-            add_particle(&mut sys, p, spec, &particles.index(p))?;
+            batch.push(new_particle(p, spec, particles.index(p))?);
         }
-        let forces = JsonPath::root().key("forces");
+        // One batch: adding particles one at a time re-lays out the state each time (O(n²)).
+        sys.add_batch(batch).map_err(|e| {
+            let at = match e {
+                SystemError::InvalidMass { particle, .. }
+                | SystemError::NonFinite { particle, .. }
+                | SystemError::NoSuchParticle { particle, .. } => particles.index(particle).path(),
+                SystemError::Force { .. } => particles.path(),
+            };
+            SceneError::at(at, e.into())
+        })?;
+        let forces = At::Root.key("forces");
         for (k, spec) in self.forces.iter().enumerate() {
             let path = forces.index(k);
-            let force = build_force(&sys, spec, &path)?;
-            sys.add_force(force).map_err(|e| SceneError::at(path, e.into()))?;
+            let force = build_force(&sys, spec, path)?;
+            sys.add_force(force).map_err(|e| SceneError::at(path.path(), e.into()))?;
         }
         Ok((sys, self.run.settings()?))
     }
@@ -133,93 +175,92 @@ impl SceneFile {
         match self.dimension {
             2 => self.build::<2>().map(|(s, r)| DynScene::Two(s, r)),
             3 => self.build::<3>().map(|(s, r)| DynScene::Three(s, r)),
-            dimension => err(JsonPath::root().key("dimension"), SceneErrorKind::UnsupportedDimension { dimension }),
+            dimension => err(At::Root.key("dimension"), SceneErrorKind::UnsupportedDimension { dimension }),
         }
     }
 }
 
 impl RunSpec {
-    /// Checks the run section: a known integrator, positive dt, t_end and output interval.
+    /// Checks the run section: a known integrator, positive dt, t_end and output interval, and
+    /// dt ≤ t_end (a longer step would end the run after zero steps: a run's last step is
+    /// shortened to land on t_end, never lengthened).
     pub fn settings(&self) -> Result<RunSettings> {
-        let path = JsonPath::root().key("run");
+        let path = At::Root.key("run");
         let Some(integrator) = IntegratorKind::from_name(&self.integrator) else {
             let known: Vec<_> = IntegratorKind::ALL.iter().map(|k| k.name()).collect();
             return err(
                 path.key("integrator"),
-                SceneErrorKind::UnknownIntegrator { name: self.integrator.clone(), known: known.join(", ") },
+                SceneErrorKind::UnknownIntegrator { name: echo::literal(&self.integrator), known: known.join(", ") },
             );
         };
-        let dt = positive(self.dt, "the step size dt", &path.key("dt"))?;
-        let t_end = positive(self.t_end, "the end time t_end", &path.key("t_end"))?;
+        let dt = positive(self.dt, "the step size dt", path.key("dt"))?;
+        let t_end = positive(self.t_end, "the end time t_end", path.key("t_end"))?;
+        if dt > t_end {
+            return err(path.key("dt"), SceneErrorKind::StepLongerThanRun { dt, t_end });
+        }
         let output_interval = match self.output_interval {
-            Some(i) => Some(positive(i, "the output interval", &path.key("output_interval"))?),
+            Some(i) => Some(positive(i, "the output interval", path.key("output_interval"))?),
             None => None,
         };
         Ok(RunSettings { integrator, dt, t_end, output_interval })
     }
 }
 
-fn add_particle<const D: usize>(
-    sys: &mut ParticleSystem<D>,
-    p: usize,
-    spec: &ParticleSpec,
-    path: &JsonPath,
-) -> Result<()> {
-    let x = vector::<D>(&spec.position, &path.key("position"))?;
-    let v = spec.velocity.as_deref().map(|v| vector::<D>(v, &path.key("velocity"))).transpose()?;
-    let mass = spec.mass.map(|m| finite(m, &path.key("mass"))).transpose()?;
-    let conflict = |at: JsonPath, reason| err(at, SceneErrorKind::Conflict { particle: p, reason });
+/// The smallest mass of a free particle: the smallest normal f64, so that 1/m is finite.
+pub const MIN_MASS: f64 = f64::MIN_POSITIVE;
+
+/// Particle `p` checked, ready for [`ParticleSystem::add_batch`].
+fn new_particle<const D: usize>(p: usize, spec: &ParticleSpec, path: At<'_>) -> Result<NewParticle<D>> {
+    let x = vector::<D>(&spec.position, path.key("position"))?;
+    let v = spec.velocity.as_deref().map(|v| vector::<D>(v, path.key("velocity"))).transpose()?;
+    let mass = spec.mass.map(|m| finite(m, path.key("mass"))).transpose()?;
+    let conflict = |at: At<'_>, reason| err(at, SceneErrorKind::Conflict { particle: p, reason });
     match (spec.pinned, &spec.kinematic) {
-        (true, Some(_)) => conflict(path.clone(), "it cannot be both pinned and kinematic"),
+        (true, Some(_)) => conflict(path, "it cannot be both pinned and kinematic"),
         (true, None) => {
             if v.is_some_and(|v| v.iter().any(|&c| c != 0.0)) {
                 return conflict(path.key("velocity"), "a pinned particle cannot have a velocity");
             }
-            sys.add_pinned(x).map_err(|e| SceneError::at(path.clone(), e.into()))?;
-            Ok(())
+            Ok(NewParticle::pinned(x))
         }
         (false, Some(kinematic)) => {
             if v.is_some() {
                 return conflict(path.key("velocity"), "a kinematic particle's velocity comes from its path");
             }
-            let path_fn = trajectory(kinematic, x, &path.key("kinematic"))?;
-            sys.add_kinematic(path_fn).map_err(|e| SceneError::at(path.clone(), e.into()))?;
-            Ok(())
+            Ok(NewParticle::kinematic(trajectory(kinematic, x, path.key("kinematic"))?))
         }
         (false, None) => {
             let Some(mass) = mass else {
-                return err(path.clone(), SceneErrorKind::MissingField { field: "mass".into() });
+                return err(path, SceneErrorKind::MissingField { field: "mass".into() });
             };
             if mass <= 0.0 {
                 return err(path.key("mass"), SceneErrorKind::InvalidMass { particle: p, mass });
             }
-            sys.add_particle(x, v.unwrap_or([0.0; D]), mass).map_err(|e| SceneError::at(path.clone(), e.into()))?;
-            Ok(())
+            if mass < MIN_MASS {
+                return err(path.key("mass"), SceneErrorKind::MassTooSmall { particle: p, mass });
+            }
+            Ok(NewParticle::free(x, v.unwrap_or([0.0; D]), mass))
         }
     }
 }
 
-fn trajectory<const D: usize>(spec: &PathSpec, x: [f64; D], path: &JsonPath) -> Result<Arc<dyn Trajectory<D>>> {
+fn trajectory<const D: usize>(spec: &PathSpec, x: [f64; D], path: At<'_>) -> Result<Arc<dyn Trajectory<D>>> {
     Ok(match spec {
         PathSpec::Linear { velocity } => {
-            Arc::new(LinearPath { origin: x, velocity: vector(velocity, &path.key("velocity"))? })
+            Arc::new(LinearPath { origin: x, velocity: vector(velocity, path.key("velocity"))? })
         }
         PathSpec::Oscillate { amplitude, frequency, phase } => Arc::new(OscillatingPath {
             center: x,
-            amplitude: vector(amplitude, &path.key("amplitude"))?,
-            frequency: non_negative(*frequency, "the frequency", &path.key("frequency"))?,
-            phase: finite(*phase, &path.key("phase"))?,
+            amplitude: vector(amplitude, path.key("amplitude"))?,
+            frequency: non_negative(*frequency, "the frequency", path.key("frequency"))?,
+            phase: finite(*phase, path.key("phase"))?,
         }),
     })
 }
 
-fn build_force<const D: usize>(
-    sys: &ParticleSystem<D>,
-    spec: &ForceSpec,
-    path: &JsonPath,
-) -> Result<Box<dyn Force<D>>> {
+fn build_force<const D: usize>(sys: &ParticleSystem<D>, spec: &ForceSpec, path: At<'_>) -> Result<Box<dyn Force<D>>> {
     Ok(match spec {
-        ForceSpec::Gravity(g) => Box::new(Gravity::new(vector(&g.g, &path.key("g"))?)),
+        ForceSpec::Gravity(g) => Box::new(Gravity::new(vector(&g.g, path.key("g"))?)),
         ForceSpec::Drag(d) => Box::new(drag(d, path)?),
         ForceSpec::Springs(s) => Box::new(springs(sys, s, path)?),
         ForceSpec::ZeroLengthSprings(s) => Box::new(zero_length_springs(sys.len(), s, path)?),
@@ -227,13 +268,13 @@ fn build_force<const D: usize>(
     })
 }
 
-fn drag<const D: usize>(d: &DragSpec, path: &JsonPath) -> Result<Drag<D>> {
-    let c = non_negative(d.coefficient, "the drag coefficient", &path.key("coefficient"))?;
-    let wind = d.wind.as_deref().map(|w| vector(w, &path.key("wind"))).transpose()?;
+fn drag<const D: usize>(d: &DragSpec, path: At<'_>) -> Result<Drag<D>> {
+    let c = non_negative(d.coefficient, "the drag coefficient", path.key("coefficient"))?;
+    let wind = d.wind.as_deref().map(|w| vector(w, path.key("wind"))).transpose()?;
     Ok(Drag::new(c).with_wind(wind.unwrap_or([0.0; D])))
 }
 
-fn springs<const D: usize>(sys: &ParticleSystem<D>, spec: &SpringsSpec, path: &JsonPath) -> Result<HookeanSprings> {
+fn springs<const D: usize>(sys: &ParticleSystem<D>, spec: &SpringsSpec, path: At<'_>) -> Result<HookeanSprings> {
     let (n, x) = (sys.len(), sys.positions());
     let list = path.key("springs");
     let mut out = Vec::with_capacity(spec.springs.len());
@@ -244,10 +285,10 @@ fn springs<const D: usize>(sys: &ParticleSystem<D>, spec: &SpringsSpec, path: &J
         if i == j {
             return err(at, SceneErrorKind::SelfSpring { spring: e, particle: i });
         }
-        let stiffness = non_negative(s.stiffness, "the stiffness", &at.key("stiffness"))?;
-        let damping = non_negative(s.damping, "the damping", &at.key("damping"))?;
+        let stiffness = non_negative(s.stiffness, "the stiffness", at.key("stiffness"))?;
+        let damping = non_negative(s.damping, "the damping", at.key("damping"))?;
         let rest_length = match s.rest_length {
-            Some(l) => non_negative(l, "the rest length", &at.key("rest_length"))?,
+            Some(l) => non_negative(l, "the rest length", at.key("rest_length"))?,
             None => (0..D).map(|r| (x[i][r] - x[j][r]).powi(2)).sum::<f64>().sqrt(),
         };
         out.push(HookeanSpring { i, j, stiffness, rest_length, damping });
@@ -255,7 +296,7 @@ fn springs<const D: usize>(sys: &ParticleSystem<D>, spec: &SpringsSpec, path: &J
     Ok(HookeanSprings::from_springs(out))
 }
 
-fn zero_length_springs(n: usize, spec: &ZeroLengthSpringsSpec, path: &JsonPath) -> Result<ZeroLengthSprings> {
+fn zero_length_springs(n: usize, spec: &ZeroLengthSpringsSpec, path: At<'_>) -> Result<ZeroLengthSprings> {
     let list = path.key("springs");
     let mut out = Vec::with_capacity(spec.springs.len());
     for (e, s) in spec.springs.iter().enumerate() {
@@ -265,13 +306,13 @@ fn zero_length_springs(n: usize, spec: &ZeroLengthSpringsSpec, path: &JsonPath) 
         if i == j {
             return err(at, SceneErrorKind::SelfSpring { spring: e, particle: i });
         }
-        let stiffness = non_negative(s.stiffness, "the stiffness", &at.key("stiffness"))?;
+        let stiffness = non_negative(s.stiffness, "the stiffness", at.key("stiffness"))?;
         out.push(ZeroLengthSpring { i, j, stiffness });
     }
     Ok(ZeroLengthSprings::from_springs(out))
 }
 
-fn anchors<const D: usize>(n: usize, spec: &AnchorsSpec, path: &JsonPath) -> Result<AnchorSprings<D>> {
+fn anchors<const D: usize>(n: usize, spec: &AnchorsSpec, path: At<'_>) -> Result<AnchorSprings<D>> {
     let list = path.key("anchors");
     let mut out = Vec::with_capacity(spec.anchors.len());
     for (e, a) in spec.anchors.iter().enumerate() {
@@ -282,8 +323,8 @@ fn anchors<const D: usize>(n: usize, spec: &AnchorsSpec, path: &JsonPath) -> Res
                 SceneErrorKind::AnchorParticle { anchor: e, particle: a.particle, n_particles: n },
             );
         }
-        let anchor = vector(&a.anchor, &at.key("anchor"))?;
-        let stiffness = non_negative(a.stiffness, "the stiffness", &at.key("stiffness"))?;
+        let anchor = vector(&a.anchor, at.key("anchor"))?;
+        let stiffness = non_negative(a.stiffness, "the stiffness", at.key("stiffness"))?;
         out.push(AnchorSpring { particle: a.particle, anchor, stiffness });
     }
     Ok(AnchorSprings::from_springs(out))

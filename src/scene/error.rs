@@ -3,6 +3,7 @@
 use std::fmt;
 use std::path::PathBuf;
 
+use super::echo::{self, Num};
 use super::locate;
 use super::path::{JsonPath, Location};
 use crate::model::SystemError;
@@ -44,7 +45,11 @@ impl std::error::Error for SceneError {
 }
 
 /// What is wrong with a scene file.
+///
+/// Text quoted from the file (literals, keys, names, the parser's message) is elided in the
+/// middle beyond [`super::MAX_ECHO_CHARS`] (messages: [`super::MAX_MESSAGE_CHARS`]) characters.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum SceneErrorKind {
     /// The file could not be read.
     #[error("cannot read the scene file {}: {source}", file.display())]
@@ -55,6 +60,28 @@ pub enum SceneErrorKind {
         #[source]
         source: std::io::Error,
     },
+    /// The file is larger than the limit on scene files.
+    #[error("the scene file {} has {bytes} bytes or more, above the limit of {limit} bytes (raise it with --max-scene-bytes)", file.display())]
+    TooLarge {
+        /// The file.
+        file: PathBuf,
+        /// Its size, or how much was read before stopping.
+        bytes: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// The text does not start like a JSON object (after an optional byte-order mark and
+    /// white space): not a scene file at all, e.g. a binary file or a device.
+    #[error("does not start with `{{` as a JSON scene does (first byte 0x{byte:02x} at offset {offset})")]
+    NotJson {
+        /// The first byte that is not white space.
+        byte: u8,
+        /// Its offset in bytes.
+        offset: usize,
+    },
+    /// The text is not UTF-8 (JSON must be).
+    #[error("the text is not valid UTF-8")]
+    NotUtf8,
     /// Not valid JSON, or a value of the wrong type (serde_json's message).
     #[error("{message}")]
     Syntax {
@@ -82,7 +109,7 @@ pub enum SceneErrorKind {
         literal: String,
     },
     /// NaN or an infinity (possible in a scene built from Rust).
-    #[error("{value} is not a finite number")]
+    #[error("{} is not a finite number", Num(*value))]
     NonFinite {
         /// The value.
         value: f64,
@@ -111,13 +138,33 @@ pub enum SceneErrorKind {
     },
     /// A free particle with zero, negative or non-finite mass.
     #[error(
-        "particle {particle} is free, so its mass must be positive and finite (got {mass}); pin it or give it a mass"
+        "particle {particle} is free, so its mass must be positive and finite (got {}); pin it or give it a mass", Num(*mass)
     )]
     InvalidMass {
         /// Particle index.
         particle: usize,
         /// The mass given.
         mass: f64,
+    },
+    /// A free particle whose mass is positive but so small that 1/m overflows (a subnormal
+    /// number: below [`super::MIN_MASS`]).
+    #[error(
+        "particle {particle} is free and its mass {mass:e} kg is below {:e} kg, the smallest normal number, so 1/m would overflow",
+        super::MIN_MASS
+    )]
+    MassTooSmall {
+        /// Particle index.
+        particle: usize,
+        /// The mass given.
+        mass: f64,
+    },
+    /// The step size is longer than the run (the run would end after zero steps).
+    #[error("the step size dt = {} s is longer than the run, t_end = {} s", Num(*dt), Num(*t_end))]
+    StepLongerThanRun {
+        /// The step size.
+        dt: f64,
+        /// The end time.
+        t_end: f64,
     },
     /// A spring endpoint that is not a particle of the scene.
     #[error("spring {spring} refers to particle {particle}, but the scene has {n_particles} particles (0..={})", n_particles.saturating_sub(1))]
@@ -156,7 +203,7 @@ pub enum SceneErrorKind {
         reason: &'static str,
     },
     /// A quantity that must be positive (time step, end time, frequency, …).
-    #[error("{quantity} must be positive (got {value})")]
+    #[error("{quantity} must be positive (got {})", Num(*value))]
     NotPositive {
         /// What it is.
         quantity: &'static str,
@@ -164,7 +211,7 @@ pub enum SceneErrorKind {
         value: f64,
     },
     /// A quantity that must not be negative (stiffness, damping, rest length, …).
-    #[error("{quantity} must not be negative (got {value})")]
+    #[error("{quantity} must not be negative (got {})", Num(*value))]
     Negative {
         /// What it is.
         quantity: &'static str,
@@ -190,6 +237,12 @@ impl SceneError {
         Self(Box::new(Inner { path, location: None, kind }))
     }
 
+    /// The error with its line and column set.
+    pub(crate) fn with_location(mut self, location: Location) -> Self {
+        self.0.location = Some(location);
+        self
+    }
+
     /// Where in the file (the root path for the whole file).
     pub fn path(&self) -> &JsonPath {
         &self.0.path
@@ -208,6 +261,7 @@ impl SceneError {
     /// Adds the line and column of [`SceneError::path`] in `text` (the text the scene was
     /// parsed from) when the error has none.
     pub fn locate_in(mut self, text: &str) -> Self {
+        let text = super::read::without_bom(text);
         if self.0.location.is_none() && !self.0.path.is_root() {
             self.0.location = locate::location_of(text, &self.0.path);
         }
@@ -221,17 +275,17 @@ impl SceneError {
         let path = locate::path_at(text, line, column);
         let full = err.to_string();
         let suffix = format!(" at line {line} column {column}");
-        let message = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
+        let message = full.strip_suffix(&suffix).unwrap_or(&full);
         let kind = if let Some(literal) =
             locate::number_before(text, line, column).filter(|l| l.parse::<f64>().is_ok_and(|x| x.is_infinite()))
         {
-            SceneErrorKind::NumberOutOfRange { literal: literal.to_string() }
-        } else if let Some(field) = backquoted_after(&message, "missing field `") {
-            SceneErrorKind::MissingField { field }
-        } else if let Some(field) = backquoted_after(&message, "unknown field `") {
-            SceneErrorKind::UnknownField { field, message }
+            SceneErrorKind::NumberOutOfRange { literal: echo::literal(literal) }
+        } else if let Some(field) = backquoted_after(message, "missing field `") {
+            SceneErrorKind::MissingField { field: echo::literal(field) }
+        } else if let Some(field) = backquoted_after(message, "unknown field `") {
+            SceneErrorKind::UnknownField { field: echo::literal(field), message: echo::message(message) }
         } else {
-            SceneErrorKind::Syntax { message }
+            SceneErrorKind::Syntax { message: echo::message(message) }
         };
         Self(Box::new(Inner { path, location, kind }))
     }
@@ -244,7 +298,7 @@ impl SceneError {
 
 /// `field` from messages of the form `{prefix}field` followed by a backquote (serde's wording
 /// for missing and unknown fields).
-fn backquoted_after(message: &str, prefix: &str) -> Option<String> {
+fn backquoted_after<'a>(message: &'a str, prefix: &str) -> Option<&'a str> {
     let rest = message.strip_prefix(prefix)?;
-    rest.find('`').map(|end| rest[..end].to_string())
+    rest.find('`').map(|end| &rest[..end])
 }

@@ -11,6 +11,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 use super::error::SceneError;
 use super::forces::ForceSpec;
 use super::json_format;
+use super::read::{read_scene_text, without_bom, DEFAULT_MAX_SCENE_BYTES};
 use super::tagged::{self, unknown_type, Tagged};
 
 /// A whole scene: particles, forces and how to run it.
@@ -126,15 +127,17 @@ pub struct RunSpec {
 }
 
 impl SceneFile {
-    /// Parses a scene from JSON text. Errors name the path and the line and column.
+    /// Parses a scene from JSON text (a leading byte-order mark is skipped). Errors name the
+    /// path and the line and column.
     pub fn from_json_str(text: &str) -> Result<Self, SceneError> {
+        let text = without_bom(text);
         serde_json::from_str(text).map_err(|e| SceneError::from_json(&e, text))
     }
 
-    /// Reads and parses a scene file.
+    /// Reads and parses a scene file of at most [`DEFAULT_MAX_SCENE_BYTES`] (see
+    /// [`super::read_scene_text`] for a different limit).
     pub fn from_path(file: &Path) -> Result<Self, SceneError> {
-        let text = std::fs::read_to_string(file).map_err(|e| SceneError::read(file.to_path_buf(), e))?;
-        Self::from_json_str(&text)
+        Self::from_json_str(&read_scene_text(file, DEFAULT_MAX_SCENE_BYTES)?)
     }
 
     /// The scene as JSON: one line per particle, spring and force parameter set, so that line

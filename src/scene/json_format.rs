@@ -9,11 +9,18 @@ use serde::Serialize;
 /// Writes `value` in the layout described in the module docs.
 pub fn to_string_pretty<T: Serialize + ?Sized>(value: &T) -> serde_json::Result<String> {
     let mut out = Vec::new();
-    let mut ser = serde_json::Serializer::with_formatter(&mut out, LineFormatter::default());
-    value.serialize(&mut ser)?;
-    out.push(b'\n');
+    write_pretty(&mut out, value)?;
     // serde_json writes UTF-8 only.
     Ok(String::from_utf8(out).unwrap_or_default())
+}
+
+/// Writes `value` to `writer` in the layout described in the module docs, followed by a
+/// newline, without building the text in memory first (buffer the writer: the formatter
+/// makes many small writes).
+pub fn write_pretty<W: Write, T: Serialize + ?Sized>(mut writer: W, value: &T) -> serde_json::Result<()> {
+    let mut ser = serde_json::Serializer::with_formatter(&mut writer, LineFormatter::default());
+    value.serialize(&mut ser)?;
+    writer.write_all(b"\n").map_err(serde_json::Error::io)
 }
 
 pub(crate) fn to_string<T: Serialize + ?Sized>(value: &T) -> String {

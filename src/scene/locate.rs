@@ -7,6 +7,7 @@
 
 use std::ops::ControlFlow;
 
+use super::echo;
 use super::path::{JsonPath, Location, PathSegment};
 
 enum Frame {
@@ -56,7 +57,7 @@ fn scan(text: &str, end: usize, mut on_value: impl FnMut(usize, &[Frame]) -> Con
                     j += if b[j] == b'\\' { 2 } else { 1 };
                 }
                 if let Some(Frame::Object { key, expect_key: expect @ true }) = stack.last_mut() {
-                    *key = Some(String::from_utf8_lossy(&b[i + 1..j.min(b.len())]).into_owned());
+                    *key = Some(echo::literal(&String::from_utf8_lossy(&b[i + 1..j.min(b.len())])));
                     *expect = false;
                 } else {
                     value_start!(i);
@@ -131,6 +132,7 @@ fn location_of_offset(text: &str, offset: usize) -> Location {
 }
 
 /// The number literal that ends at or contains the byte just before `end`, if there is one.
+/// Works on bytes: serde_json's column may fall inside a multi-byte character.
 pub(crate) fn number_before(text: &str, line: usize, column: usize) -> Option<&str> {
     let end = offset_after(text, line, column);
     let b = text.as_bytes();
@@ -143,7 +145,8 @@ pub(crate) fn number_before(text: &str, line: usize, column: usize) -> Option<&s
     while start > 0 && is_num(b[start - 1]) {
         start -= 1;
     }
-    let literal = &text[start..stop];
+    // ASCII bytes only, so always UTF-8; empty when `end` is inside another character.
+    let literal = std::str::from_utf8(&b[start..stop]).ok()?;
     literal.starts_with(|c: char| c.is_ascii_digit() || c == '-').then_some(literal)
 }
 

@@ -33,6 +33,13 @@
 //! and column. Not covered: the remaining forces of the library (user closures cannot be
 //! written in JSON).
 //!
+//! Limits, each with its own error: files of at most [`DEFAULT_MAX_SCENE_BYTES`] (or the limit
+//! given to [`read_scene_text`]); a leading byte-order mark is skipped; text from the file
+//! quoted in an error is elided beyond [`MAX_ECHO_CHARS`]; free masses of at least
+//! [`MIN_MASS`]; `dt ≤ t_end`. [`run_scene`] runs the `run` section with [`RunLimits`] (steps,
+//! samples, the energy check) and is what `stiff run` does; the standard scenes report their
+//! size before they are generated ([`SceneSize`]).
+//!
 //! ```
 //! use stiff::scene::{SceneFile, library};
 //! let text = library::hanging_cloth(&library::ClothOptions { n: 4, ..Default::default() }).to_json_string();
@@ -43,6 +50,7 @@
 //! ```
 
 mod build;
+mod echo;
 mod error;
 mod file;
 mod forces;
@@ -51,17 +59,27 @@ mod json_format;
 pub mod library;
 mod locate;
 mod path;
+mod read;
+mod runner;
+mod size;
 mod tagged;
 
-pub use build::{DynScene, RunSettings};
+pub use build::{DynScene, RunSettings, MIN_MASS};
+pub use echo::{elide, Num, MAX_ECHO_CHARS, MAX_MESSAGE_CHARS};
 pub use error::{SceneError, SceneErrorKind};
 pub use file::{ParticleSpec, PathSpec, RunSpec, SceneFile};
 pub use forces::{
     AnchorSpec, AnchorsSpec, DragSpec, ForceSpec, GravitySpec, SpringSpec, SpringsSpec, ZeroLengthSpringSpec,
     ZeroLengthSpringsSpec,
 };
-pub use json_format::to_string_pretty;
+pub use json_format::{to_string_pretty, write_pretty};
 pub use path::{JsonPath, Location, PathSegment};
+pub use read::{read_scene_text, DEFAULT_MAX_SCENE_BYTES};
+pub use runner::{
+    check_limits, energy_check, energy_scale, run_scene, RunError, RunFailure, RunLimits, RunObserver, RunRecord,
+    Sample, Stepping,
+};
+pub use size::{available_memory, SceneSize, SizeError, BYTES_PER_PARTICLE, BYTES_PER_SPRING};
 
 use std::path::Path;
 
@@ -70,8 +88,7 @@ pub fn load_str(text: &str) -> Result<DynScene, SceneError> {
     SceneFile::from_json_str(text)?.build_dyn().map_err(|e| e.locate_in(text))
 }
 
-/// Reads, parses and builds a scene file.
+/// Reads (at most [`DEFAULT_MAX_SCENE_BYTES`]), parses and builds a scene file.
 pub fn load_file(file: &Path) -> Result<DynScene, SceneError> {
-    let text = std::fs::read_to_string(file).map_err(|e| SceneError::read(file.to_path_buf(), e))?;
-    load_str(&text)
+    load_str(&read_scene_text(file, DEFAULT_MAX_SCENE_BYTES)?)
 }

@@ -4,7 +4,8 @@
 //! error inside them (an unknown field, a bad spring among thousands) is reported at the end
 //! of the object. Reading `"type"` first (as files written by this crate have it) and then
 //! streaming the rest into the variant's fields keeps serde_json's line and column on the
-//! offending value. When `"type"` comes later the object is buffered as a fallback.
+//! offending value. When `"type"` comes later the object is buffered as a fallback, which
+//! rejects a repeated field as the derived structs do.
 
 use std::marker::PhantomData;
 
@@ -50,8 +51,12 @@ impl<'de, T: Tagged> Visitor<'de> for TaggedVisitor<T> {
         }
         let mut fields = serde_json::Map::new();
         fields.insert(first, map.next_value()?);
-        while let Some((k, v)) = map.next_entry::<String, serde_json::Value>()? {
-            fields.insert(k, v);
+        while let Some(k) = map.next_key::<String>()? {
+            // Derived structs reject a repeated field; the buffered map would keep the last.
+            if fields.contains_key(&k) {
+                return Err(de::Error::custom(format_args!("duplicate field `{}`", super::echo::literal(&k))));
+            }
+            fields.insert(k, map.next_value()?);
         }
         match fields.remove("type") {
             Some(serde_json::Value::String(tag)) => {

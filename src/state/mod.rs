@@ -3,11 +3,13 @@
 
 mod dof;
 mod kind;
+mod new_particle;
 mod particle_state;
 mod trajectory;
 
 pub use dof::DofMap;
 pub use kind::ParticleKind;
+pub use new_particle::NewParticle;
 pub use particle_state::State;
 pub use trajectory::{LinearPath, OscillatingPath, Trajectory, TrajectoryFn};
 

@@ -6,7 +6,7 @@ use super::{EnergyLedger, EnergyReport};
 use crate::force::Force;
 use crate::integrator::{Integrator, StepError, StepStats};
 use crate::model::{Model, SystemError};
-use crate::state::{ParticleKind, State, Trajectory};
+use crate::state::{NewParticle, ParticleKind, State, Trajectory};
 
 /// A particle system in R^D: the state, the model (masses, kinds, forces) and its energy ledger.
 ///
@@ -56,7 +56,8 @@ impl<const D: usize> ParticleSystem<D> {
         }
     }
 
-    /// Adds a free particle; its mass must be positive and finite.
+    /// Adds a free particle; its mass must be positive and finite. Each call re-lays out the
+    /// state (O(n)): add many particles with [`ParticleSystem::add_batch`].
     pub fn add_particle(&mut self, x: [f64; D], v: [f64; D], mass: f64) -> Result<usize, SystemError> {
         let p = self.state.len();
         if !(mass.is_finite() && mass > 0.0) {
@@ -95,20 +96,41 @@ impl<const D: usize> ParticleSystem<D> {
         &mut self,
         particles: impl IntoIterator<Item = ([f64; D], [f64; D], f64)>,
     ) -> Result<std::ops::Range<usize>, SystemError> {
+        self.add_batch(particles.into_iter().map(|(x, v, mass)| NewParticle::free(x, v, mass)))
+    }
+
+    /// Adds particles of any kind at once, checked as by the single `add_*` methods: one
+    /// re-layout of the state, so adding k particles to n costs O(n + k) where k calls of
+    /// [`ParticleSystem::add_particle`] cost O(k·(n + k)). Returns the range of their indices.
+    /// Nothing is added unless every particle is valid.
+    pub fn add_batch(
+        &mut self,
+        particles: impl IntoIterator<Item = NewParticle<D>>,
+    ) -> Result<std::ops::Range<usize>, SystemError> {
         let first = self.state.len();
-        let particles: Vec<_> = particles.into_iter().collect();
-        for (k, (x, v, mass)) in particles.iter().enumerate() {
+        let t = self.state.t;
+        let particles: Vec<NewParticle<D>> = particles.into_iter().collect();
+        let mut xv = Vec::with_capacity(particles.len());
+        for (k, new) in particles.iter().enumerate() {
             let p = first + k;
-            if !(mass.is_finite() && *mass > 0.0) {
-                return Err(SystemError::InvalidMass { particle: p, mass: *mass });
-            }
-            check_finite(p, "position", x)?;
-            check_finite(p, "velocity", v)?;
+            let (x, v) = match &new.kind {
+                ParticleKind::Free => {
+                    if !(new.mass.is_finite() && new.mass > 0.0) {
+                        return Err(SystemError::InvalidMass { particle: p, mass: new.mass });
+                    }
+                    (new.position, new.velocity)
+                }
+                ParticleKind::Pinned => (new.position, [0.0; D]),
+                ParticleKind::Kinematic(path) => (path.position(t), path.velocity(t)),
+            };
+            check_finite(p, "position", &x)?;
+            check_finite(p, "velocity", &v)?;
+            xv.push((x, v));
         }
-        let xv: Vec<_> = particles.iter().map(|&(x, v, _)| (x, v)).collect();
         self.state.extend(&xv);
-        for &(_, _, mass) in &particles {
-            self.model.push_particle(mass, ParticleKind::Free);
+        for new in particles {
+            let mass = if new.kind.is_free() { new.mass } else { 1.0 };
+            self.model.push_particle(mass, new.kind);
             self.ids.push(self.next_id);
             self.next_id += 1;
         }

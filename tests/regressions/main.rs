@@ -1,4 +1,11 @@
 //! One module per fixed bug; each module's `//!` states the root cause.
 
+mod duplicate_key_in_a_force_typed_later;
+mod json_error_at_a_non_ascii_character;
+mod long_literals_are_elided_in_errors;
+mod scene_build_is_linear;
+mod scene_file_reading_is_bounded;
 mod set_mass_resets_integrators;
+mod step_longer_than_the_run;
+mod subnormal_mass_is_rejected;
 mod variational_needs_rayleigh_damper;

@@ -17,7 +17,8 @@ pub fn starting_step(
     let (y1, f1) = work;
     let d0 = norm.rms(y0, y0, y0);
     let d1 = norm.rms(f0, y0, y0);
-    let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+    // d0/d1 is not finite when both norms overflow (a tolerance near zero, e.g. atol 1e-300).
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 || !(d0 / d1).is_finite() { 1e-6 } else { 0.01 * d0 / d1 };
     for i in 0..y0.len() {
         y1[i] = y0[i] + h0 * f0[i];
     }

@@ -1,6 +1,7 @@
 use super::{last_axis, RunOptions};
 use crate::scene::file::{ParticleSpec, RunSpec, SceneFile};
 use crate::scene::forces::{ForceSpec, GravitySpec, SpringSpec, SpringsSpec};
+use crate::scene::SceneSize;
 
 /// Options of [`stiff_chain`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -35,6 +36,14 @@ impl Default for ChainOptions {
             gravity: 9.81,
             run: RunOptions::default(),
         }
+    }
+}
+
+impl ChainOptions {
+    /// Particles N and springs N − 1 of [`stiff_chain`] with these options.
+    pub fn size(&self) -> Option<SceneSize> {
+        let n = self.n.max(2);
+        Some(SceneSize { particles: n, springs: n - 1 })
     }
 }
 

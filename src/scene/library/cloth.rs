@@ -1,6 +1,7 @@
 use super::{last_axis, RunOptions};
 use crate::scene::file::{ParticleSpec, RunSpec, SceneFile};
 use crate::scene::forces::{DragSpec, ForceSpec, GravitySpec, SpringSpec, SpringsSpec};
+use crate::scene::SceneSize;
 
 /// Options of [`hanging_cloth`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -25,6 +26,20 @@ pub struct ClothOptions {
 impl Default for ClothOptions {
     fn default() -> Self {
         Self { n: 32, stiffness: 1e4, damping: 0.0, drag: 0.1, mass: 1.0, gravity: 9.81, run: RunOptions::default() }
+    }
+}
+
+impl ClothOptions {
+    /// Particles n² and springs 2n(n−1) + 2(n−1)² + 2n(n−2) of [`hanging_cloth`] with these
+    /// options, or `None` when they overflow `usize` (check before generating a large cloth).
+    pub fn size(&self) -> Option<SceneSize> {
+        let n = self.n.max(2);
+        let particles = n.checked_mul(n)?;
+        let structural = n.checked_mul(n - 1)?.checked_mul(2)?;
+        let shear = (n - 1).checked_mul(n - 1)?.checked_mul(2)?;
+        let bend = n.checked_mul(n - 2)?.checked_mul(2)?;
+        let springs = structural.checked_add(shear)?.checked_add(bend)?;
+        Some(SceneSize { particles, springs })
     }
 }
 

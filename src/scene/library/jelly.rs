@@ -1,6 +1,7 @@
 use super::{last_axis, RunOptions};
 use crate::scene::file::{ParticleSpec, RunSpec, SceneFile};
 use crate::scene::forces::{ForceSpec, GravitySpec, SpringSpec, SpringsSpec};
+use crate::scene::SceneSize;
 
 /// Options of [`jelly_cube`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,6 +38,19 @@ impl Default for JellyOptions {
             gravity: 9.81,
             run: RunOptions::default(),
         }
+    }
+}
+
+impl JellyOptions {
+    /// Particles m³ and springs 3m²(m−1) + 6m(m−1)² + 4(m−1)³ of [`jelly_cube`] with these
+    /// options, or `None` when they overflow `usize`.
+    pub fn size(&self) -> Option<SceneSize> {
+        let m = self.m.max(2);
+        let particles = m.checked_mul(m)?.checked_mul(m)?;
+        let edges = m.checked_mul(m)?.checked_mul(m - 1)?.checked_mul(3)?;
+        let faces = m.checked_mul(m - 1)?.checked_mul(m - 1)?.checked_mul(6)?;
+        let bodies = (m - 1).checked_mul(m - 1)?.checked_mul(m - 1)?.checked_mul(4)?;
+        Some(SceneSize { particles, springs: edges.checked_add(faces)?.checked_add(bodies)? })
     }
 }
 

@@ -2,6 +2,7 @@ use super::RunOptions;
 use crate::integrator::IntegratorKind;
 use crate::scene::file::{ParticleSpec, RunSpec, SceneFile};
 use crate::scene::forces::{AnchorSpec, AnchorsSpec, ForceSpec};
+use crate::scene::SceneSize;
 
 /// Options of [`oscillator_bank`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -34,6 +35,13 @@ impl Default for BankOptions {
             velocity_amplitude: 0.1,
             run: RunOptions { integrator: IntegratorKind::Rk4, ..RunOptions::default() },
         }
+    }
+}
+
+impl BankOptions {
+    /// Particles N and anchor springs N of [`oscillator_bank`] with these options.
+    pub fn size(&self) -> Option<SceneSize> {
+        Some(SceneSize { particles: self.n, springs: self.n })
     }
 }
 
