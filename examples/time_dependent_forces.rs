@@ -10,6 +10,7 @@
 //! Run: `cargo run --release --example time_dependent_forces`
 
 use stiff::force::{OscillatingAnchor, OscillatingAnchors, Wind, WindDrag};
+use stiff::model::SystemError;
 use stiff::prelude::*;
 
 const N: usize = 10;
