@@ -4,7 +4,8 @@
 use stiff::force::{AnchorSpring, AnchorSprings};
 use stiff::prelude::*;
 use stiff::scene::library::{oscillator_bank, BankOptions};
-use stiff::scene::{check_limits, run_scene, RunError, RunLimits, Stepping};
+use stiff::integrator::explicit::ForwardEuler;
+use stiff::scene::{check_limits, run_scene, RunError, RunLimits, RunSettings, Stepping};
 
 /// One particle of mass 1 on an anchor spring of stiffness ω² = 1: E = ½(v² + x²).
 fn oscillator() -> ParticleSystem<2> {

@@ -14,7 +14,9 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use stiff::prelude::*;
+use stiff::integrator::implicit::BackwardEuler;
 use stiff::scene::library::{hanging_cloth, stiff_chain, ChainOptions, ClothOptions};
+use stiff::scene::SceneFile;
 
 struct CountingBytes;
 
