@@ -14,8 +14,8 @@
 //! Not covered: schemes without a model here ([`StabilityModel::for_kind`] returns `None`), and
 //! multistep schemes of more than two steps.
 
-use super::complex::Complex;
 use crate::integrator::IntegratorKind;
+use num_complex::Complex64 as Complex;
 
 /// A 2×2 step matrix in the coordinates (x, h·v), given q = h²ω² and s = h·c.
 pub type StepMatrixFn = fn(q: f64, s: f64) -> [[f64; 2]; 2];
@@ -91,23 +91,23 @@ impl StabilityModel {
     pub fn spectral_radius(&self, z: Complex) -> f64 {
         match *self {
             Self::Rational { numerator, denominator } => {
-                let q = z.poly(denominator);
+                let q = horner(z, denominator);
                 if q.norm_sqr() == 0.0 {
                     f64::INFINITY
                 } else {
-                    (z.poly(numerator) / q).abs()
+                    (horner(z, numerator) / q).norm()
                 }
             }
             Self::TwoStep { alpha, beta } => {
-                let c: [Complex; 3] = std::array::from_fn(|j| Complex::real(alpha[j]) - z * beta[j]);
-                quadratic_roots(c[2], c[1], c[0]).map_or(f64::INFINITY, |(a, b)| a.abs().max(b.abs()))
+                let c: [Complex; 3] = std::array::from_fn(|j| Complex::new(alpha[j], 0.0) - z * beta[j]);
+                quadratic_roots(c[2], c[1], c[0]).map_or(f64::INFINITY, |(a, b)| a.norm().max(b.norm()))
             }
             Self::Partitioned(matrix) => {
                 let m = matrix(z.norm_sqr(), -2.0 * z.re);
                 let (tr, det) = (m[0][0] + m[1][1], m[0][0] * m[1][1] - m[0][1] * m[1][0]);
-                let (a, b) = quadratic_roots(Complex::real(1.0), Complex::real(-tr), Complex::real(det))
+                let (a, b) = quadratic_roots(Complex::new(1.0, 0.0), Complex::new(-tr, 0.0), Complex::new(det, 0.0))
                     .expect("leading coefficient is 1");
-                a.abs().max(b.abs())
+                a.norm().max(b.norm())
             }
         }
     }
@@ -151,6 +151,11 @@ impl StabilityModel {
         }
         None
     }
+}
+
+/// Σ cᵢ zⁱ (coefficients lowest degree first) by Horner's rule.
+fn horner(z: Complex, coefficients: &[f64]) -> Complex {
+    coefficients.iter().rev().fold(Complex::new(0.0, 0.0), |acc, &c| acc * z + c)
 }
 
 /// Roots of a·ξ² + b·ξ + c (the linear root when a = 0; `None` when a = b = 0).

@@ -4,6 +4,8 @@
 
 use std::f64::consts::SQRT_2;
 
+use num_complex::Complex64;
+
 /// Most stages of a tableau here.
 pub const MAX_STAGES: usize = 4;
 
@@ -98,10 +100,9 @@ pub const ESDIRK3: EsdirkTableau = EsdirkTableau {
 
 impl EsdirkTableau {
     /// R(z) of the propagated (`embedded` false) or embedded formula on y' = λy, z = hλ.
-    pub fn stability(&self, z: crate::analysis::Complex, embedded: bool) -> crate::analysis::Complex {
-        use crate::analysis::Complex;
-        let one = Complex::new(1.0, 0.0);
-        let mut y = [Complex::new(0.0, 0.0); MAX_STAGES];
+    pub fn stability(&self, z: Complex64, embedded: bool) -> Complex64 {
+        let one = Complex64::new(1.0, 0.0);
+        let mut y = [Complex64::new(0.0, 0.0); MAX_STAGES];
         y[0] = one;
         for i in 1..self.stages {
             let mut rhs = one;
@@ -122,7 +123,7 @@ impl EsdirkTableau {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::Complex;
+    use num_complex::Complex64 as Complex;
 
     /// The order conditions up to order 3 of weights `w`: Σw = 1, Σwc = 1/2, Σwc² = 1/3,
     /// ΣwAc = 1/6 (the last two only for order 3). Returns the largest defect.
@@ -159,11 +160,11 @@ mod tests {
             }
             // L-stable: R(−∞) = 0 (stiffly accurate with invertible implicit part); A-stable:
             // |R(iθ)| ≤ 1 on the imaginary axis.
-            let r_inf = t.stability(Complex::new(-1e9, 0.0), false).abs();
+            let r_inf = t.stability(Complex::new(-1e9, 0.0), false).norm();
             assert!(r_inf < 1e-8, "{}: |R(-1e9)| = {r_inf}", t.name);
             for k in 1..200 {
                 let theta = 0.1 * k as f64;
-                let r = t.stability(Complex::new(0.0, theta), false).abs();
+                let r = t.stability(Complex::new(0.0, theta), false).norm();
                 assert!(r <= 1.0 + 1e-12, "{}: |R({theta}i)| = {r}", t.name);
             }
         }
