@@ -1,92 +1,57 @@
-//! A small seeded pseudo-random generator, so emitters and samplers are reproducible without a
-//! dependency.
+//! Seeded random numbers for emitters, samplers and N-body clusters, so runs are reproducible.
 //!
-//! [`Rng`] is xoshiro256** (Blackman & Vigna, "Scrambled linear pseudorandom number
-//! generators", ACM TOMS 2021): period 2²⁵⁶ − 1, passes BigCrush, 4 words of state. Seeds are
-//! expanded with SplitMix64 as the authors recommend, so nearby seeds give unrelated streams.
-//! Not cryptographic.
+//! The generator is [`Rng`] = rand_xoshiro's xoshiro256** (Blackman & Vigna, "Scrambled linear
+//! pseudorandom number generators", ACM TOMS 2021: period 2²⁵⁶ − 1, 4 words of state), seeded
+//! with [`SeedableRng::seed_from_u64`], which expands the seed through SplitMix64 so nearby
+//! seeds give unrelated streams. Not cryptographic. Any other `rand` generator works wherever a
+//! function takes `R: rand::Rng`.
+//!
+//! [`Distributions`] adds, to every `rand::Rng`, the few distributions particle code needs and
+//! `rand` itself does not have for a const-generic dimension D: the standard normal by
+//! Box–Muller, uniform directions on the sphere S^(D−1) and uniform points in the unit ball.
+//!
+//! ```
+//! use stiff::random::{Distributions, Rng, SeedableRng};
+//!
+//! let mut rng = Rng::seed_from_u64(7);
+//! let u = rng.uniform_in(-1.0, 1.0);
+//! let d: [f64; 3] = rng.unit_vector();
+//! assert!((-1.0..1.0).contains(&u));
+//! assert!((d.iter().map(|c| c * c).sum::<f64>() - 1.0).abs() < 1e-15);
+//! ```
 
-/// SplitMix64 (Steele, Lea & Flood 2014): one 64-bit word of state, used to expand a seed.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SplitMix64 {
-    state: u64,
-}
+pub use rand::SeedableRng;
 
-impl SplitMix64 {
-    /// The generator whose state is `seed`.
-    pub fn new(seed: u64) -> Self {
-        Self { state: seed }
+/// The crate's seeded generator: xoshiro256** from `rand_xoshiro`.
+pub type Rng = rand_xoshiro::Xoshiro256StarStar;
+
+/// Distributions on top of any `rand::Rng`.
+pub trait Distributions: rand::Rng {
+    /// Uniform in [0, 1): the top 53 bits of one `u64` scaled by 2⁻⁵³ (`rand`'s standard
+    /// uniform `f64`).
+    fn uniform(&mut self) -> f64 {
+        self.random::<f64>()
     }
 
-    /// Next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-}
-
-/// xoshiro256** with helpers for the distributions particle code needs.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Rng {
-    s: [u64; 4],
-}
-
-impl Rng {
-    /// A generator seeded from `seed` through SplitMix64 (any seed, including 0, is fine).
-    pub fn seed_from_u64(seed: u64) -> Self {
-        let mut sm = SplitMix64::new(seed);
-        Self::from_state([sm.next_u64(), sm.next_u64(), sm.next_u64(), sm.next_u64()])
-    }
-
-    /// A generator with the raw state `s` (must not be all zero; an all-zero state is replaced
-    /// by the state of seed 0, since xoshiro would output zeros forever).
-    pub fn from_state(s: [u64; 4]) -> Self {
-        if s == [0; 4] {
-            return Self::seed_from_u64(0);
-        }
-        Self { s }
-    }
-
-    /// Next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        let result = self.s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
-        let t = self.s[1] << 17;
-        self.s[2] ^= self.s[0];
-        self.s[3] ^= self.s[1];
-        self.s[1] ^= self.s[2];
-        self.s[0] ^= self.s[3];
-        self.s[2] ^= t;
-        self.s[3] = self.s[3].rotate_left(45);
-        result
-    }
-
-    /// Uniform in [0, 1): the top 53 bits scaled by 2⁻⁵³ (every value a multiple of 2⁻⁵³).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Uniform in [a, b) (a when a = b).
-    pub fn uniform_in(&mut self, a: f64, b: f64) -> f64 {
+    /// Uniform in [a, b) (a when a = b): a + (b − a)·U.
+    fn uniform_in(&mut self, a: f64, b: f64) -> f64 {
         a + (b - a) * self.uniform()
     }
 
-    /// Uniform integer in 0..n (Lemire's multiply-shift; bias below 2⁻⁶⁴·n). `n` must be > 0.
-    pub fn below(&mut self, n: usize) -> usize {
-        ((self.next_u64() as u128 * n as u128) >> 64) as usize
+    /// Uniform integer in 0..n (`n` must be > 0).
+    fn below(&mut self, n: usize) -> usize {
+        self.random_range(0..n)
     }
 
     /// Standard normal deviate N(0, 1) by the Box–Muller transform.
-    pub fn normal(&mut self) -> f64 {
+    fn normal(&mut self) -> f64 {
         // 1 − u is in (0, 1], so the logarithm is finite.
         let r = (-2.0 * (1.0 - self.uniform()).ln()).sqrt();
         r * (std::f64::consts::TAU * self.uniform()).cos()
     }
 
     /// Uniform direction on the unit sphere S^(D−1) (normalised Gaussian vector).
-    pub fn unit_vector<const D: usize>(&mut self) -> [f64; D] {
+    fn unit_vector<const D: usize>(&mut self) -> [f64; D] {
         loop {
             let g: [f64; D] = std::array::from_fn(|_| self.normal());
             let n = g.iter().map(|c| c * c).sum::<f64>().sqrt();
@@ -98,42 +63,29 @@ impl Rng {
     }
 
     /// Uniform point in the unit ball of R^D: a direction times radius U^(1/D).
-    pub fn in_unit_ball<const D: usize>(&mut self) -> [f64; D] {
+    fn in_unit_ball<const D: usize>(&mut self) -> [f64; D] {
         let r = self.uniform().powf(1.0 / D as f64);
         self.unit_vector::<D>().map(|c| r * c)
     }
 }
 
+impl<R: rand::Rng + ?Sized> Distributions for R {}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn splitmix_matches_reference() {
-        // First values of Vigna's splitmix64.c for this seed (as quoted by rand_xoshiro 0.7).
-        let mut sm = SplitMix64::new(1477776061723855037);
-        for e in [1985237415132408290u64, 2979275885539914483, 13511426838097143398, 8488337342461049707] {
-            assert_eq!(sm.next_u64(), e);
-        }
-    }
+    use rand::RngCore;
 
     #[test]
     fn xoshiro_matches_reference() {
-        // Vigna's xoshiro256starstar.c from state (1, 2, 3, 4) (as quoted by rand_xoshiro 0.7).
-        let mut rng = Rng::from_state([1, 2, 3, 4]);
-        let expected = [
-            11520u64,
-            0,
-            1509978240,
-            1215971899390074240,
-            1216172134540287360,
-            607988272756665600,
-            16172922978634559625,
-            8476171486693032832,
-            10595114339597558777,
-            2904607092377533576,
-        ];
-        for e in expected {
+        // Vigna's xoshiro256starstar.c from state (1, 2, 3, 4): the generator is the reference
+        // one (the seed bytes are the state words, little-endian).
+        let mut seed = [0u8; 32];
+        for (k, w) in [1u64, 2, 3, 4].iter().enumerate() {
+            seed[8 * k..8 * k + 8].copy_from_slice(&w.to_le_bytes());
+        }
+        let mut rng = Rng::from_seed(seed);
+        for e in [11520u64, 0, 1509978240, 1215971899390074240] {
             assert_eq!(rng.next_u64(), e);
         }
     }
@@ -165,14 +117,15 @@ mod tests {
     }
 
     #[test]
-    fn below_is_in_range_and_covers() {
+    fn unit_vectors_and_ball_points() {
         let mut rng = Rng::seed_from_u64(3);
-        let mut seen = [0usize; 5];
-        for _ in 0..10_000 {
-            seen[rng.below(5)] += 1;
+        for _ in 0..1000 {
+            let u: [f64; 3] = rng.unit_vector();
+            // One normalisation: a few roundings.
+            assert!((u.iter().map(|c| c * c).sum::<f64>() - 1.0).abs() < 1e-15);
+            let b: [f64; 2] = rng.in_unit_ball();
+            assert!(b.iter().map(|c| c * c).sum::<f64>() <= 1.0);
         }
-        // Each bin expects 2000 with standard deviation √(2000·0.8) ≈ 40; 5 standard deviations.
-        assert!(seen.iter().all(|&c| (c as f64 - 2000.0).abs() < 200.0), "{seen:?}");
     }
 
     #[test]

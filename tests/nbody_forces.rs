@@ -6,7 +6,7 @@ use stiff::force::{Coulomb, Force, Gravitation, Parallelism};
 use stiff::integrator::explicit::{SymplecticEuler, VelocityVerlet};
 use stiff::integrator::Integrator;
 use stiff::nbody::{angular_momentum, Bodies, ClusterOptions};
-use stiff::random::Rng;
+use stiff::random::{Distributions, Rng, SeedableRng};
 
 /// Gravitation among all bodies, gravitation among a shuffled subset, and Coulomb with
 /// charges of both signs and some neutral bodies.

@@ -1,7 +1,7 @@
 //! Where emitted particles appear, how fast they leave, and how long they live.
 
 use super::EmitterError;
-use crate::random::Rng;
+use crate::random::{Distributions, Rng};
 
 /// Distribution of an emitted particle's initial position.
 #[derive(Clone, Copy, Debug, PartialEq)]

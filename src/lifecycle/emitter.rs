@@ -1,5 +1,5 @@
 use super::{EmitterError, Lifetime, PositionDistribution, VelocityDistribution};
-use crate::random::Rng;
+use crate::random::{Rng, SeedableRng};
 
 /// A particle an emitter asks to add.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -2,7 +2,7 @@
 //! particles, applied to a [`crate::system::ParticleSystem`] between steps.
 //!
 //! An [`Emitter`] draws positions ([`PositionDistribution`]), velocities
-//! ([`VelocityDistribution`]) and lifetimes ([`Lifetime`]) from a seeded [`crate::random::Rng`],
+//! ([`VelocityDistribution`]) and lifetimes ([`Lifetime`]) from a seeded [`crate::random::Rng`] (rand_xoshiro's xoshiro256**),
 //! so a run is reproducible. A [`Lifecycle`] owns emitters and the particles' death times and
 //! applies both after each step.
 //!

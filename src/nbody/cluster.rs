@@ -1,6 +1,6 @@
 use super::NBodyError;
 use crate::force::Force;
-use crate::random::Rng;
+use crate::random::{Distributions, Rng, SeedableRng};
 use crate::system::ParticleSystem;
 
 /// Options of a seeded random cluster of n bodies ([`ClusterOptions::bodies`]).

@@ -92,7 +92,7 @@ impl<const D: usize> CellGrid<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::random::Rng;
+    use crate::random::{Distributions, Rng, SeedableRng};
 
     #[test]
     fn finds_exactly_the_brute_force_neighbours() {

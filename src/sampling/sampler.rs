@@ -1,6 +1,6 @@
 use super::grid::CellGrid;
 use super::{ImplicitSurface, SamplerOptions, SamplingError};
-use crate::random::Rng;
+use crate::random::{Distributions, Rng, SeedableRng};
 
 /// What one [`SurfaceSampler::iterate`] did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
