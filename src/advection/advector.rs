@@ -2,26 +2,7 @@ use super::scheme::{backward_euler, diagnose, explicit_step, probe_add, probe_ok
 use super::{AdvectionError, AdvectionScheme, Tracers, VelocityField};
 use crate::state::{as_points, as_points_mut};
 
-/// Whether an [`Advector`] spreads particles over threads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Parallelism {
-    /// One thread, in particle order.
-    Sequential,
-    /// Chunks of particles on rayon's global pool (sequential when the crate is built without
-    /// the `rayon` feature). Results are bitwise identical to [`Parallelism::Sequential`].
-    Rayon,
-}
-
-impl Default for Parallelism {
-    /// [`Parallelism::Rayon`] when the `rayon` feature is on, else [`Parallelism::Sequential`].
-    fn default() -> Self {
-        if cfg!(feature = "rayon") {
-            Self::Rayon
-        } else {
-            Self::Sequential
-        }
-    }
-}
+pub use crate::parallelism::Parallelism;
 
 /// Per-particle Newton options for [`AdvectionScheme::BackwardEuler`].
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -19,9 +19,7 @@ const MAX_CHUNKS: usize = 32;
 /// evaluations, some tens of microseconds: enough to amortise a rayon task).
 const ROWS_PER_CHUNK: usize = 64;
 
-/// Whether an all-pairs force spreads its chunks over threads. Re-exported from
-/// [`crate::advection::Parallelism`]: one switch for every parallel loop of the crate.
-pub use crate::advection::Parallelism;
+pub use crate::parallelism::Parallelism;
 
 /// Who takes part in an all-pairs sum: participant a is particle `list[a]` (or a), the pair
 /// (a, b) has coefficient s_ab = coupling·w_a·w_b with w indexed by particle, and pairs are
