@@ -77,9 +77,11 @@ pub mod model;
 pub mod motion;
 pub mod nbody;
 pub mod ode;
+pub mod parallelism;
 pub mod random;
 pub mod sampling;
 pub mod scene;
+pub mod small_dense;
 pub mod state;
 pub mod system;
 

@@ -1,7 +1,7 @@
 //! The Jacobian pattern's coupled prefix and diagonal tail, checked against fresh builds.
 
 use stiff::assembly::{BlockSlot, JacobianPattern};
-use stiff::linsolve::LinearSolveError;
+use stiff::small_dense::SmallSolveError;
 use stiff::state::DofMap;
 
 /// Per-force declared particle blocks.
@@ -152,9 +152,9 @@ fn tail_solve_is_exact_and_reports_singular_blocks() {
         singular[p.col_offsets()[3 * last + 2] + r] = s * (m[r][0] + m[r][1]);
     }
     let err = p.solve_tail(&singular, &mut rhs.clone()).unwrap_err();
-    assert_eq!(err, LinearSolveError::Singular { row: 3 * last + 2, dim: p.dim() });
+    assert_eq!(err, SmallSolveError::Singular { row: 3 * last + 2 });
 
     let mut nan = a;
     nan[p.col_offsets()[3 * last]] = f64::NAN;
-    assert_eq!(p.solve_tail(&nan, &mut rhs).unwrap_err(), LinearSolveError::NonFinite);
+    assert_eq!(p.solve_tail(&nan, &mut rhs).unwrap_err(), SmallSolveError::NonFinite);
 }

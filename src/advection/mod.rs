@@ -11,7 +11,7 @@
 //!
 //! The particles do not interact, so every scheme works particle by particle: each stage stays
 //! in registers and backward Euler needs only each particle's own D×D Newton block, solved
-//! directly ([`solve_small`]) — never a global system. Steps run in parallel over particles
+//! directly ([`crate::small_dense::solve`]) — never a global system. Steps run in parallel over particles
 //! with rayon ([`Parallelism::Rayon`], cargo feature `rayon`, on by default); the result is
 //! bitwise identical to [`Parallelism::Sequential`]. A step writes into a buffer owned by the
 //! advector and swaps it in only when every particle succeeded, so a failed step leaves the
@@ -24,7 +24,6 @@ mod error;
 mod field;
 mod fields;
 mod scheme;
-mod small_solve;
 mod tracers;
 
 pub use advector::{AdvectionOptions, AdvectionStats, Advector, NewtonOptions, Parallelism};
@@ -32,5 +31,4 @@ pub use error::AdvectionError;
 pub use field::{FieldFn, FieldFnWithJacobian, VelocityField};
 pub use fields::{DoubleGyre, RankineVortex, RigidVortex, UniformFlow};
 pub use scheme::AdvectionScheme;
-pub use small_solve::solve_small;
 pub use tracers::Tracers;

@@ -1,4 +1,5 @@
-use super::{solve_small, AdvectionError, VelocityField};
+use super::{AdvectionError, VelocityField};
+use crate::small_dense;
 
 /// The schemes for ṗ = V(p, t), each applied to every particle independently.
 ///
@@ -224,7 +225,7 @@ pub(crate) fn backward_euler<const D: usize, F: VelocityField<D> + ?Sized>(
         let block: [[f64; D]; D] =
             std::array::from_fn(|r| std::array::from_fn(|c| f64::from(u8::from(r == c)) - h * jac[r][c]));
         solves += 1;
-        let Some(delta) = solve_small(block, residual) else {
+        let Ok(delta) = small_dense::solve(block, residual) else {
             return Err(AdvectionError::SingularBlock { particle, iteration: solves, t: t1 });
         };
         for i in 0..D {

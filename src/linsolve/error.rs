@@ -46,3 +46,14 @@ pub enum LinearSolveError {
     #[error("system matrix has a non-finite entry")]
     NonFinite,
 }
+
+impl LinearSolveError {
+    /// The error of a failed dense block solve whose first row is row `offset` of a matrix of
+    /// dimension `dim`.
+    pub fn from_block(e: crate::small_dense::SmallSolveError, offset: usize, dim: usize) -> Self {
+        match e {
+            crate::small_dense::SmallSolveError::Singular { row } => Self::Singular { row: offset + row, dim },
+            _ => Self::NonFinite,
+        }
+    }
+}

@@ -18,7 +18,6 @@ pub use direct::{cholesky_symbolic_params, Factorization, SparseDirectSolver, DE
 pub use error::LinearSolveError;
 pub use matrix::CscRef;
 pub use pcg::{PcgOutcome, PcgSolver};
-pub(crate) use preconditioner::invert_in_place;
 pub use preconditioner::Preconditioner;
 
 /// Which linear solver produced a solution.

@@ -1,4 +1,5 @@
 use super::{CscRef, LinearSolveError};
+use crate::small_dense::invert_in_place;
 
 /// Preconditioner of the conjugate-gradient solver.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -40,7 +41,7 @@ impl InverseBlockDiagonal {
                     m[r * b + c] = a.get(k * b + r, k * b + c);
                 }
             }
-            invert_in_place(m, inv, b).map_err(|r| LinearSolveError::Singular { row: k * b + r, dim })?;
+            invert_in_place(m, inv, b).map_err(|e| LinearSolveError::from_block(e, k * b, dim))?;
             self.inv[k * b * b..(k + 1) * b * b].copy_from_slice(inv);
         }
         Ok(())
@@ -55,43 +56,6 @@ impl InverseBlockDiagonal {
             }
         }
     }
-}
-
-/// Gauss–Jordan inversion with partial pivoting of the row-major `n × n` matrix `m` (destroyed)
-/// into `inv`. Returns the failing row when a pivot is zero or not finite.
-pub(crate) fn invert_in_place(m: &mut [f64], inv: &mut [f64], n: usize) -> Result<(), usize> {
-    inv.fill(0.0);
-    for i in 0..n {
-        inv[i * n + i] = 1.0;
-    }
-    for col in 0..n {
-        let piv =
-            (col..n).max_by(|&p, &q| m[p * n + col].abs().total_cmp(&m[q * n + col].abs())).expect("non-empty range");
-        let p = m[piv * n + col];
-        if p == 0.0 || !p.is_finite() {
-            return Err(col);
-        }
-        if piv != col {
-            for j in 0..n {
-                m.swap(piv * n + j, col * n + j);
-                inv.swap(piv * n + j, col * n + j);
-            }
-        }
-        for j in 0..n {
-            m[col * n + j] /= p;
-            inv[col * n + j] /= p;
-        }
-        for r in (0..n).filter(|&r| r != col) {
-            let f = m[r * n + col];
-            if f != 0.0 {
-                for j in 0..n {
-                    m[r * n + j] -= f * m[col * n + j];
-                    inv[r * n + j] -= f * inv[col * n + j];
-                }
-            }
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]

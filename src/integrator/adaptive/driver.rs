@@ -37,6 +37,21 @@ pub struct Frame<'a, const D: usize> {
 /// The last step of a run is stretched or shortened (by at most 1 %, or to what is left) to land
 /// on the end time. Output at requested times comes from [`HermiteSegment`] interpolation and
 /// never shortens a step.
+///
+/// ```
+/// use stiff::integrator::adaptive::embedded_scheme;
+/// use stiff::prelude::*;
+///
+/// // A damped chain stepped by TR-BDF2 to a relative tolerance of 1e-4 over 0.5 s.
+/// let mut chain: ParticleSystem<3> = Chain::new(20).stiffness(1e4).damping(0.1).build()?;
+/// let options = AdaptiveOptions { rtol: 1e-4, atol: 1e-6, ..AdaptiveOptions::default() };
+/// let scheme = embedded_scheme::<3>(IntegratorKind::TrBdf2, &options);
+/// let mut stepper = AdaptiveStepper::new(scheme, options)?;
+/// let stats = stepper.run_until(&mut chain, 0.5, |_, _h| {})?;
+/// assert!((chain.time() - 0.5).abs() < 1e-12);
+/// println!("{} steps accepted, {} rejected; {}", stats.accepted, stats.rejected, stats.work);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub struct AdaptiveStepper<const D: usize> {
     scheme: Box<dyn EmbeddedScheme<D>>,
     options: AdaptiveOptions,

@@ -78,6 +78,25 @@ impl Default for PcgOptions {
 /// residual below its own rounding level (16·ε times the norm of the terms it is summed from,
 /// h_f·(|K|·|x| + |D|·|u|) estimated from the assembled A) also passes the residual test, so that a
 /// tolerance below round-off cannot make a solved step fail.
+///
+/// ```
+/// use stiff::prelude::*;
+///
+/// // Tighter than the default, no line search, and fail instead of halving the step.
+/// let options = NewtonOptions {
+///     residual_rtol: 1e-10,
+///     max_iterations: 20,
+///     line_search: false,
+///     adaptive_halving: false,
+///     ..NewtonOptions::default()
+/// };
+/// let mut chain: ParticleSystem<2> = Chain::new(10).stiffness(1e4).build()?;
+/// let mut scheme = BackwardEuler::new(options);
+/// let stats = chain.step(&mut scheme, 0.01)?;
+/// assert!(stats.newton_iterations >= 1 && stats.newton_iterations <= 20);
+/// assert_eq!(stats.step_halvings, 0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
 pub struct NewtonOptions {

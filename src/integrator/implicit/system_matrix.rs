@@ -2,8 +2,9 @@ use std::time::Instant;
 
 use super::{LinearSolverChoice, PcgOptions};
 use crate::integrator::{StepError, StepStats};
-use crate::linsolve::{invert_in_place, CscRef, LinearSolveError, LinearSolverKind, PcgSolver, SparseDirectSolver};
+use crate::linsolve::{CscRef, LinearSolveError, LinearSolverKind, PcgSolver, SparseDirectSolver};
 use crate::model::Model;
+use crate::small_dense::invert_in_place;
 
 /// What a factorization (or, for CG, an assembled matrix with its preconditioner) is valid for.
 #[derive(Clone, Debug, PartialEq)]
@@ -225,7 +226,7 @@ impl SystemMatrix {
             if m.iter().any(|v| !v.is_finite()) {
                 return Err(LinearSolveError::NonFinite);
             }
-            invert_in_place(m, inv, b).map_err(|r| LinearSolveError::Singular { row: first + r, dim: self.dim })?;
+            invert_in_place(m, inv, b).map_err(|e| LinearSolveError::from_block(e, first, self.dim))?;
             self.tail_inverse[t * b * b..(t + 1) * b * b].copy_from_slice(inv);
         }
         Ok(())
