@@ -54,8 +54,8 @@ pub fn gauss_jordan(a: &mut [f64], b: &mut [f64], n: usize, m: usize) -> Result<
     for col in 0..n {
         let piv = (col..n).max_by(|&p, &q| a[p * n + col].abs().total_cmp(&a[q * n + col].abs())).unwrap_or(col);
         let pivot = a[piv * n + col];
-        // `!(>)` also catches scale = 0 (a zero matrix).
-        if !(pivot.abs() > RELATIVE_PIVOT_TOLERANCE * scale) {
+        // `<=` also catches scale = 0 (a zero matrix); entries are finite, so no NaN here.
+        if pivot.abs() <= RELATIVE_PIVOT_TOLERANCE * scale {
             return Err(SmallSolveError::Singular { row: col });
         }
         if piv != col {

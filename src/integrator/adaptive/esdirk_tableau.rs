@@ -107,14 +107,14 @@ impl EsdirkTableau {
         for i in 1..self.stages {
             let mut rhs = one;
             for (j, yj) in y.iter().enumerate().take(i) {
-                rhs = rhs + z * *yj * self.a[i][j];
+                rhs += z * *yj * self.a[i][j];
             }
             y[i] = rhs / (one - z * self.a[i][i]);
         }
         let w = if embedded { &self.b_hat } else { &self.b };
         let mut r = one;
         for i in 0..self.stages {
-            r = r + z * y[i] * w[i];
+            r += z * y[i] * w[i];
         }
         r
     }
