@@ -1,6 +1,7 @@
 use super::{last_axis, BuildError, RunOptions};
 use crate::scene::file::{ParticleSpec, RunSpec, SceneFile};
 use crate::scene::forces::{DragSpec, ForceSpec, GravitySpec, SpringSpec, SpringsSpec};
+use crate::scene::SceneSize;
 use crate::system::ParticleSystem;
 
 /// Which particles of the [`hanging_cloth`] are pinned.
@@ -59,6 +60,20 @@ impl Default for ClothOptions {
             rest_length_scale: 1.0,
             run: RunOptions::default(),
         }
+    }
+}
+
+impl ClothOptions {
+    /// Particles n² and springs 2n(n−1) + 2(n−1)² + 2n(n−2) of [`hanging_cloth`] with these
+    /// options, or `None` when they overflow `usize` (check before generating a large cloth).
+    pub fn size(&self) -> Option<SceneSize> {
+        let n = self.n.max(2);
+        let particles = n.checked_mul(n)?;
+        let structural = n.checked_mul(n - 1)?.checked_mul(2)?;
+        let shear = (n - 1).checked_mul(n - 1)?.checked_mul(2)?;
+        let bend = n.checked_mul(n - 2)?.checked_mul(2)?;
+        let springs = structural.checked_add(shear)?.checked_add(bend)?;
+        Some(SceneSize { particles, springs })
     }
 }
 
