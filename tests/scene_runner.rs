@@ -2,9 +2,9 @@
 //! forward Euler) and the state handed back by a failed run.
 
 use stiff::force::{AnchorSpring, AnchorSprings};
+use stiff::integrator::explicit::ForwardEuler;
 use stiff::prelude::*;
 use stiff::scene::library::{oscillator_bank, BankOptions};
-use stiff::integrator::explicit::ForwardEuler;
 use stiff::scene::{check_limits, run_scene, RunError, RunLimits, RunSettings, Stepping};
 
 /// One particle of mass 1 on an anchor spring of stiffness ω² = 1: E = ½(v² + x²).

@@ -17,13 +17,15 @@ pub struct SceneSize {
     pub springs: usize,
 }
 
-/// Bytes per particle while a scene is generated, checked by building it and written
-/// (measured peak of `stiff scene chain --n 1000000`, rounded up; see [`SceneSize::bytes`]).
-pub const BYTES_PER_PARTICLE: u64 = 400;
+/// Bytes per particle while a scene is generated, checked by building it and written: the
+/// peaks of `stiff scene chain --n 1000000` (1e6 particles, 1e6 springs: 562 MB) and
+/// `stiff scene cloth --n 1000` (1e6 particles, 5.99e6 springs: 1295 MB), solved for the two
+/// per-item costs (414 and 147 B), rounded up.
+pub const BYTES_PER_PARTICLE: u64 = 450;
 
-/// Bytes per spring while a scene is generated, checked and written (measured peak of
-/// `stiff scene cloth --n 1000`, less its particles, rounded up).
-pub const BYTES_PER_SPRING: u64 = 200;
+/// Bytes per spring while a scene is generated, checked and written (see
+/// [`BYTES_PER_PARTICLE`]).
+pub const BYTES_PER_SPRING: u64 = 160;
 
 /// A scene too large to generate.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -113,7 +115,7 @@ mod tests {
         assert_eq!(size.bytes(), 1000 * BYTES_PER_PARTICLE + 2000 * BYTES_PER_SPRING);
         assert!(size.check(Some(size.bytes())).is_ok());
         assert!(size.check(None).is_ok());
-        let err = size.check(Some(1 << 20)).unwrap_err();
+        let err = size.check(Some(1 << 19)).unwrap_err();
         assert_eq!(
             err.to_string(),
             "1000 particles and 2000 springs need about 0.8 MiB of memory, but 1.0 MiB is available"

@@ -13,8 +13,8 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use stiff::prelude::*;
 use stiff::integrator::implicit::BackwardEuler;
+use stiff::prelude::*;
 use stiff::scene::library::{hanging_cloth, stiff_chain, ChainOptions, ClothOptions};
 use stiff::scene::SceneFile;
 
