@@ -118,7 +118,7 @@ mod tests {
         let err = size.check(Some(1 << 19)).unwrap_err();
         assert_eq!(
             err.to_string(),
-            "1000 particles and 2000 springs need about 0.8 MiB of memory, but 1.0 MiB is available"
+            "1000 particles and 2000 springs need about 0.7 MiB of memory, but 0.5 MiB is available"
         );
         let huge = SceneSize { particles: usize::MAX, springs: usize::MAX };
         assert_eq!(huge.bytes(), u64::MAX);
