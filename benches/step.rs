@@ -25,16 +25,18 @@
 use std::hint::black_box;
 use std::time::Instant;
 
+use stiff::force::{Drag, Force, Gravity, HookeanSpring, HookeanSprings, Parallelism};
 use stiff::integrator::{Integrator, IntegratorKind};
 use stiff::model::Model;
 use stiff::scene::library::{hanging_cloth, stiff_chain, ChainOptions, ClothOptions};
+use stiff::scene::ForceSpec;
 use stiff::state::State;
 use stiff::system::ParticleSystem;
 
 /// Batches per figure (the fastest is reported).
-const BATCHES: usize = 21;
+const BATCHES: usize = 101;
 /// Shortest timed batch in seconds.
-const MIN_BATCH: f64 = 1e-3;
+const MIN_BATCH: f64 = 2e-4;
 
 struct Scene {
     name: String,
@@ -133,7 +135,22 @@ fn scheme_batch(
 }
 
 fn main() {
-    // `cargo bench` passes `--bench`; nothing else is read.
+    // `cargo bench --bench step -- [steps] [kernels] [parallel]` runs those parts (default all).
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let wants = |part: &str| args.is_empty() || args.iter().any(|a| a == part);
+    if wants("steps") {
+        steps();
+    }
+    if wants("kernels") {
+        kernels();
+    }
+    if wants("parallel") {
+        parallel();
+    }
+}
+
+/// The step accounting tables.
+fn steps() {
     println!("Step accounting: µs per step (fastest of {BATCHES} batches ≥ {} ms)\n", MIN_BATCH * 1e3);
     for scene in scenes() {
         let Scene { name, sys, h } = scene;
@@ -273,4 +290,165 @@ fn rebuild(name: &str, like: &ParticleSystem<3>) -> ParticleSystem<3> {
     };
     assert_eq!(sys.len(), like.len());
     sys
+}
+
+/// The cloth's particles (no force) and its spring set, for the kernel figures.
+fn cloth_parts(n: usize) -> (ParticleSystem<3>, Vec<HookeanSpring>) {
+    let opts = ClothOptions { n, stiffness: 1e4, damping: 1.0, ..ClothOptions::default() };
+    let mut scene = hanging_cloth(&opts);
+    let forces = std::mem::take(&mut scene.forces);
+    let sys = scene.build::<3>().expect("standard scene builds").0;
+    let x = sys.positions();
+    let mut springs = Vec::new();
+    for spec in forces {
+        if let ForceSpec::Springs(set) = spec {
+            for s in set.springs {
+                let d: f64 = (0..3).map(|r| (x[s.i][r] - x[s.j][r]).powi(2)).sum::<f64>().sqrt();
+                springs.push(HookeanSpring {
+                    i: s.i,
+                    j: s.j,
+                    stiffness: s.stiffness,
+                    rest_length: s.rest_length.unwrap_or(d),
+                    damping: s.damping,
+                });
+            }
+        }
+    }
+    (sys, springs)
+}
+
+/// A state moved off rest, so that springs are stretched and dampers work.
+fn moved(sys: &ParticleSystem<3>) -> (Vec<f64>, Vec<f64>) {
+    let x = sys.state().positions_flat().iter().enumerate().map(|(k, &c)| c + 1e-3 * ((k % 11) as f64 - 5.0)).collect();
+    let v = (0..sys.state().positions_flat().len()).map(|k| 1e-2 * ((k % 7) as f64 - 3.0)).collect();
+    (x, v)
+}
+
+/// The n×n cloth's springs alone, evaluated with `parallelism`.
+/// With `threshold`, the set goes parallel from that many springs on (default: the crate's).
+fn springs_only(n: usize, parallelism: Parallelism, threshold: Option<usize>) -> (ParticleSystem<3>, usize) {
+    let (mut sys, springs) = cloth_parts(n);
+    let count = springs.len();
+    let mut set = HookeanSprings::from_springs(springs).with_parallelism(parallelism);
+    if let Some(t) = threshold {
+        set = set.with_parallel_threshold(t);
+    }
+    sys.add_force(Box::new(set)).expect("valid springs");
+    (sys, count)
+}
+
+/// What a kernel probe evaluates.
+#[derive(Clone, Copy)]
+enum Kernel {
+    Force,
+    ForceAndLedger,
+    ForceAndEnergy,
+    ForceAndJacobian,
+}
+
+/// Per-element costs of the force kernels, on one core.
+fn kernels() {
+    println!("### Force kernels (one core; fastest of {BATCHES} batches)\n");
+    println!("| kernel | elements | µs | ns per element |");
+    println!("|---|---|---|---|");
+    let kernels = [
+        ("damped springs: force", Kernel::Force),
+        ("damped springs: force + ledger power (fused)", Kernel::ForceAndLedger),
+        ("damped springs: force, then potential energy", Kernel::ForceAndEnergy),
+        ("damped springs: force, then K and D assembly", Kernel::ForceAndJacobian),
+    ];
+    let mut count = 0;
+    let mut probes: Vec<Probe<'_>> = kernels
+        .iter()
+        .map(|&(_, kernel)| {
+            let (mut sys, n_springs) = springs_only(64, Parallelism::Sequential, None);
+            count = n_springs;
+            let (x, v) = moved(&sys);
+            let mut f = vec![0.0; x.len()];
+            let nnz = sys.model_mut().pattern().nnz();
+            let (mut k, mut d) = (vec![0.0; nnz], vec![0.0; nnz]);
+            Probe::new(move |reps| {
+                let m = sys.model_mut();
+                timed(|| {
+                    for _ in 0..reps {
+                        match kernel {
+                            Kernel::Force => m.eval_forces(0.0, black_box(&x), &v, &mut f),
+                            Kernel::ForceAndLedger => {
+                                black_box(m.eval_accelerations_and_power(0.0, black_box(&x), &v, &mut f).ok());
+                            }
+                            Kernel::ForceAndEnergy => {
+                                m.eval_forces(0.0, black_box(&x), &v, &mut f);
+                                black_box(m.potential_energy(0.0, &x, &v));
+                            }
+                            Kernel::ForceAndJacobian => {
+                                m.eval_forces(0.0, black_box(&x), &v, &mut f);
+                                m.assemble_jacobians(0.0, &x, &v, &mut k, Some(&mut d), false);
+                            }
+                        }
+                    }
+                })
+            })
+        })
+        .collect();
+    for _ in 0..BATCHES {
+        probes.iter_mut().for_each(Probe::sample);
+    }
+    for ((name, _), p) in kernels.iter().zip(&probes) {
+        let us = p.best_us();
+        println!("| {name} (cloth 64×64) | {count} springs | {us:.1} | {:.2} |", 1e3 * us / count as f64);
+    }
+    // Per-particle forces on 4096 free particles.
+    for (name, force) in [
+        ("drag: force", Box::new(Drag::<3>::new(0.1)) as Box<dyn Force<3>>),
+        ("gravity: force", Box::new(Gravity::earth()) as Box<dyn Force<3>>),
+    ] {
+        let mut sys = ParticleSystem::<3>::new();
+        sys.add_particles((0..4096).map(|p| ([p as f64, 0.0, 0.0], [0.0, 0.1, 0.0], 1.0))).expect("valid particles");
+        sys.add_force(force).expect("valid force");
+        let (x, v) = moved(&sys);
+        let mut f = vec![0.0; x.len()];
+        let model = sys.model_mut();
+        let mut p =
+            Probe::new(|reps| timed(|| (0..reps).for_each(|_| model.eval_forces(0.0, black_box(&x), &v, &mut f))));
+        (0..BATCHES).for_each(|_| p.sample());
+        let us = p.best_us();
+        println!("| {name} | 4096 particles | {us:.2} | {:.2} |", 1e3 * us / 4096.0);
+    }
+    println!();
+}
+
+/// Spring force evaluation on one thread and on rayon's pool, at cloth sizes that bracket the
+/// threshold and at 128×128 (the target: ≥ 1.7× on 2 cores). The two results are
+/// compared bitwise.
+fn parallel() {
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    let load: Vec<&str> = load.split(' ').take(3).collect();
+    println!(
+        "### Parallel spring force evaluation ({} rayon threads; load average {} at the start)\n",
+        rayon::current_num_threads(),
+        load.join(" ")
+    );
+    println!("| cloth | springs | sequential µs | rayon µs | speedup |");
+    println!("|---|---|---|---|---|");
+    for n in [16, 24, 32, 48, 64, 128] {
+        let (mut seq, n_springs) = springs_only(n, Parallelism::Sequential, None);
+        // Rayon even below the threshold, to show where it starts to pay.
+        let (mut par, _) = springs_only(n, Parallelism::Rayon, Some(0));
+        let (x, v) = moved(&seq);
+        let (mut f0, mut f1) = (vec![0.0; x.len()], vec![1.0; x.len()]);
+        let (m0, m1) = (seq.model_mut(), par.model_mut());
+        let mut p0 =
+            Probe::new(|reps| timed(|| (0..reps).for_each(|_| m0.eval_forces(0.0, black_box(&x), &v, &mut f0))));
+        let mut p1 =
+            Probe::new(|reps| timed(|| (0..reps).for_each(|_| m1.eval_forces(0.0, black_box(&x), &v, &mut f1))));
+        for _ in 0..BATCHES {
+            p0.sample();
+            p1.sample();
+        }
+        let (s, r) = (p0.best_us(), p1.best_us());
+        drop((p0, p1));
+        assert!(f0 == f1, "parallel and sequential forces differ");
+        println!("| {n}×{n} | {n_springs} | {s:.1} | {r:.1} | {:.2} |", s / r);
+    }
+    println!();
 }

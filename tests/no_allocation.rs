@@ -114,3 +114,21 @@ fn a_failed_step_does_not_allocate() {
     assert_eq!(n, 0, "failed steps allocated {n} times");
     assert!(sys.state() == &before);
 }
+
+#[cfg(feature = "rayon")]
+#[test]
+fn parallel_spring_forces_do_not_allocate() {
+    // The 48×48 cloth has 13 346 springs: above the parallel threshold, so its springs are
+    // evaluated on rayon's pool (the packed copy and its block plan are built once, then reused).
+    let opts = ClothOptions { n: 48, damping: 0.5, ..ClothOptions::default() };
+    let mut sys = hanging_cloth(&opts).build::<3>().unwrap().0;
+    let mut integrator = IntegratorKind::SymplecticEuler.build::<3>();
+    sys.step(integrator.as_mut(), 1e-6).unwrap();
+    sys.step(integrator.as_mut(), 1e-6).unwrap();
+    let n = allocations_during(|| {
+        for _ in 0..10 {
+            sys.step(integrator.as_mut(), 1e-6).unwrap();
+        }
+    });
+    assert_eq!(n, 0, "steps with parallel spring forces allocated {n} times on the calling thread");
+}

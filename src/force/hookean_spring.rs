@@ -1,5 +1,8 @@
+use std::sync::{Mutex, MutexGuard, PoisonError};
+
 use super::math::{dot, identity_plus_outer, norm, sub};
-use super::{EvalContext, Force, ForceError, ForceProperties};
+use super::spring_kernel::{PackedSprings, PARALLEL_MIN_SPRINGS};
+use super::{EvalContext, Force, ForceError, ForceProperties, Parallelism};
 use crate::assembly::{BlockDeclarer, JacobianWriter};
 
 /// One Hookean spring between particles `i` and `j`.
@@ -39,10 +42,53 @@ pub enum DampingJacobian {
 /// ∂f_i/∂x_i = −k[d̂d̂ᵀ + (1 − L/ℓ)(I − d̂d̂ᵀ)] (the cross term is negative under compression,
 /// ℓ < L, and is clamped to zero when the integrator asks for a definite K);
 /// ∂f_i/∂v_i = −k_d d̂d̂ᵀ. Nonlinear in x.
-#[derive(Clone, Debug, Default, PartialEq)]
+///
+/// The force is evaluated by a packed kernel (see `spring_kernel.rs`: structure of arrays,
+/// chunked so the square roots and divisions vectorize), on rayon's pool for sets of at least
+/// 4 096 springs when the `rayon` feature is on and [`HookeanSprings::with_parallelism`] allows
+/// it (the default); the parallel result is bitwise identical to the sequential one.
+#[derive(Debug)]
 pub struct HookeanSprings {
     springs: Vec<HookeanSpring>,
     damping_jacobian: DampingJacobian,
+    parallelism: Parallelism,
+    /// Springs from which evaluation goes parallel.
+    parallel_min_springs: usize,
+    /// The packed copy of `springs` for the force kernel, built on first use after a change.
+    packed: Mutex<Option<PackedSprings>>,
+}
+
+impl Default for HookeanSprings {
+    fn default() -> Self {
+        Self {
+            springs: Vec::new(),
+            damping_jacobian: DampingJacobian::default(),
+            parallelism: Parallelism::default(),
+            parallel_min_springs: PARALLEL_MIN_SPRINGS,
+            packed: Mutex::default(),
+        }
+    }
+}
+
+impl Clone for HookeanSprings {
+    fn clone(&self) -> Self {
+        Self {
+            springs: self.springs.clone(),
+            damping_jacobian: self.damping_jacobian,
+            parallelism: self.parallelism,
+            parallel_min_springs: self.parallel_min_springs,
+            packed: Mutex::default(),
+        }
+    }
+}
+
+impl PartialEq for HookeanSprings {
+    fn eq(&self, other: &Self) -> bool {
+        self.springs == other.springs
+            && self.damping_jacobian == other.damping_jacobian
+            && self.parallelism == other.parallelism
+            && self.parallel_min_springs == other.parallel_min_springs
+    }
 }
 
 impl HookeanSprings {
@@ -58,8 +104,45 @@ impl HookeanSprings {
 
     /// Adds a spring; returns its index.
     pub fn add(&mut self, spring: HookeanSpring) -> usize {
+        *self.packed.get_mut().unwrap_or_else(PoisonError::into_inner) = None;
         self.springs.push(spring);
         self.springs.len() - 1
+    }
+
+    /// Whether the force evaluation may run on rayon's pool (default [`Parallelism::Rayon`]
+    /// with the `rayon` feature: it does for sets of at least 4 096 springs when the pool has
+    /// more than one thread). The result is the same bitwise either way.
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
+    }
+
+    /// Sets the number of springs from which a [`Parallelism::Rayon`] set is evaluated on
+    /// rayon's pool (default 4 096, measured on 2 cores: below it a join costs more than it
+    /// saves; see `cargo bench --bench step -- parallel`).
+    pub fn with_parallel_threshold(mut self, min_springs: usize) -> Self {
+        self.parallel_min_springs = min_springs;
+        self
+    }
+
+    /// The packed springs for a system of `n` particles, (re)built when the springs, the
+    /// particle count or the pool changed since the last evaluation.
+    fn packed(&self, n: usize) -> MutexGuard<'_, Option<PackedSprings>> {
+        let parallel = self.parallelism == Parallelism::Rayon && self.springs.len() >= self.parallel_min_springs;
+        let blocks = if parallel { pool_threads() } else { 1 };
+        let mut guard = self.packed.lock().unwrap_or_else(PoisonError::into_inner);
+        if !guard.as_ref().is_some_and(|p| p.fits(n, blocks)) {
+            *guard = PackedSprings::new(&self.springs, n, blocks);
+        }
+        guard
+    }
+
+    fn add_packed<const D: usize>(&self, ctx: &EvalContext<'_, D>, f: &mut [[f64; D]], f_nc: Option<&mut [[f64; D]]>) {
+        let guard = self.packed(ctx.x.len());
+        match guard.as_ref() {
+            Some(packed) => packed.add_forces(ctx, f, f_nc, self.parallelism == Parallelism::Rayon),
+            None => add_unpacked(&self.springs, ctx, f, f_nc),
+        }
     }
 
     /// Chooses how the damper's x-dependence enters K (default [`DampingJacobian::Symmetric`]).
@@ -76,6 +159,7 @@ impl HookeanSprings {
     /// Mutable springs (stiffness, damping and rest length may change between steps; endpoint
     /// changes need a pattern rebuild through the system).
     pub fn springs_mut(&mut self) -> &mut [HookeanSpring] {
+        *self.packed.get_mut().unwrap_or_else(PoisonError::into_inner) = None;
         &mut self.springs
     }
 
@@ -117,21 +201,7 @@ impl<const D: usize> Force<D> for HookeanSprings {
     }
 
     fn add_force(&self, ctx: &EvalContext<'_, D>, f: &mut [[f64; D]]) {
-        for s in &self.springs {
-            let d = sub(&ctx.x[s.i], &ctx.x[s.j]);
-            let l = norm(&d);
-            if l == 0.0 {
-                // Coincident endpoints: the direction is undefined and the force is taken as 0.
-                continue;
-            }
-            let u = sub(&ctx.v[s.i], &ctx.v[s.j]);
-            let mag = s.stiffness * (l - s.rest_length) + s.damping * dot(&u, &d) / l;
-            let scale = mag / l;
-            for r in 0..D {
-                f[s.i][r] -= scale * d[r];
-                f[s.j][r] += scale * d[r];
-            }
-        }
+        self.add_packed(ctx, f, None);
     }
 
     fn potential_energy(&self, ctx: &EvalContext<'_, D>) -> Option<f64> {
@@ -155,29 +225,7 @@ impl<const D: usize> Force<D> for HookeanSprings {
     }
 
     fn add_force_and_nonconservative(&self, ctx: &EvalContext<'_, D>, f: &mut [[f64; D]], f_nc: &mut [[f64; D]]) {
-        for s in &self.springs {
-            let d = sub(&ctx.x[s.i], &ctx.x[s.j]);
-            let l2 = dot(&d, &d);
-            let l = l2.sqrt();
-            if l == 0.0 {
-                continue;
-            }
-            let u = sub(&ctx.v[s.i], &ctx.v[s.j]);
-            let ud = dot(&u, &d);
-            // Term for term what `add_force` and `add_nonconservative_force` compute.
-            let scale = (s.stiffness * (l - s.rest_length) + s.damping * ud / l) / l;
-            for r in 0..D {
-                f[s.i][r] -= scale * d[r];
-                f[s.j][r] += scale * d[r];
-            }
-            if s.damping != 0.0 {
-                let scale_nc = s.damping * ud / l2;
-                for r in 0..D {
-                    f_nc[s.i][r] -= scale_nc * d[r];
-                    f_nc[s.j][r] += scale_nc * d[r];
-                }
-            }
-        }
+        self.add_packed(ctx, f, Some(f_nc));
     }
 
     fn has_rayleigh_dissipation(&self) -> bool {
@@ -244,6 +292,7 @@ impl<const D: usize> Force<D> for HookeanSprings {
     }
 
     fn remap_particles(&mut self, new_index: &[Option<usize>]) {
+        *self.packed.get_mut().unwrap_or_else(PoisonError::into_inner) = None;
         self.springs.retain_mut(|s| match (new_index[s.i], new_index[s.j]) {
             (Some(i), Some(j)) => {
                 s.i = i;
@@ -263,4 +312,45 @@ fn spring_energy<const D: usize>(springs: &[HookeanSpring], ctx: &EvalContext<'_
             0.5 * s.stiffness * (l - s.rest_length).powi(2)
         })
         .sum()
+}
+
+/// The force of `springs` without the packed copy (for more than 2³² particles), term for
+/// term the packed kernel's.
+fn add_unpacked<const D: usize>(
+    springs: &[HookeanSpring],
+    ctx: &EvalContext<'_, D>,
+    f: &mut [[f64; D]],
+    mut f_nc: Option<&mut [[f64; D]]>,
+) {
+    for s in springs {
+        let d = sub(&ctx.x[s.i], &ctx.x[s.j]);
+        let l2 = dot(&d, &d);
+        if l2 == 0.0 {
+            continue;
+        }
+        let u = sub(&ctx.v[s.i], &ctx.v[s.j]);
+        let ud = dot(&u, &d);
+        let l = l2.sqrt();
+        let inv = 1.0 / l;
+        let scale = (s.stiffness * (l - s.rest_length) + s.damping * ud * inv) * inv;
+        for r in 0..D {
+            f[s.i][r] -= scale * d[r];
+            f[s.j][r] += scale * d[r];
+        }
+        if let Some(nc) = f_nc.as_deref_mut() {
+            let scale_nc = s.damping * ud * inv * inv;
+            for r in 0..D {
+                nc[s.i][r] -= scale_nc * d[r];
+                nc[s.j][r] += scale_nc * d[r];
+            }
+        }
+    }
+}
+
+/// Threads of rayon's pool (1 without the `rayon` feature).
+fn pool_threads() -> usize {
+    #[cfg(feature = "rayon")]
+    return rayon::current_num_threads();
+    #[cfg(not(feature = "rayon"))]
+    1
 }

@@ -14,6 +14,7 @@ mod math;
 mod oscillating_anchor;
 mod pairwise;
 pub mod serde_array;
+mod spring_kernel;
 mod user;
 mod wind;
 mod zero_length_spring;

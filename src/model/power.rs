@@ -58,6 +58,22 @@ impl<const D: usize> Model<D> {
         split_power(&self.kinds, ctx.v, total, diss, ext)
     }
 
+    /// Accelerations (as [`Model::eval_accelerations`] writes them, bitwise) and the ledger's
+    /// power ([`Model::power`]) at (t, x, v) in one pass over the forces: the energy ledger's
+    /// evaluation. `Err(p)` names the first particle whose acceleration or power term is not
+    /// finite.
+    pub fn eval_accelerations_and_power(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        v: &[f64],
+        a: &mut [f64],
+    ) -> Result<(f64, f64), usize> {
+        let power = self.accelerations_and_power(t, x, v);
+        a.copy_from_slice(&self.primed);
+        power
+    }
+
     /// The accelerations at (t, x, v) into the priming buffer (handed to the next step by
     /// [`Model::prime_accelerations`]) and the power there, in one pass over the forces
     /// ([`crate::force::Force::add_force_and_nonconservative`]). `Err(p)` names the first
