@@ -1,7 +1,8 @@
 use std::time::Instant;
 
 use super::{AssembledMatrix, LinearSolverChoice, MatrixKey, MatrixPattern, PcgOptions, SolveStats};
-use crate::linsolve::{invert_in_place, CscRef, LinearSolveError, LinearSolverKind, PcgSolver, SparseDirectSolver};
+use crate::linsolve::{CscRef, LinearSolveError, LinearSolverKind, PcgSolver, SparseDirectSolver};
+use crate::small_dense::invert_in_place;
 
 /// What a factorization (or, for CG, an assembled matrix with its preconditioner) is valid for.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -221,7 +222,7 @@ impl LinearSystem {
             if m.iter().any(|v| !v.is_finite()) {
                 return Err(LinearSolveError::NonFinite);
             }
-            invert_in_place(m, inv, b).map_err(|r| LinearSolveError::Singular { row: first + r, dim: self.dim })?;
+            invert_in_place(m, inv, b).map_err(|e| LinearSolveError::from_block(e, first, self.dim))?;
             self.tail_inverse[t * b * b..(t + 1) * b * b].copy_from_slice(inv);
         }
         Ok(())
