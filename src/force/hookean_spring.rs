@@ -22,16 +22,27 @@ pub struct HookeanSpring {
 
 /// How much of the damping force's Jacobian goes into K.
 ///
-/// The damper f_i = −k_d((v_i − v_j)·d̂)d̂ depends on x through d̂; that part of ∂f/∂x is not
-/// symmetric. `Full` writes it (exact Newton, needs an LU solve); `Symmetric` drops it
-/// (Baraff & Witkin 1998 §5.2 do the same), keeping K symmetric so Cholesky applies: Newton
-/// then converges linearly at a rate set by the relative velocity, not quadratically.
+/// The damper f_i = −k_d((v_i − v_j)·d̂)d̂ depends on x through d̂; that part of ∂f/∂x,
+/// −(k_d/ℓ)[(u·d̂)(I − d̂d̂ᵀ) + d̂uᵀ(I − d̂d̂ᵀ)] with u = v_i − v_j, is not symmetric.
+///
+/// `Full` (the default) writes it: Newton's Jacobian is exact and its local convergence
+/// quadratic. The implicit solver then runs GMRES on the exact system, right-preconditioned
+/// by the Cholesky factor of the definite (projected) matrix, which leaves this part out, and
+/// reports `LinearSolverKind::Gmres` (LU when GMRES does not converge). Measured with
+/// `cargo run --release --example newton_counts` (README, "Newton on damped springs"): on a
+/// damped chain at h = 1/30 s 6.8 Newton iterations per step against 47 with `Symmetric`, on
+/// a damped 16×16 cloth 8.5 against 92.
+///
+/// `Symmetric` drops it (Baraff & Witkin 1998 §5.2 do the same), keeping K symmetric so that
+/// Cholesky applies directly and the scene stays variational (the line search can use the
+/// incremental potential): Newton then converges only **linearly**, at a rate set by the
+/// relative velocity of the springs' ends.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum DampingJacobian {
-    /// Exact ∂f/∂x including the damper's dependence on d̂ (non-symmetric).
-    Full,
-    /// Symmetric approximation: the damper contributes to D only.
+    /// Exact ∂f/∂x including the damper's dependence on d̂ (non-symmetric; the default).
     #[default]
+    Full,
+    /// Symmetric approximation: the damper contributes to D only (linear convergence).
     Symmetric,
 }
 
@@ -145,7 +156,7 @@ impl HookeanSprings {
         }
     }
 
-    /// Chooses how the damper's x-dependence enters K (default [`DampingJacobian::Symmetric`]).
+    /// Chooses how the damper's x-dependence enters K (default [`DampingJacobian::Full`]).
     pub fn with_damping_jacobian(mut self, mode: DampingJacobian) -> Self {
         self.damping_jacobian = mode;
         self
@@ -270,7 +281,9 @@ impl<const D: usize> Force<D> for HookeanSprings {
             // K = −k[(1 − c)·n̂n̂ᵀ + c·I] with c = 1 − L/ℓ; D = −k_d·n̂n̂ᵀ.
             let k_part = (-s.stiffness * cross, -s.stiffness * (1.0 - cross));
             let d_part = (0.0, if want_d { -s.damping } else { 0.0 });
-            if s.damping == 0.0 || self.damping_jacobian == DampingJacobian::Symmetric {
+            // The definite (projected) Jacobian leaves the damper's non-symmetric part out: it
+            // is the symmetric preconditioner of the exact Newton system (Krylov mode).
+            if s.damping == 0.0 || self.damping_jacobian == DampingJacobian::Symmetric || project {
                 jac.add_pair_central(first, &n, k_part, d_part);
                 continue;
             }

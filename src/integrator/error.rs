@@ -59,6 +59,24 @@ pub enum StepError {
         /// Weighted RMS norm of the estimate (see [`crate::integrator::adaptive::ErrorNorm`]).
         error_norm: f64,
     },
+    /// A step that is not converged by construction (linearized backward Euler: one Newton
+    /// iteration) raised the quantity its check watches — the incremental potential of a
+    /// variational scene, else the residual norm — beyond the documented tolerance
+    /// (`stiff::nonlinear::STEP_CHECK_RTOL`), or made it non-finite: its end state is not
+    /// trusted. With `NewtonOptions::adaptive_halving` the step is retried in halves first.
+    #[error("the unconverged step from t = {t} with h = {h:.3e} raised the {quantity} from {before:.6e} to {after:.6e} (by {:.3e})", after - before)]
+    StepCheckFailed {
+        /// Start time of the step.
+        t: f64,
+        /// Step size tried.
+        h: f64,
+        /// "incremental potential" (Φ = ½‖v − v₀‖²_M + U + h·R, in J) or "residual norm" (m/s).
+        quantity: &'static str,
+        /// Its value at the start of the step (the initial guess v₀).
+        before: f64,
+        /// Its value at the end of the step.
+        after: f64,
+    },
     /// The linear solve inside the step failed.
     #[error(transparent)]
     LinearSolve(#[from] LinearSolveError),

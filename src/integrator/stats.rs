@@ -30,6 +30,11 @@ pub struct StepStats {
     pub indefinite_fallbacks: usize,
     /// Conjugate-gradient iterations (matrix-free solver).
     pub cg_iterations: usize,
+    /// GMRES iterations (the exact non-symmetric Newton system, preconditioned by the
+    /// Cholesky factor of its symmetric part: `linear_solver` is then `Gmres`).
+    pub krylov_iterations: usize,
+    /// GMRES solves that fell back to LU.
+    pub krylov_fallbacks: usize,
     /// Line-search backtracks.
     pub line_search_backtracks: usize,
     /// Step halvings of the adaptive retry mode.
@@ -58,6 +63,8 @@ impl StepStats {
         self.linear_solver = o.linear_solver.or(self.linear_solver);
         self.indefinite_fallbacks += o.indefinite_fallbacks;
         self.cg_iterations += o.cg_iterations;
+        self.krylov_iterations += o.krylov_iterations;
+        self.krylov_fallbacks += o.krylov_fallbacks;
         self.line_search_backtracks += o.line_search_backtracks;
         self.step_halvings += o.step_halvings;
         self.time_assembly += o.time_assembly;
@@ -95,6 +102,9 @@ impl std::fmt::Display for StepStats {
         }
         if self.cg_iterations > 0 {
             write!(f, ", {} CG iterations", self.cg_iterations)?;
+        }
+        if self.krylov_iterations > 0 {
+            write!(f, ", {} GMRES iterations", self.krylov_iterations)?;
         }
         if self.line_search_backtracks > 0 {
             write!(f, ", {} line-search backtracks", self.line_search_backtracks)?;

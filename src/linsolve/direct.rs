@@ -389,7 +389,7 @@ impl SparseDirectSolver {
             LinearSolverKind::Dense => {
                 return self.dense.as_mut().expect("dense pattern").solve_in_place(rhs);
             }
-            LinearSolverKind::Pcg => unreachable!("not produced by this solver"),
+            LinearSolverKind::Pcg | LinearSolverKind::Gmres => unreachable!("not produced by this solver"),
         }
         if rhs.iter().all(|v| v.is_finite()) {
             Ok(())

@@ -28,6 +28,16 @@ pub enum LinearSolveError {
         /// Tolerance asked for.
         tolerance: f64,
     },
+    /// GMRES did not reach its tolerance within its iteration limit.
+    #[error("GMRES stopped after {iterations} iterations with residual {residual:.3e} > {tolerance:.3e}")]
+    KrylovNotConverged {
+        /// Iterations done (over all restarts).
+        iterations: usize,
+        /// Residual reached (weighted norm).
+        residual: f64,
+        /// Tolerance asked for.
+        tolerance: f64,
+    },
     /// Conjugate gradients met a direction of non-positive curvature: the matrix is not
     /// positive definite (enable projection of the spring Jacobians, or use a direct solver).
     #[error("conjugate gradients broke down at iteration {iteration}: the system matrix is not positive definite")]

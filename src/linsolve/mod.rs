@@ -3,12 +3,15 @@
 //! [`SparseDirectSolver`] factorizes with faer (symbolic analysis once per pattern; Cholesky,
 //! falling back to LDLᵀ and LU; dense patterns go to [`DenseDirectSolver`], faer's dense
 //! Cholesky/LU, reported as [`LinearSolverKind::Dense`]); [`PcgSolver`] iterates with conjugate gradients and a
-//! (block-)Jacobi preconditioner when the factor would not fit. Both read a [`CscRef`] in
+//! (block-)Jacobi preconditioner when the factor would not fit; [`Gmres`] solves non-symmetric
+//! systems with a caller-supplied preconditioner (the Newton driver gives it the Cholesky factor
+//! of the symmetric definite approximation). All read a [`CscRef`] in
 //! full symmetric storage over the pattern of [`crate::assembly::JacobianPattern`].
 
 mod dense;
 mod direct;
 mod error;
+mod gmres;
 mod matrix;
 mod pcg;
 mod preconditioner;
@@ -16,6 +19,7 @@ mod preconditioner;
 pub use dense::{DenseDirectSolver, DenseFactor};
 pub use direct::{cholesky_symbolic_params, Factorization, SparseDirectSolver, DEFAULT_DENSE_FRACTION, DENSE_MIN_DIM};
 pub use error::LinearSolveError;
+pub use gmres::{Gmres, GmresOutcome};
 pub use matrix::CscRef;
 pub use pcg::{PcgOutcome, PcgSolver};
 pub use preconditioner::Preconditioner;
@@ -32,6 +36,10 @@ pub enum LinearSolverKind {
     Lu,
     /// Preconditioned conjugate gradients on the assembled matrix (no factorization).
     Pcg,
+    /// Restarted GMRES on the exact (non-symmetric) system matrix, right-preconditioned by the
+    /// Cholesky (or LDLᵀ) factor of its symmetric definite approximation — the default for
+    /// springs with exact damper Jacobians (see `crate::force::DampingJacobian`).
+    Gmres,
     /// Dense D×D block solves only: every free particle is uncoupled (the diagonal tail of
     /// the Jacobian pattern), so nothing is factorized sparse.
     Dense,
@@ -44,6 +52,7 @@ impl std::fmt::Display for LinearSolverKind {
             Self::Ldlt => "ldlt",
             Self::Lu => "lu",
             Self::Pcg => "pcg",
+            Self::Gmres => "gmres",
             Self::Dense => "dense",
         })
     }

@@ -214,6 +214,10 @@ pub(crate) fn minimize<const D: usize>(
                 MinimizeError::NonFinite { quantity: "Hessian", particle: None, iteration }
             }
             NonlinearError::LinearSolve { source, .. } => MinimizeError::LinearSolve(source),
+            // Minimization never takes an unchecked single iteration.
+            NonlinearError::StepCheckFailed { after, .. } => {
+                MinimizeError::LineSearchFailed { method, iteration: 1, residual: after }
+            }
         }),
     }
 }

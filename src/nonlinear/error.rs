@@ -9,6 +9,25 @@ pub enum NonFiniteQuantity {
     Potential,
 }
 
+/// What the check of an unconverged (single-iteration) step compares.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CheckedQuantity {
+    /// The potential Φ, which the step must not raise.
+    Potential,
+    /// The residual norm ‖g‖, which the step must not raise (problems without a potential).
+    Residual,
+}
+
+impl CheckedQuantity {
+    /// "incremental potential" or "residual norm".
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Potential => "incremental potential",
+            Self::Residual => "residual norm",
+        }
+    }
+}
+
 /// Why a nonlinear solve failed. The problem is left at whatever iterate the solver last
 /// evaluated; callers restore their own state.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -51,6 +70,18 @@ pub enum NonlinearError {
         iteration: usize,
         /// The largest diagonal shift tried.
         shift: f64,
+    },
+    /// A single-iteration solve ([`super::NewtonSettings::single_iteration`]) produced a point
+    /// that raises Φ (or, without a potential, ‖g‖) beyond [`super::Newton`]'s check tolerance,
+    /// or a non-finite one: it is not returned as a solution.
+    #[error("the one Newton step raised the {} from {before:.6e} to {after:.6e}", quantity.name())]
+    StepCheckFailed {
+        /// What was compared.
+        quantity: CheckedQuantity,
+        /// Its value at the initial guess.
+        before: f64,
+        /// Its value after the step.
+        after: f64,
     },
     /// A linear solve failed.
     #[error("iteration {iteration}: {source}")]

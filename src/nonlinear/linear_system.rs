@@ -1,8 +1,19 @@
 use std::time::Instant;
 
 use super::{AssembledMatrix, LinearSolverChoice, MatrixKey, MatrixPattern, PcgOptions, SolveStats};
-use crate::linsolve::{CscRef, LinearSolveError, LinearSolverKind, PcgSolver, SparseDirectSolver};
+use crate::linsolve::{CscRef, Gmres, LinearSolveError, LinearSolverKind, PcgSolver, SparseDirectSolver};
 use crate::small_dense::invert_in_place;
+
+/// Krylov vectors kept per GMRES cycle (restart length m of GMRES(m)).
+const GMRES_RESTART: usize = 40;
+
+/// GMRES iterations per linear solve before falling back to LU on the exact matrix.
+const GMRES_MAX_ITERATIONS: usize = 120;
+
+/// |P_ij − P_ji| ≤ this·(max(|P_ij|, |P_ji|) + max_k |P_kk|) counts as symmetric: the assembly
+/// sums the two triangles in different orders, so they may differ in the last bits (and
+/// entries that cancel may differ by rounding of the larger terms they are summed from).
+const SYMMETRY_RTOL: f64 = 1e-12;
 
 /// What a factorization (or, for CG, an assembled matrix with its preconditioner) is valid for.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -18,6 +29,13 @@ struct HeldKey {
 /// solvers; all are sized when the pattern's layout changes, so refactoring allocates nothing
 /// (except in faer's LU fallback). The coupled prefix is factorized sparse (its symbolic
 /// analysis survives layout changes that keep it), the diagonal tail block by block.
+///
+/// **Krylov mode** (non-symmetric A whose definite approximation P is symmetric): the values
+/// hold A and a second array holds P; the factorization is P's Cholesky (or LDLᵀ) factor, and
+/// each solve runs right-preconditioned GMRES on A with it — the exact Newton direction, to
+/// the forcing tolerance the caller gives, at the price of a few triangular solves instead of
+/// a sparse LU. When GMRES does not reach the tolerance in [`GMRES_MAX_ITERATIONS`], A is
+/// factorized by LU and solved directly (counted as a factorization).
 #[derive(Default)]
 pub(crate) struct LinearSystem {
     layout: Option<u64>,
@@ -33,6 +51,15 @@ pub(crate) struct LinearSystem {
     row_indices: Vec<usize>,
     diagonal: Vec<usize>,
     values: Vec<f64>,
+    /// Krylov mode: the preconditioner matrix P, over the same pattern.
+    precond_values: Vec<f64>,
+    /// Slot of entry (j, i) for each slot of (i, j) (the symmetry check of P).
+    transpose: Vec<usize>,
+    gmres: Gmres,
+    /// The held factorization is of `precond_values`, and solves run GMRES on `values`.
+    krylov: bool,
+    /// GMRES iterations of the last Krylov solve (`usize::MAX` after a fallback).
+    last_krylov_iterations: usize,
     direct: SparseDirectSolver,
     pcg: PcgSolver,
     held: Option<HeldKey>,
@@ -45,6 +72,23 @@ impl LinearSystem {
     pub(crate) fn invalidate(&mut self) {
         self.held = None;
         self.kind = None;
+        self.krylov = false;
+    }
+
+    /// True when solves run GMRES on the exact matrix with a factorized preconditioner.
+    pub(crate) fn is_krylov(&self) -> bool {
+        self.krylov
+    }
+
+    /// GMRES iterations of the last Krylov solve (`usize::MAX` when it fell back to LU).
+    pub(crate) fn last_krylov_iterations(&self) -> usize {
+        self.last_krylov_iterations
+    }
+
+    /// Krylov mode: the value array of A, to rewrite A at a new iterate while the factor of P
+    /// is kept (GMRES then corrects for P's staleness).
+    pub(crate) fn krylov_values_mut(&mut self) -> &mut [f64] {
+        &mut self.values
     }
 
     /// True when the held factorization is for this key, projection, solver and weights.
@@ -127,7 +171,56 @@ impl LinearSystem {
         self.diagonal.extend_from_slice(pattern.diagonal);
         self.values.clear();
         self.values.resize(pattern.row_indices.len(), 0.0);
+        self.precond_values.clear();
+        self.precond_values.resize(pattern.row_indices.len(), 0.0);
+        self.transpose.clear();
+        self.transpose.resize(pattern.row_indices.len(), usize::MAX);
+        for j in 0..self.dim {
+            for q in self.col_offsets[j]..self.col_offsets[j + 1] {
+                let i = self.row_indices[q];
+                let column = &self.row_indices[self.col_offsets[i]..self.col_offsets[i + 1]];
+                if let Ok(p) = column.binary_search(&j) {
+                    self.transpose[q] = self.col_offsets[i] + p;
+                }
+            }
+        }
         self.layout = Some(pattern.layout_version);
+    }
+
+    /// The value array the problem writes the preconditioner matrix P into (Krylov mode).
+    pub(crate) fn precond_values_mut(&mut self) -> &mut [f64] {
+        &mut self.precond_values
+    }
+
+    /// True when the written P is symmetric to rounding (every entry's transpose is stored).
+    pub(crate) fn precond_is_symmetric(&self) -> bool {
+        let p = &self.precond_values;
+        // Entries that cancel to rounding level are compared against the diagonal's scale.
+        let floor = SYMMETRY_RTOL * self.diagonal.iter().map(|&d| p[d].abs()).fold(0.0, f64::max);
+        self.transpose
+            .iter()
+            .enumerate()
+            .all(|(q, &t)| t != usize::MAX && (p[q] - p[t]).abs() <= SYMMETRY_RTOL * p[q].abs().max(p[t].abs()) + floor)
+    }
+
+    /// Krylov mode: factorizes the written P (Cholesky, else LDLᵀ, else LU on its own
+    /// values) as the preconditioner of GMRES on the written A, held for `key`.
+    pub(crate) fn factor_preconditioner(
+        &mut self,
+        key: MatrixKey,
+        project: bool,
+        weights: &[f64],
+        stats: &mut SolveStats,
+    ) -> Result<bool, LinearSolveError> {
+        std::mem::swap(&mut self.values, &mut self.precond_values);
+        let result = self.factor(key, project, LinearSolverChoice::Direct, true, weights, stats);
+        std::mem::swap(&mut self.values, &mut self.precond_values);
+        let indefinite = result?;
+        self.krylov = true;
+        self.last_krylov_iterations = 0;
+        self.kind = Some(LinearSolverKind::Gmres);
+        stats.linear_solver = self.kind;
+        Ok(indefinite)
     }
 
     /// The value array the problem writes the matrix into.
@@ -241,6 +334,11 @@ impl LinearSystem {
     ) -> Result<(), LinearSolveError> {
         let start = Instant::now();
         let held = self.held.as_ref().expect("factorized before solve");
+        if self.krylov {
+            let result = self.solve_krylov(g, dir, rhs, cg_weights, target, stats);
+            stats.time_solve += start.elapsed();
+            return result;
+        }
         match held.solver {
             LinearSolverChoice::Direct | LinearSolverChoice::Lu => {
                 for (d, gk) in dir.iter_mut().zip(g) {
@@ -250,14 +348,7 @@ impl LinearSystem {
                 if !head.is_empty() {
                     self.direct.solve_in_place(head)?;
                 }
-                let b = self.block;
-                let rhs = &mut self.tail_work[..b];
-                for (x, inv) in tail.chunks_exact_mut(b).zip(self.tail_inverse.chunks_exact(b * b)) {
-                    rhs.copy_from_slice(x);
-                    for (i, xi) in x.iter_mut().enumerate() {
-                        *xi = (0..b).map(|j| inv[i * b + j] * rhs[j]).sum();
-                    }
-                }
+                apply_tail(tail, &self.tail_inverse, self.block, &mut self.tail_work);
                 if !tail.iter().all(|v| v.is_finite()) {
                     return Err(LinearSolveError::NonFiniteSolution { dim: self.dim });
                 }
@@ -281,5 +372,77 @@ impl LinearSystem {
         stats.time_solve += start.elapsed();
         stats.linear_solver = self.kind;
         Ok(())
+    }
+
+    /// Krylov mode: GMRES on A·dir = −g, right-preconditioned with the factor of P, to
+    /// ‖A·dir + g‖ ≤ `target` in the weighted norm of `weights`; on failure, LU on A.
+    fn solve_krylov(
+        &mut self,
+        g: &[f64],
+        dir: &mut [f64],
+        rhs: &mut [f64],
+        weights: &[f64],
+        target: f64,
+        stats: &mut SolveStats,
+    ) -> Result<(), LinearSolveError> {
+        for (r, gk) in rhs.iter_mut().zip(g) {
+            *r = -gk;
+        }
+        dir.fill(0.0);
+        let (cp, ri, values) = (&self.col_offsets, &self.row_indices, &self.values);
+        let matvec = |u: &[f64], out: &mut [f64]| {
+            out.fill(0.0);
+            for (j, &uj) in u.iter().enumerate() {
+                for q in cp[j]..cp[j + 1] {
+                    out[ri[q]] += values[q] * uj;
+                }
+            }
+        };
+        let (direct, tail_inverse, tail_work) = (&mut self.direct, &self.tail_inverse, &mut self.tail_work);
+        let (coupled_dim, block) = (self.coupled_dim, self.block);
+        let precond = |r: &mut [f64]| {
+            let (head, tail) = r.split_at_mut(coupled_dim);
+            if !head.is_empty() {
+                direct.solve_in_place(head)?;
+            }
+            apply_tail(tail, tail_inverse, block, tail_work);
+            Ok(())
+        };
+        let out = self.gmres.solve(matvec, precond, rhs, dir, weights, target, GMRES_RESTART, GMRES_MAX_ITERATIONS);
+        match out {
+            Ok(out) => {
+                self.last_krylov_iterations = out.iterations;
+                stats.krylov_iterations += out.iterations;
+                stats.linear_solver = self.kind;
+                Ok(())
+            }
+            Err(LinearSolveError::KrylovNotConverged { iterations, .. }) => {
+                stats.krylov_iterations += iterations;
+                stats.krylov_fallbacks += 1;
+                self.last_krylov_iterations = usize::MAX;
+                // LU on the exact matrix: its tail is P's (uncoupled particles carry no spring).
+                let cnnz = self.coupled_nnz;
+                if self.coupled_dim > 0 {
+                    self.direct.factorize(&self.values[..cnnz], false)?;
+                }
+                self.invert_tail()?;
+                stats.factorizations += 1;
+                self.krylov = false;
+                self.kind = Some(LinearSolverKind::Lu);
+                self.solve(g, dir, rhs, weights, target, stats)
+            }
+            Err(e) => Err(e),
+        }
+    }
+}
+
+/// Applies the inverted diagonal blocks (row-major b×b, one per block of `x`) in place.
+fn apply_tail(x: &mut [f64], inverses: &[f64], b: usize, scratch: &mut [f64]) {
+    let rhs = &mut scratch[..b];
+    for (x, inv) in x.chunks_exact_mut(b).zip(inverses.chunks_exact(b * b)) {
+        rhs.copy_from_slice(x);
+        for (i, xi) in x.iter_mut().enumerate() {
+            *xi = (0..b).map(|j| inv[i * b + j] * rhs[j]).sum();
+        }
     }
 }

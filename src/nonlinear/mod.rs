@@ -18,8 +18,8 @@ mod problem;
 mod settings;
 mod stats;
 
-pub use error::{NonFiniteQuantity, NonlinearError};
-pub use newton::Newton;
+pub use error::{CheckedQuantity, NonFiniteQuantity, NonlinearError};
+pub use newton::{Newton, STEP_CHECK_RTOL};
 pub use problem::{AssembledMatrix, MatrixKey, MatrixPattern, NonlinearProblem};
 pub use settings::{Globalization, LinearSolverChoice, NewtonSettings, PcgOptions};
 pub use stats::{ResidualHistory, SolveStats};

@@ -3,7 +3,8 @@ use std::time::Instant;
 use super::line_search::{search_descent, search_potential, search_residual, Descent};
 use super::linear_system::LinearSystem;
 use super::{
-    Globalization, LinearSolverChoice, NewtonSettings, NonFiniteQuantity, NonlinearError, NonlinearProblem, SolveStats,
+    CheckedQuantity, Globalization, LinearSolverChoice, NewtonSettings, NonFiniteQuantity, NonlinearError,
+    NonlinearProblem, SolveStats,
 };
 use crate::linsolve::{CscRef, LinearSolveError, SparseDirectSolver};
 
@@ -16,6 +17,23 @@ const LOCAL_CONTRACTION: f64 = 0.5;
 /// even the projected matrix is not positive definite: Nocedal & Wright's "Cholesky with added
 /// multiple of the identity" (*Numerical Optimization*, Alg. 3.3: β = 10⁻³, growing ×4 here).
 const SHIFTS: [f64; 6] = [1e-3, 4e-3, 1.6e-2, 6.4e-2, 0.256, 1.0];
+
+/// Largest forcing term η of the Krylov solves: GMRES stops at ‖A·Δv + g‖ ≤ η·‖g‖ with
+/// η = min(η_max, ‖g‖/‖g₀‖), which keeps Newton's local convergence quadratic in the residual
+/// (‖g_{k+1}‖ ≤ C·‖g_k‖² + η·‖g_k‖; Eisenstat & Walker, *SIAM J. Sci. Comput.* 17, 1996, and
+/// Kelley, *Iterative Methods for Linear and Nonlinear Equations*, 1995, Thm. 6.1.4).
+const KRYLOV_FORCING_MAX: f64 = 1e-2;
+
+/// Relative tolerance of the check of a single-iteration step: Φ(v₁) ≤ Φ(v₀) +
+/// tol·(|Φ(v₀)| + |Φ(v₁)|) (with a potential), else ‖g(v₁)‖ ≤ (1 + tol)·‖g(v₀)‖. Far above the
+/// rounding of Φ (a few ε times the sum of its terms), far below any blow-up.
+pub const STEP_CHECK_RTOL: f64 = 1e-9;
+
+/// Krylov mode keeps the factor of the preconditioner P for the next Newton iteration (and
+/// step, while the matrix key holds) when the last GMRES solve needed at most this many
+/// iterations; only A is then reassembled. A stale P slows GMRES, not Newton: the direction
+/// is still the exact one to the forcing tolerance.
+const KRYLOV_REUSE_ITERATIONS: usize = 12;
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
@@ -166,6 +184,7 @@ impl Newton {
             stats.residual_evaluations += 1;
             stats.residual = r;
         }
+        let r_first = r;
         let max_iterations = if s.single_iteration { 1 } else { s.max_iterations };
         for iteration in 1..=max_iterations {
             if s.definite {
@@ -176,6 +195,11 @@ impl Newton {
             }
             let target = match s.linear_solver {
                 LinearSolverChoice::Pcg(p) => (p.forcing * r).max(0.1 * tolerance),
+                _ if self.system.is_krylov() => {
+                    // A single iteration must be as exact as a direct solve would make it.
+                    let eta = if s.single_iteration { 1e-10 } else { KRYLOV_FORCING_MAX.min(r / r_first) };
+                    (eta * r).max(0.1 * tolerance)
+                }
                 _ => 0.0,
             };
             self.system
@@ -183,6 +207,9 @@ impl Newton {
                 .map_err(|source| NonlinearError::LinearSolve { source, iteration })?;
             stats.iterations += 1;
             if s.single_iteration {
+                if !linear {
+                    self.check_single_step(problem, r, stats)?;
+                }
                 for (vk, dk) in self.v.iter_mut().zip(&self.dir) {
                     *vk += dk;
                 }
@@ -217,6 +244,38 @@ impl Newton {
             }
         }
         Err(NonlinearError::NotConverged { iterations: max_iterations, residual: r, tolerance })
+    }
+
+    /// The check of a single-iteration step v₁ = v₀ + Δv, which is not a converged root: with a
+    /// potential Φ (the incremental potential of a variational time step), Φ(v₁) must not
+    /// exceed Φ(v₀) by more than [`STEP_CHECK_RTOL`]·(|Φ(v₀)| + |Φ(v₁)|) — a Newton step on a
+    /// convex Φ lowers it by about ½ΔvᵀAΔv, so a rise means the linearization was not valid
+    /// over the step; without one, ‖g(v₁)‖ ≤ (1 + [`STEP_CHECK_RTOL`])·‖g(v₀)‖. A non-finite
+    /// value fails too. Costs one potential pair or one residual.
+    fn check_single_step<P: NonlinearProblem>(
+        &mut self,
+        problem: &mut P,
+        r: f64,
+        stats: &mut SolveStats,
+    ) -> Result<(), NonlinearError> {
+        for ((t, vk), dk) in self.trial.iter_mut().zip(&self.v).zip(&self.dir) {
+            *t = vk + dk;
+        }
+        let (quantity, before, after, allowed) = if problem.has_potential() {
+            let before = problem.potential(&self.v);
+            let after = problem.potential(&self.trial);
+            (CheckedQuantity::Potential, before, after, before + STEP_CHECK_RTOL * (before.abs() + after.abs()))
+        } else {
+            let after = problem.residual(&self.trial, &mut self.g_trial);
+            stats.residual_evaluations += 1;
+            stats.residuals.push(after);
+            stats.residual = after;
+            (CheckedQuantity::Residual, r, after, (1.0 + STEP_CHECK_RTOL) * r)
+        };
+        if after.is_finite() && after <= allowed {
+            return Ok(());
+        }
+        Err(NonlinearError::StepCheckFailed { quantity, before, after })
     }
 
     /// The problem's round-off floor at the current iterate, from the held matrix (0 when none
@@ -294,6 +353,17 @@ impl Newton {
     ) -> Result<(), NonlinearError> {
         let key = problem.matrix_key();
         let held = self.holds(problem, s, project);
+        if !force && held && self.system.is_krylov() && self.system.last_krylov_iterations() <= KRYLOV_REUSE_ITERATIONS
+        {
+            let start = Instant::now();
+            problem.write_matrix(&self.v, project, self.system.krylov_values_mut());
+            stats.matrix_assemblies += 1;
+            stats.time_assembly += start.elapsed();
+            stats.factorization_reuses += 1;
+            stats.linear_solver = self.system.kind();
+            self.stale = false;
+            return Ok(());
+        }
         // Modified Newton may also keep a factorization for a nearby key.
         let near = s.modified_newton
             && s.reuse_step_ratio > 0.0
@@ -312,6 +382,19 @@ impl Newton {
         self.verified = false;
         self.assemble(problem, project, stats);
         let symmetric = problem.is_symmetric();
+        if !symmetric && !project && s.linear_solver == LinearSolverChoice::Direct {
+            // Krylov mode when the definite approximation is symmetric (e.g. springs whose
+            // exact damper Jacobian is the only non-symmetric part).
+            let start = Instant::now();
+            problem.write_matrix(&self.v, true, self.system.precond_values_mut());
+            stats.matrix_assemblies += 1;
+            stats.time_assembly += start.elapsed();
+            if self.system.precond_is_symmetric() {
+                let result = self.system.factor_preconditioner(key, project, problem.weights(), stats);
+                self.refactor = false;
+                return result.map(|_| ()).map_err(|source| NonlinearError::LinearSolve { source, iteration });
+            }
+        }
         let result = self.system.factor(key, project, s.linear_solver, symmetric, problem.weights(), stats);
         self.refactor = false;
         result.map(|_| ()).map_err(|source| NonlinearError::LinearSolve { source, iteration })

@@ -71,6 +71,10 @@ pub struct SolveStats {
     pub indefinite_fallbacks: usize,
     /// Conjugate-gradient iterations.
     pub cg_iterations: usize,
+    /// GMRES iterations (Krylov mode: non-symmetric matrix, factorized definite preconditioner).
+    pub krylov_iterations: usize,
+    /// GMRES solves that missed their tolerance and fell back to LU on the exact matrix.
+    pub krylov_fallbacks: usize,
     /// Line-search backtracks (trial points beyond the first).
     pub line_search_backtracks: usize,
     /// The linear solver of the factorization held last.

@@ -157,9 +157,10 @@ pub(crate) fn classify(e: &StepError) -> Option<Failure> {
             Some(Failure::ErrorTest(*error_norm))
         }
         StepError::LocalErrorTooLarge { .. } | StepError::NonFinite { .. } => Some(Failure::NonFinite),
-        StepError::NewtonNotConverged { .. } | StepError::HalvingLimit { .. } | StepError::LinearSolve(_) => {
-            Some(Failure::Newton)
-        }
+        StepError::NewtonNotConverged { .. }
+        | StepError::HalvingLimit { .. }
+        | StepError::StepCheckFailed { .. }
+        | StepError::LinearSolve(_) => Some(Failure::Newton),
         StepError::InvalidStepSize { .. } | StepError::System(_) => None,
     }
 }

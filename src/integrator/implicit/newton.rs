@@ -139,6 +139,13 @@ impl NewtonSolver {
                 None => StepError::NewtonNotConverged { iterations: iteration, residual, tolerance, t: problem.t0 },
             },
             NonlinearError::LinearSolve { source, .. } => StepError::LinearSolve(source),
+            NonlinearError::StepCheckFailed { quantity, before, after } => StepError::StepCheckFailed {
+                t: problem.t0,
+                h: problem.t_end - problem.t0,
+                quantity: quantity.name(),
+                before,
+                after,
+            },
             NonlinearError::LineSearchFailed { iteration, residual } => StepError::NewtonNotConverged {
                 iterations: iteration,
                 residual,
@@ -178,6 +185,8 @@ pub(crate) fn add_solve_stats(stats: &mut StepStats, s: &SolveStats) {
     }
     stats.indefinite_fallbacks += s.indefinite_fallbacks;
     stats.cg_iterations += s.cg_iterations;
+    stats.krylov_iterations += s.krylov_iterations;
+    stats.krylov_fallbacks += s.krylov_fallbacks;
     stats.line_search_backtracks += s.line_search_backtracks;
     stats.time_assembly += s.time_assembly;
     stats.time_factorization += s.time_factorization;

@@ -1,0 +1,79 @@
+//! Newton's work per step on the scenes of issue 10, for each damper-Jacobian treatment:
+//! iterations, factorizations and GMRES iterations per step, step halvings, wall time.
+//!
+//! ```text
+//! cargo run --release --example newton_counts -- [chain|cloth16|cloth32|all] [modes=sym,lu,gmres]
+//! ```
+//! Scenes (built from the scene library, see `scenes.rs`): the damped chain (100 particles of
+//! 0.01 kg, k = 1e5 N/m, k_d = 100 N·s/m) at h = 0.1, 1/30 and 0.01 s; the damped 16×16 and
+//! 32×32 hanging cloths (k = 1e4 N/m structural and shear, 1e2 bend, k_d = 1e-3 s·k) at
+//! h = 1/30 s; each over 1 s of simulation, fully converged backward Euler with the default
+//! `NewtonOptions`. Modes: `sym` = `DampingJacobian::Symmetric` (Cholesky, linear
+//! convergence), `lu` = `DampingJacobian::Full` with `LinearSolverChoice::Lu`, `gmres` =
+//! `DampingJacobian::Full` with the default `LinearSolverChoice::Direct` (GMRES on the exact
+//! matrix, preconditioned by the Cholesky factor of its symmetric part).
+
+mod scenes;
+
+use std::time::Instant;
+
+use stiff::force::DampingJacobian;
+use stiff::integrator::implicit::LinearSolverChoice;
+use stiff::prelude::*;
+
+fn run(name: &str, mut sys: ParticleSystem<3>, h: f64, t_end: f64, options: NewtonOptions) {
+    let mut be = BackwardEuler::new(options);
+    let steps = (t_end / h).round() as usize;
+    let mut total = StepStats::default();
+    let start = Instant::now();
+    for s in 0..steps {
+        match sys.step(&mut be, h) {
+            Ok(st) => total.accumulate(&st),
+            Err(e) => {
+                println!("{name:24} h = {h:.4}: step {s} failed: {e}");
+                return;
+            }
+        }
+    }
+    let per = |c: usize| c as f64 / steps as f64;
+    println!(
+        "{name:24} h = {h:.4}: {:6.2} it/step, {:6.2} fact/step, {:6.1} gmres it/step, {:3} halvings, \
+         {:4} backtracks, {:7.3} s, {}",
+        per(total.newton_iterations),
+        per(total.factorizations),
+        per(total.krylov_iterations),
+        total.step_halvings,
+        total.line_search_backtracks,
+        start.elapsed().as_secs_f64(),
+        total.linear_solver.map_or("-".to_string(), |k| k.to_string()),
+    );
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let which = args.first().map(String::as_str).unwrap_or("all");
+    let modes = args.get(1).map(String::as_str).unwrap_or("sym,lu,gmres");
+    for mode in modes.split(',') {
+        let (jacobian, solver) = match mode {
+            "sym" => (DampingJacobian::Symmetric, LinearSolverChoice::Direct),
+            "lu" => (DampingJacobian::Full, LinearSolverChoice::Lu),
+            "gmres" => (DampingJacobian::Full, LinearSolverChoice::Direct),
+            other => {
+                eprintln!("unknown mode '{other}' (sym, lu, gmres)");
+                std::process::exit(2);
+            }
+        };
+        let options = NewtonOptions { linear_solver: solver, ..NewtonOptions::default() };
+        if which == "all" || which == "chain" {
+            for h in [0.1, 1.0 / 30.0, 0.01] {
+                run(&format!("chain {mode}"), scenes::damped_chain(Some(jacobian)), h, 1.0, options);
+            }
+        }
+        for n in [16, 32] {
+            if which == "all" || which == format!("cloth{n}") {
+                let sys = scenes::damped_cloth(n, 1e4, Some(jacobian));
+                run(&format!("cloth {n}x{n} {mode}"), sys, 1.0 / 30.0, 1.0, options);
+            }
+        }
+    }
+}
