@@ -374,6 +374,30 @@ impl LinearSystem {
         Ok(())
     }
 
+    /// Krylov mode: dir = −P⁻¹g with the held factor of the definite matrix P — the direction of
+    /// the definite approximation, which descends a potential where A's may not.
+    pub(crate) fn solve_preconditioner(
+        &mut self,
+        g: &[f64],
+        dir: &mut [f64],
+        stats: &mut SolveStats,
+    ) -> Result<(), LinearSolveError> {
+        let start = Instant::now();
+        for (d, gk) in dir.iter_mut().zip(g) {
+            *d = -gk;
+        }
+        let (head, tail) = dir.split_at_mut(self.coupled_dim);
+        if !head.is_empty() {
+            self.direct.solve_in_place(head)?;
+        }
+        apply_tail(tail, &self.tail_inverse, self.block, &mut self.tail_work);
+        stats.time_solve += start.elapsed();
+        if !dir.iter().all(|v| v.is_finite()) {
+            return Err(LinearSolveError::NonFiniteSolution { dim: self.dim });
+        }
+        Ok(())
+    }
+
     /// Krylov mode: GMRES on A·dir = −g, right-preconditioned with the factor of P, to
     /// ‖A·dir + g‖ ≤ `target` in the weighted norm of `weights`; on failure, LU on A.
     fn solve_krylov(

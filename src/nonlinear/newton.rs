@@ -353,8 +353,17 @@ impl Newton {
     ) -> Result<(), NonlinearError> {
         let key = problem.matrix_key();
         let held = self.holds(problem, s, project);
-        if !force && held && self.system.is_krylov() && self.system.last_krylov_iterations() <= KRYLOV_REUSE_ITERATIONS
-        {
+        let krylov_reuse = !force
+            && self.system.is_krylov()
+            && self.system.last_krylov_iterations() <= KRYLOV_REUSE_ITERATIONS
+            && (held
+                || (s.modified_newton
+                    && s.reuse_step_ratio > 0.0
+                    && !self.refactor
+                    && self.system.holds_near(key, project, s.linear_solver, problem.weights(), s.reuse_step_ratio)));
+        if krylov_reuse {
+            // Only A is rewritten, at the current iterate and parameters: GMRES then computes the
+            // exact Newton direction with the old factor of P as its preconditioner.
             let start = Instant::now();
             problem.write_matrix(&self.v, project, self.system.krylov_values_mut());
             stats.matrix_assemblies += 1;
@@ -502,10 +511,16 @@ impl Newton {
                 let mut slope = dot(&self.g, &self.dir);
                 let descends = slope < 0.0;
                 if !descends && !s.project_definite {
-                    self.ensure_factorization(problem, s, false, true, true, iteration, stats)?;
-                    self.system
-                        .solve(&self.g, &mut self.dir, &mut self.rhs, &self.cg_weights, cg_target, stats)
-                        .map_err(|source| NonlinearError::LinearSolve { source, iteration })?;
+                    let err = |source| NonlinearError::LinearSolve { source, iteration };
+                    if self.system.is_krylov() {
+                        // The preconditioner's factor is the definite matrix's: no new one.
+                        self.system.solve_preconditioner(&self.g, &mut self.dir, stats).map_err(err)?;
+                    } else {
+                        self.ensure_factorization(problem, s, false, true, true, iteration, stats)?;
+                        self.system
+                            .solve(&self.g, &mut self.dir, &mut self.rhs, &self.cg_weights, cg_target, stats)
+                            .map_err(err)?;
+                    }
                     slope = dot(&self.g, &self.dir);
                     full_step = None;
                 }

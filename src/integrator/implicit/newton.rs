@@ -125,7 +125,8 @@ impl NewtonSolver {
             return Ok(());
         }
         let settings = self.settings(problem);
-        let mut adapter = ParticleProblem { model, eval: &mut self.eval, problem, damping_assemblies: 0 };
+        let variational = ParticleProblem::merit_potential(model);
+        let mut adapter = ParticleProblem { model, eval: &mut self.eval, problem, damping_assemblies: 0, variational };
         let mut s = SolveStats::default();
         let result = self.newton.solve(&mut adapter, guess, &settings, &mut s);
         stats.damping_assemblies += adapter.damping_assemblies;

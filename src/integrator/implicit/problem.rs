@@ -130,6 +130,28 @@ pub(crate) struct ParticleProblem<'a, 'p, const D: usize> {
     pub(crate) problem: &'a NewtonProblem<'p>,
     /// Assemblies that included D.
     pub(crate) damping_assemblies: usize,
+    /// The incremental potential is the line search's merit function (see
+    /// [`ParticleProblem::merit_potential`]).
+    pub(crate) variational: bool,
+}
+
+impl<const D: usize> ParticleProblem<'_, '_, D> {
+    /// True when every force is −∇U or a Rayleigh damper and none depends on t: the scene's
+    /// [`crate::model::SceneProperties::variational`], except that a damper with the exact,
+    /// non-symmetric Jacobian (`DampingJacobian::Full`) counts too. Its R depends on x through
+    /// the spring direction, so ∇Φ differs from g by O(h²·∂R/∂x) — exactly as with the symmetric
+    /// treatment, whose Jacobian drops that part — and Φ stays a sound merit function: the
+    /// search only runs along directions with gᵀΔv < 0, else along the definite matrix's.
+    pub(crate) fn merit_potential(model: &Model<D>) -> bool {
+        let p = model.properties();
+        p.variational
+            || model.forces().iter().all(|f| {
+                let fp = f.properties();
+                let potential_or_damper =
+                    if fp.velocity_dependent { f.has_rayleigh_dissipation() } else { fp.conservative };
+                !fp.time_dependent && potential_or_damper
+            })
+    }
 }
 
 impl<const D: usize> NonlinearProblem for ParticleProblem<'_, '_, D> {
@@ -158,7 +180,7 @@ impl<const D: usize> NonlinearProblem for ParticleProblem<'_, '_, D> {
     }
 
     fn has_potential(&self) -> bool {
-        self.model.properties().variational
+        self.variational
     }
 
     fn potential(&mut self, v: &[f64]) -> f64 {
