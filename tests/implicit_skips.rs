@@ -183,25 +183,38 @@ fn conjugate_gradients_solve_without_factorization() {
 }
 
 #[test]
-fn non_symmetric_jacobian_uses_lu() {
-    let mut sys = ParticleSystem::<2>::new();
-    let a = sys.add_pinned([0.0, 0.0]).unwrap();
-    let b = sys.add_particle([1.0, 0.0], [0.0, 1.0], 1.0).unwrap();
-    let c = sys.add_particle([2.0, 0.0], [0.0, -1.0], 1.0).unwrap();
-    let mut springs = HookeanSprings::new().with_damping_jacobian(DampingJacobian::Full);
-    springs.add(HookeanSpring { i: a, j: b, stiffness: 1e3, rest_length: 1.0, damping: 5.0 });
-    springs.add(HookeanSpring { i: b, j: c, stiffness: 1e3, rest_length: 1.0, damping: 5.0 });
-    sys.add_force(Box::new(springs)).unwrap();
+fn non_symmetric_jacobian_uses_preconditioned_gmres_or_lu() {
+    let build = || {
+        let mut sys = ParticleSystem::<2>::new();
+        let a = sys.add_pinned([0.0, 0.0]).unwrap();
+        let b = sys.add_particle([1.0, 0.0], [0.0, 1.0], 1.0).unwrap();
+        let c = sys.add_particle([2.0, 0.0], [0.0, -1.0], 1.0).unwrap();
+        let mut springs = HookeanSprings::new().with_damping_jacobian(DampingJacobian::Full);
+        springs.add(HookeanSpring { i: a, j: b, stiffness: 1e3, rest_length: 1.0, damping: 5.0 });
+        springs.add(HookeanSpring { i: b, j: c, stiffness: 1e3, rest_length: 1.0, damping: 5.0 });
+        sys.add_force(Box::new(springs)).unwrap();
+        (sys, [a, b, c])
+    };
+    let (mut sys, [a, b, c]) = build();
     assert!(!sys.model().properties().symmetric);
     let mut be = BackwardEuler::default();
     let stats = sys.step(&mut be, 0.05).unwrap();
-    assert_eq!(stats.linear_solver, Some(LinearSolverKind::Lu));
+    // The definite matrix (the damper's non-symmetric part left out) is symmetric: GMRES on the
+    // exact matrix, preconditioned by its Cholesky factor.
+    assert_eq!(stats.linear_solver, Some(LinearSolverKind::Gmres));
     assert_eq!(stats.indefinite_fallbacks, 0);
+    assert_eq!(stats.krylov_fallbacks, 0);
     // The exact (non-symmetric) Jacobian keeps Newton quadratic: few iterations.
     assert!(stats.newton_iterations <= 6, "{} iterations", stats.newton_iterations);
+    // LU on request, with the same Newton iterations (both solve the exact system).
+    let (mut lu_sys, _) = build();
+    let mut be_lu = BackwardEuler::new(NewtonOptions { linear_solver: LinearSolverChoice::Lu, ..Default::default() });
+    let s_lu = lu_sys.step(&mut be_lu, 0.05).unwrap();
+    assert_eq!(s_lu.linear_solver, Some(LinearSolverKind::Lu));
+    assert_eq!(s_lu.newton_iterations, stats.newton_iterations);
 
     // Swapping the springs for symmetric ones through `forces_mut` brings Cholesky back at the
-    // next step, and swapping back brings LU back: the properties follow the forces.
+    // next step, and swapping back brings GMRES back: the properties follow the forces.
     let rebuilt = |jacobian| {
         let mut springs = HookeanSprings::new().with_damping_jacobian(jacobian);
         springs.add(HookeanSpring { i: a, j: b, stiffness: 1e3, rest_length: 1.0, damping: 5.0 });
@@ -215,7 +228,7 @@ fn non_symmetric_jacobian_uses_lu() {
     sys.forces_mut()[0] = rebuilt(DampingJacobian::Full);
     let stats = sys.step(&mut be, 0.05).unwrap();
     assert!(!sys.model().properties().symmetric);
-    assert_eq!(stats.linear_solver, Some(LinearSolverKind::Lu));
+    assert_eq!(stats.linear_solver, Some(LinearSolverKind::Gmres));
 }
 
 #[test]

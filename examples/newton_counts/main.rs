@@ -3,7 +3,12 @@
 //!
 //! ```text
 //! cargo run --release --example newton_counts -- [chain|cloth16|cloth32|all] [modes=sym,lu,gmres]
+//! cargo run --release --example newton_counts -- guard
 //! ```
+//! `guard` runs linearized backward Euler (one Newton step, checked) for 1 s at h = 1/30 on the
+//! undamped 32×32 cloth (k = 1e4) and on a 16×16 cloth with k = 1e12, and prints its halvings,
+//! the energy balance change K + U + dissipated − W over the run and the largest position
+//! difference from fully converged backward Euler.
 //! Scenes (built from the scene library, see `scenes.rs`): the damped chain (100 particles of
 //! 0.01 kg, k = 1e5 N/m, k_d = 100 N·s/m) at h = 0.1, 1/30 and 0.01 s; the damped 16×16 and
 //! 32×32 hanging cloths (k = 1e4 N/m structural and shear, 1e2 bend, k_d = 1e-3 s·k) at
@@ -52,6 +57,10 @@ fn run(name: &str, mut sys: ParticleSystem<3>, h: f64, t_end: f64, options: Newt
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let which = args.first().map(String::as_str).unwrap_or("all");
+    if which == "guard" {
+        guard();
+        return;
+    }
     let modes = args.get(1).map(String::as_str).unwrap_or("sym,lu,gmres");
     for mode in modes.split(',') {
         let (jacobian, solver) = match mode {
@@ -75,5 +84,65 @@ fn main() {
                 run(&format!("cloth {n}x{n} {mode}"), sys, 1.0 / 30.0, 1.0, options);
             }
         }
+    }
+}
+
+/// Linearized backward Euler with its step check, against fully converged backward Euler:
+/// the undamped 32×32 cloth (k = 1e4) and the 16×16 cloth with k = 1e12, 1 s at h = 1/30.
+fn guard() {
+    let h = 1.0 / 30.0;
+    type Build = fn() -> ParticleSystem<3>;
+    let cases: [(&str, Build); 2] = [
+        ("cloth 32x32 k=1e4 undamped", || scenes::cloth(32, 1e4, 0.0, None)),
+        ("cloth 16x16 k=1e12", || {
+            let mut sys = Cloth::new(16).stiffness(1e12).bend_stiffness(1e10).build().expect("cloth");
+            sys.set_energy_tracking(true);
+            sys
+        }),
+    ];
+    for (name, build) in cases {
+        let mut reference = build();
+        let mut be = BackwardEuler::default();
+        let mut sys = build();
+        sys.set_energy_tracking(true);
+        reference.set_energy_tracking(false);
+        let e0 = sys.energy().balance();
+        let mut lbe = LinearizedBackwardEuler::default();
+        let mut total = StepStats::default();
+        let mut failure = None;
+        let start = Instant::now();
+        for s in 0..30 {
+            match sys.step(&mut lbe, h) {
+                Ok(st) => total.accumulate(&st),
+                Err(e) => {
+                    failure = Some(format!("step {s}: {e}"));
+                    break;
+                }
+            }
+        }
+        let wall = start.elapsed().as_secs_f64();
+        let mut ref_ok = true;
+        for _ in 0..30 {
+            if reference.step(&mut be, h).is_err() {
+                ref_ok = false;
+                break;
+            }
+        }
+        let diff = sys
+            .positions()
+            .iter()
+            .zip(reference.positions())
+            .map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt())
+            .fold(0.0, f64::max);
+        let rise = sys.energy().balance() - e0;
+        println!(
+            "{name:28} linearized-backward-euler h = 1/30: {} steps, {} halvings, {} Newton iterations, \
+             balance change {rise:+.3e} J, max |x − x_BE| = {diff:.3e} m{} ({wall:.3} s){}",
+            total.steps,
+            total.step_halvings,
+            total.newton_iterations,
+            if ref_ok { "" } else { " (BE reference failed)" },
+            failure.map_or(String::new(), |f| format!(", {f}")),
+        );
     }
 }

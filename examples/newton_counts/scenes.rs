@@ -44,11 +44,17 @@ pub fn damped_chain(mode: Option<DampingJacobian>) -> ParticleSystem<3> {
 /// springs of k (N/m), bend springs of k/100, every spring damped with k_d = 1e-3 s × its
 /// stiffness, gravity and light drag (0.1 kg/s in total).
 pub fn damped_cloth(n: usize, k: f64, mode: Option<DampingJacobian>) -> ParticleSystem<3> {
+    cloth(n, k, 1e-3, mode)
+}
+
+/// The n×n hanging cloth of [`damped_cloth`] with k_d = `damping_time` × each spring's stiffness
+/// (0: undamped).
+pub fn cloth(n: usize, k: f64, damping_time: f64, mode: Option<DampingJacobian>) -> ParticleSystem<3> {
     let opts = ClothOptions { n, stiffness: k, bend_stiffness: Some(0.01 * k), ..ClothOptions::default() };
     let mut scene = hanging_cloth(&opts);
     let ForceSpec::Springs(spec) = &mut scene.forces[0] else { panic!("force 0 is not a spring set") };
     for s in &mut spec.springs {
-        s.damping = 1e-3 * s.stiffness;
+        s.damping = damping_time * s.stiffness;
     }
     let (mut sys, _) = scene.build::<3>().unwrap();
     if let Some(mode) = mode {
