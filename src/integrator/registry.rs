@@ -1,5 +1,5 @@
 use super::adaptive::explicit::{Dop853, Dopri5};
-use super::adaptive::implicit::Esdirk;
+use super::adaptive::implicit::{Esdirk, Rosenbrock, VariableBdf};
 use super::explicit::{ExplicitMidpoint, ForwardEuler, Rk4, SymplecticEuler, SymplecticEulerAdjoint, VelocityVerlet};
 use super::implicit::{BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler, NewtonOptions};
 use super::Integrator;
@@ -36,6 +36,12 @@ pub enum IntegratorKind {
     TrBdf2,
     /// ESDIRK3(2)4L\[2\]SA ([`Esdirk::esdirk3`]).
     Esdirk3,
+    /// Rodas5P ([`Rosenbrock::rodas5p`]): Rosenbrock, order 5, no Newton iteration.
+    Rodas5p,
+    /// ROS34PW2 ([`Rosenbrock::ros34pw2`]): Rosenbrock W-method, order 3, no Newton iteration.
+    Ros34pw2,
+    /// Variable-order NDF/BDF 1–5 ([`VariableBdf::ndf`]).
+    Vbdf,
 }
 
 impl IntegratorKind {
@@ -55,6 +61,9 @@ impl IntegratorKind {
         Self::LinearizedBackwardEuler,
         Self::TrBdf2,
         Self::Esdirk3,
+        Self::Rodas5p,
+        Self::Ros34pw2,
+        Self::Vbdf,
     ];
 
     /// The command-line name (kebab-case).
@@ -74,6 +83,9 @@ impl IntegratorKind {
             Self::LinearizedBackwardEuler => "linearized-backward-euler",
             Self::TrBdf2 => "tr-bdf2",
             Self::Esdirk3 => "esdirk3",
+            Self::Rodas5p => "rodas5p",
+            Self::Ros34pw2 => "ros34pw2",
+            Self::Vbdf => "vbdf",
         }
     }
 
@@ -89,7 +101,8 @@ impl IntegratorKind {
             Self::BackwardEuler | Self::LinearizedBackwardEuler => 1,
             Self::ExplicitMidpoint | Self::VelocityVerlet => 2,
             Self::ImplicitMidpoint | Self::Bdf2 | Self::TrBdf2 => 2,
-            Self::Esdirk3 => 3,
+            Self::Esdirk3 | Self::Ros34pw2 => 3,
+            Self::Rodas5p | Self::Vbdf => 5,
             Self::Rk4 => 4,
             Self::Dopri5 => 5,
             Self::Dop853 => 8,
@@ -100,7 +113,18 @@ impl IntegratorKind {
     /// multistep predictor); the others get one by step doubling under error control (see
     /// [`crate::integrator::adaptive::embedded_scheme`]).
     pub fn has_embedded_estimate(self) -> bool {
-        matches!(self, Self::Dopri5 | Self::Dop853 | Self::BackwardEuler | Self::Bdf2 | Self::TrBdf2 | Self::Esdirk3)
+        matches!(
+            self,
+            Self::Dopri5
+                | Self::Dop853
+                | Self::BackwardEuler
+                | Self::Bdf2
+                | Self::TrBdf2
+                | Self::Esdirk3
+                | Self::Rodas5p
+                | Self::Ros34pw2
+                | Self::Vbdf
+        )
     }
 
     /// True for schemes that solve a nonlinear system per step.
@@ -113,6 +137,9 @@ impl IntegratorKind {
                 | Self::LinearizedBackwardEuler
                 | Self::TrBdf2
                 | Self::Esdirk3
+                | Self::Rodas5p
+                | Self::Ros34pw2
+                | Self::Vbdf
         )
     }
 
@@ -130,6 +157,9 @@ impl IntegratorKind {
             Self::LinearizedBackwardEuler => Box::new(LinearizedBackwardEuler::new(newton)),
             Self::TrBdf2 => Box::new(Esdirk::tr_bdf2(newton)),
             Self::Esdirk3 => Box::new(Esdirk::esdirk3(newton)),
+            Self::Rodas5p => Box::new(Rosenbrock::rodas5p()),
+            Self::Ros34pw2 => Box::new(Rosenbrock::ros34pw2()),
+            Self::Vbdf => Box::new(VariableBdf::new(super::adaptive::implicit::BdfFamily::Ndf, newton)),
             Self::ForwardEuler => Box::new(ForwardEuler::default()),
             Self::SymplecticEuler => Box::new(SymplecticEuler::default()),
             Self::SymplecticEulerAdjoint => Box::new(SymplecticEulerAdjoint::default()),

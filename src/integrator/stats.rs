@@ -67,6 +67,8 @@ pub struct StepStats {
     pub line_search_backtracks: usize,
     /// Step halvings of the adaptive retry mode.
     pub step_halvings: usize,
+    /// Switches between an explicit and an implicit scheme (the automatic choice).
+    pub scheme_switches: usize,
     /// Time spent assembling Jacobians and system matrices.
     pub time_assembly: Duration,
     /// Time spent in numeric factorizations.
@@ -93,6 +95,7 @@ impl StepStats {
         self.cg_iterations += o.cg_iterations;
         self.line_search_backtracks += o.line_search_backtracks;
         self.step_halvings += o.step_halvings;
+        self.scheme_switches += o.scheme_switches;
         self.time_assembly += o.time_assembly;
         self.time_factorization += o.time_factorization;
         self.time_solve += o.time_solve;

@@ -10,6 +10,7 @@
 //! Both libraries run single-threaded (faer `Par::Seq`) with the exact sparse Jacobian (see
 //! [`particle_ode`]); scene and problem construction are not timed.
 
+mod cpu_clock;
 mod particle_ode;
 mod reference;
 mod runs;
@@ -41,29 +42,34 @@ impl Scheme {
 
 struct Args {
     cases: Vec<String>,
+    /// Only the schemes whose label contains one of these (all when empty).
+    schemes: Vec<String>,
     time_limit: f64,
     verbose: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
-    let mut args = Args { cases: Vec::new(), time_limit: 10.0, verbose: false };
+    let mut args = Args { cases: Vec::new(), schemes: Vec::new(), time_limit: 10.0, verbose: false };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
             "--case" => args.cases.push(it.next().ok_or("--case needs a name")?),
+            "--scheme" => args.schemes.push(it.next().ok_or("--scheme needs a name")?),
             "--time-limit" => {
                 let v = it.next().ok_or("--time-limit needs seconds")?;
                 args.time_limit = v.parse().map_err(|e| format!("--time-limit {v}: {e}"))?;
             }
             "--verbose" => args.verbose = true,
             "--help" | "-h" => {
-                return Err("usage: stiff-compare-diffsol [--case NAME]... [--time-limit S] [--verbose]".into())
+                return Err("usage: stiff-compare-diffsol [--case NAME]... [--scheme LABEL-PART]... [--time-limit S] [--verbose]".into())
             }
             other => return Err(format!("unknown argument {other}")),
         }
     }
     if args.cases.is_empty() {
-        args.cases = ["cloth-16-damped", "cloth-32-damped", "chain-100-damped"].map(String::from).to_vec();
+        args.cases = ["cloth-16-damped", "cloth-32-damped", "chain-100-damped", "chain-100-k1e4", "oscillator-bank"]
+            .map(String::from)
+            .to_vec();
     }
     Ok(args)
 }
@@ -124,10 +130,14 @@ fn main() {
         IntegratorKind::ImplicitMidpoint,
         IntegratorKind::TrBdf2,
         IntegratorKind::Esdirk3,
+        IntegratorKind::Vbdf,
+        IntegratorKind::Ros34pw2,
+        IntegratorKind::Rodas5p,
     ]
     .into_iter()
     .map(Scheme::Stiff)
     .chain([DiffsolMethod::Bdf, DiffsolMethod::TrBdf2, DiffsolMethod::Esdirk34].into_iter().map(Scheme::Diffsol))
+    .filter(|s| args.schemes.is_empty() || args.schemes.iter().any(|w| s.label().contains(w.as_str())))
     .collect();
     println!("Time to reach max position error e at T = 1 s, read off a tolerance sweep rtol = atol = 10^(-k/2)");
     println!("(log-log interpolation on each scheme's work-precision front; \"≤\": met by the cheapest run of");

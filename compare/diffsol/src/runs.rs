@@ -1,13 +1,12 @@
 //! One timed run of a scheme at one tolerance, for each library.
 
-use std::time::Instant;
-
 use diffsol::{FaerSparseLU, FaerSparseMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use stiff::bench::error_metric::position_error;
 use stiff::bench::BenchCase;
 use stiff::integrator::adaptive::{embedded_scheme, reached, AdaptiveOptions, AdaptiveStepper};
 use stiff::integrator::IntegratorKind;
 
+use crate::cpu_clock::CpuClock;
 use crate::particle_ode::{exact_jacobian_system, ParticleOde};
 
 /// diffsol's stiff solvers compared.
@@ -34,7 +33,7 @@ impl DiffsolMethod {
 /// What a run gave.
 pub struct Run {
     pub tol: f64,
-    /// Wall time (s): the fastest of the timed repeats.
+    /// Thread CPU time (s): the fastest of the timed repeats.
     pub time: f64,
     /// Max position error at T (m); `None` when the run failed.
     pub error: Option<f64>,
@@ -97,16 +96,16 @@ pub fn stiff_run(case: &BenchCase, kind: IntegratorKind, tol: f64, reference: &[
             Ok(s) => s,
             Err(e) => return (0.0, Err(e.to_string())),
         };
-        let start = Instant::now();
+        let start = CpuClock::now();
         while !reached(sys.time(), case.horizon) {
             if let Err(e) = s.step(&mut sys, case.horizon) {
-                return (start.elapsed().as_secs_f64(), Err(e.to_string()));
+                return (start.elapsed(), Err(e.to_string()));
             }
-            if start.elapsed().as_secs_f64() > limit {
-                return (start.elapsed().as_secs_f64(), Err(format!("over {limit} s at t = {}", sys.time())));
+            if start.elapsed() > limit {
+                return (start.elapsed(), Err(format!("over {limit} s at t = {}", sys.time())));
             }
         }
-        let time = start.elapsed().as_secs_f64();
+        let time = start.elapsed();
         let st = s.stats();
         let note = format!(
             "({} rejected, {} Newton failures, {} factorizations, {} f-evals)",
@@ -132,7 +131,7 @@ pub fn diffsol_run(case: &BenchCase, method: DiffsolMethod, tol: f64, reference:
                 Err(e) => return (0.0, Err(e.to_string())),
             };
         problem.ode_options.max_number_timesteps = 10_000_000;
-        let start = Instant::now();
+        let start = CpuClock::now();
         let result = match method {
             DiffsolMethod::Bdf => problem
                 .bdf::<FaerSparseLU<f64>>()
@@ -147,7 +146,7 @@ pub fn diffsol_run(case: &BenchCase, method: DiffsolMethod, tol: f64, reference:
                 .map_err(|e| e.to_string())
                 .and_then(|s| drive(s, case.horizon, start, limit)),
         };
-        let time = start.elapsed().as_secs_f64();
+        let time = start.elapsed();
         let ev = *problem.eqn.evaluations.borrow();
         (
             time,
@@ -164,7 +163,7 @@ pub fn diffsol_run(case: &BenchCase, method: DiffsolMethod, tol: f64, reference:
 }
 
 /// Steps `s` to T; returns the final state, the steps and a note.
-fn drive<'a, S>(mut s: S, t_end: f64, start: Instant, limit: f64) -> Result<(Vec<f64>, usize, String), String>
+fn drive<'a, S>(mut s: S, t_end: f64, start: CpuClock, limit: f64) -> Result<(Vec<f64>, usize, String), String>
 where
     S: OdeSolverMethod<'a, ParticleOde>,
 {
@@ -173,7 +172,7 @@ where
         match s.step().map_err(|e| e.to_string())? {
             OdeSolverStopReason::TstopReached => break,
             _ => {
-                if start.elapsed().as_secs_f64() > limit {
+                if start.elapsed() > limit {
                     return Err(format!("over {limit} s at t = {}", s.state().t));
                 }
             }

@@ -266,7 +266,8 @@ impl<const D: usize> AdaptiveStepper<D> {
                     self.scheme.accept(sys.state());
                     self.stats.record_accepted(h);
                     let ratio = self.scheme.max_step_ratio();
-                    self.h_next = Some(self.controller.accept(h, err, k).min(ratio * h));
+                    let proposal = self.controller.accept(h, err, k);
+                    self.h_next = Some(self.scheme.propose_step(h, err, true, proposal).min(ratio * h));
                     return Ok(h);
                 }
                 Err(e) => {
@@ -274,7 +275,8 @@ impl<const D: usize> AdaptiveStepper<D> {
                     let h_new = match classify(&e) {
                         Some(Failure::ErrorTest(err)) => {
                             self.stats.rejected += 1;
-                            self.controller.reject(h, err, k)
+                            let proposal = self.controller.reject(h, err, k);
+                            self.scheme.propose_step(h, err, false, proposal)
                         }
                         Some(Failure::Newton) => {
                             self.stats.newton_failures += 1;

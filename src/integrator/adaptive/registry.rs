@@ -1,5 +1,5 @@
 use super::explicit::{Dop853, Dopri5};
-use super::implicit::{adaptive_newton_options, AdaptiveBackwardEuler, AdaptiveBdf2, Esdirk};
+use super::implicit::{adaptive_newton_options, AdaptiveBackwardEuler, AdaptiveBdf2, BdfFamily, Esdirk, Rosenbrock, VariableBdf};
 use super::{AdaptiveOptions, EmbeddedScheme, StepDoubling};
 use crate::integrator::implicit::NewtonOptions;
 use crate::integrator::IntegratorKind;
@@ -18,6 +18,9 @@ pub fn embedded_scheme<const D: usize>(kind: IntegratorKind, options: &AdaptiveO
         IntegratorKind::Bdf2 => Box::new(AdaptiveBdf2::new(newton)),
         IntegratorKind::TrBdf2 => Box::new(Esdirk::tr_bdf2(newton)),
         IntegratorKind::Esdirk3 => Box::new(Esdirk::esdirk3(newton)),
+        IntegratorKind::Rodas5p => Box::new(Rosenbrock::rodas5p()),
+        IntegratorKind::Ros34pw2 => Box::new(Rosenbrock::ros34pw2()),
+        IntegratorKind::Vbdf => Box::new(VariableBdf::new(BdfFamily::Ndf, newton)),
         _ => Box::new(StepDoubling::new(kind.build_with::<D>(adaptive_newton_options(options, newton)), kind.order())),
     }
 }

@@ -46,6 +46,16 @@ pub trait EmbeddedScheme<const D: usize> {
     /// Forgets all history (topology change, or a state edited from outside).
     fn reset(&mut self) {}
 
+    /// The scheme's own choice of the next step size after an attempt of size `h` with error
+    /// norm `error_norm` was accepted (`accepted`) or rejected by the error test, given the
+    /// driver controller's proposal `proposal`; the default keeps it. Variable-order schemes
+    /// choose their order and step together here. The driver still caps the result at
+    /// [`EmbeddedScheme::max_step_ratio`] and at the options' step bounds.
+    fn propose_step(&mut self, h: f64, error_norm: f64, accepted: bool, proposal: f64) -> f64 {
+        let _ = (h, error_norm, accepted);
+        proposal
+    }
+
     /// Largest ratio h_{n+1}/h_n the scheme tolerates (multistep zero-stability; default ∞).
     fn max_step_ratio(&self) -> f64 {
         f64::INFINITY

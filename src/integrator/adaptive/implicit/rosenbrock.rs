@@ -1,0 +1,287 @@
+use super::common::{fit, write_end, StartPoint};
+use super::jacobian::AssembledJacobian;
+use super::rosenbrock_tableau::{RosenbrockTableau, MAX_STAGES, ROS34PW2, RODAS5P};
+use crate::integrator::adaptive::EmbeddedScheme;
+use crate::integrator::implicit::FreeDofs;
+use crate::integrator::{Integrator, StepError, StepStats};
+use crate::model::Model;
+use crate::state::State;
+
+/// A Rosenbrock (W-)method on the second-order system, reduced to the velocity level: one
+/// assembly of K and D, one factorization of A = M − γh·D − γ²h²·K and one solve per stage, no
+/// Newton iteration.
+///
+/// With y = (x, v), F = (v, a) and J = [[0, I], [M⁻¹K, M⁻¹D]] at (t₀, y₀), each stage of the
+/// transformed tableau ([`RosenbrockTableau`]) solves (1/(γh) − J)·u_i = r_i with
+/// r_i = (r_x, r_v) = F(t₀ + α_i h, Y_i) + Σ_{j<i} (c_ij/h)·u_j + γ_i h·(0, ∂a/∂t). Its block
+/// rows reduce exactly to
+///
+/// A·w = γh·M·r_v + (M − γh·D)·r_x,  u_v = w − r_x,  u_x = γh·w,
+///
+/// (eliminate u_x = γh(r_x + u_v) and use γ²h²K = M − γhD − A), so K is only ever needed inside
+/// A and D only in one product per stage (none when nothing depends on v). ∂a/∂t is a forward
+/// difference with δ = √(ε·max(10⁻⁵, |t₀|)) (Hairer & Wanner's RODAS), taken only when the
+/// scene is time dependent. y₁ = y₀ + Σ m_i u_i, the estimate e = Σ (m_i − m̂_i)·u_i. A rejected
+/// attempt keeps K and D (the start is the same) and refactors for the new h only.
+///
+/// The methods ([`RODAS5P`], [`ROS34PW2`]) are L-stable; the stability function is that of the
+/// tableau for any linear scene, whatever h (tested against the closed form). A W-method keeps
+/// its order with an approximate Jacobian (springs' symmetric damping Jacobian, see
+/// [`crate::force::DampingJacobian`]); Rodas5P needs the exact one for order 5.
+pub struct Rosenbrock {
+    tableau: RosenbrockTableau,
+    dofs: FreeDofs,
+    jacobian: AssembledJacobian,
+    /// Where K and D were assembled (a retry from the same start reuses them).
+    assembled_at: StartPoint,
+    x0: Vec<f64>,
+    v0: Vec<f64>,
+    a_t: Vec<f64>,
+    ux: [Vec<f64>; MAX_STAGES],
+    uv: [Vec<f64>; MAX_STAGES],
+    /// Flat all-particle stage state and accelerations.
+    xs: Vec<f64>,
+    vs: Vec<f64>,
+    acc: Vec<f64>,
+    acc_free: Vec<f64>,
+    rx: Vec<f64>,
+    rv: Vec<f64>,
+    w: Vec<f64>,
+    dw: Vec<f64>,
+    x1: Vec<f64>,
+    v1: Vec<f64>,
+    e_x: Vec<f64>,
+    e_v: Vec<f64>,
+    error: Vec<f64>,
+}
+
+impl Rosenbrock {
+    /// The method of `tableau`.
+    pub fn new(tableau: RosenbrockTableau) -> Self {
+        Self {
+            tableau,
+            dofs: FreeDofs::default(),
+            jacobian: AssembledJacobian::default(),
+            assembled_at: StartPoint::default(),
+            x0: Vec::new(),
+            v0: Vec::new(),
+            a_t: Vec::new(),
+            ux: Default::default(),
+            uv: Default::default(),
+            xs: Vec::new(),
+            vs: Vec::new(),
+            acc: Vec::new(),
+            acc_free: Vec::new(),
+            rx: Vec::new(),
+            rv: Vec::new(),
+            w: Vec::new(),
+            dw: Vec::new(),
+            x1: Vec::new(),
+            v1: Vec::new(),
+            e_x: Vec::new(),
+            e_v: Vec::new(),
+            error: Vec::new(),
+        }
+    }
+
+    /// Rodas5P ([`RODAS5P`]).
+    pub fn rodas5p() -> Self {
+        Self::new(RODAS5P)
+    }
+
+    /// ROS34PW2 ([`ROS34PW2`]).
+    pub fn ros34pw2() -> Self {
+        Self::new(ROS34PW2)
+    }
+
+    /// The tableau.
+    pub fn tableau(&self) -> &RosenbrockTableau {
+        &self.tableau
+    }
+
+    /// Free accelerations at the flat state (t, xs, vs) into `acc_free` (one force evaluation).
+    fn accelerations<const D: usize>(&mut self, model: &mut Model<D>, t: f64) {
+        model.eval_accelerations(t, &self.xs, &self.vs, &mut self.acc);
+        self.dofs.gather(&self.acc, &mut self.acc_free);
+    }
+
+    /// One step: the stages, the end values into `state`, the estimate into `error`.
+    // The right-hand side combines several per-DOF arrays: an index reads more clearly than zips.
+    #[allow(clippy::needless_range_loop)]
+    fn stages<const D: usize>(
+        &mut self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        error: &mut [f64],
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        let t = state.t;
+        self.dofs.update(model);
+        let n = self.dofs.len();
+        if n == 0 {
+            return Ok(());
+        }
+        let tab = self.tableau;
+        let s = tab.stages;
+        fit(
+            n,
+            [
+                &mut self.x0,
+                &mut self.v0,
+                &mut self.a_t,
+                &mut self.acc_free,
+                &mut self.rx,
+                &mut self.rv,
+                &mut self.w,
+                &mut self.dw,
+                &mut self.x1,
+                &mut self.v1,
+                &mut self.e_x,
+                &mut self.e_v,
+            ],
+        );
+        fit(n, self.ux[..s].iter_mut().chain(self.uv[..s].iter_mut()));
+        let full = state.positions_flat().len();
+        fit(full, [&mut self.acc]);
+        self.xs.clear();
+        self.xs.extend_from_slice(state.positions_flat());
+        self.vs.clear();
+        self.vs.extend_from_slice(state.velocities_flat());
+        self.dofs.gather(&self.xs, &mut self.x0);
+        self.dofs.gather(&self.vs, &mut self.v0);
+        if !self.assembled_at.holds(t, &self.x0, &self.v0) {
+            self.assembled_at.clear();
+            self.jacobian.assemble(model, t, (&self.xs, &self.vs), stats);
+            self.assembled_at.set(t, &self.x0, &self.v0);
+        }
+        let gh = tab.gamma * h;
+        self.jacobian.factor(model, &self.dofs, (gh, gh * gh), stats)?;
+        let time_dependent = model.properties().time_dependent;
+        let damping = self.jacobian.has_damping();
+        for i in 0..s {
+            if i > 0 {
+                self.x1.copy_from_slice(&self.x0);
+                self.v1.copy_from_slice(&self.v0);
+                for j in 0..i {
+                    axpy(tab.a[i][j], &self.ux[j], &mut self.x1);
+                    axpy(tab.a[i][j], &self.uv[j], &mut self.v1);
+                }
+                self.dofs.scatter(&self.x1, &mut self.xs);
+                self.dofs.scatter(&self.v1, &mut self.vs);
+            }
+            self.accelerations(model, t + tab.alpha[i] * h);
+            stats.force_evaluations += 1;
+            if i == 0 && time_dependent {
+                // ∂a/∂t by a forward difference at y₀ (acc_free holds a(t₀, y₀) now).
+                let delta = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
+                self.a_t.copy_from_slice(&self.acc_free);
+                self.accelerations(model, t + delta);
+                stats.force_evaluations += 1;
+                for (at, a) in self.a_t.iter_mut().zip(self.acc_free.iter_mut()) {
+                    let a0 = *at;
+                    *at = (*a - a0) / delta;
+                    *a = a0;
+                }
+            }
+            self.rx.copy_from_slice(if i == 0 { &self.v0 } else { &self.v1 });
+            self.rv.copy_from_slice(&self.acc_free);
+            for j in 0..i {
+                let cij = tab.c[i][j] / h;
+                axpy(cij, &self.ux[j], &mut self.rx);
+                axpy(cij, &self.uv[j], &mut self.rv);
+            }
+            if time_dependent {
+                axpy(h * tab.gamma_sum[i], &self.a_t, &mut self.rv);
+            }
+            let mass = self.dofs.masses();
+            if damping {
+                self.jacobian.mul_damping(&self.rx, &mut self.dw);
+                for k in 0..n {
+                    self.w[k] = mass[k] * (gh * self.rv[k] + self.rx[k]) - gh * self.dw[k];
+                }
+            } else {
+                for k in 0..n {
+                    self.w[k] = mass[k] * (gh * self.rv[k] + self.rx[k]);
+                }
+            }
+            self.jacobian.solve_in_place(&mut self.w, stats)?;
+            for (((ux, uv), &w), &rx) in self.ux[i].iter_mut().zip(self.uv[i].iter_mut()).zip(&self.w).zip(&self.rx) {
+                *uv = w - rx;
+                *ux = gh * w;
+            }
+        }
+        self.x1.copy_from_slice(&self.x0);
+        self.v1.copy_from_slice(&self.v0);
+        self.e_x.fill(0.0);
+        self.e_v.fill(0.0);
+        for j in 0..s {
+            let (m, d) = (tab.m[j], tab.m[j] - tab.m_hat[j]);
+            axpy(m, &self.ux[j], &mut self.x1);
+            axpy(m, &self.uv[j], &mut self.v1);
+            axpy(d, &self.ux[j], &mut self.e_x);
+            axpy(d, &self.uv[j], &mut self.e_v);
+        }
+        write_end(state, &self.dofs, (&self.x1, &self.v1), (&self.e_x, &self.e_v), error);
+        Ok(())
+    }
+}
+
+impl<const D: usize> EmbeddedScheme<D> for Rosenbrock {
+    fn name(&self) -> &'static str {
+        self.tableau.name
+    }
+    fn order(&self) -> usize {
+        self.tableau.order
+    }
+    fn estimate_order(&self) -> usize {
+        self.tableau.estimate_order
+    }
+    fn attempt(
+        &mut self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        error: &mut [f64],
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        self.stages(model, state, h, error, stats)
+    }
+    fn reset(&mut self) {
+        self.assembled_at.clear();
+        self.jacobian.invalidate();
+    }
+}
+
+/// A fixed step (the estimate is computed and ignored).
+impl<const D: usize> Integrator<D> for Rosenbrock {
+    fn name(&self) -> &'static str {
+        self.tableau.name
+    }
+
+    fn step(&mut self, model: &mut Model<D>, state: &mut State<D>, h: f64) -> Result<StepStats, StepError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(StepError::InvalidStepSize { h });
+        }
+        let mut stats = StepStats { steps: 1, ..StepStats::default() };
+        let mut error = std::mem::take(&mut self.error);
+        error.resize(state.y().len(), 0.0);
+        let result = self.stages(model, state, h, &mut error, &mut stats);
+        self.error = error;
+        result.map(|()| stats)
+    }
+
+    fn reset(&mut self) {
+        EmbeddedScheme::<D>::reset(self);
+    }
+}
+
+/// y += a·x (skipped for a = 0: most tableau entries of late stages are).
+#[inline]
+fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    if a != 0.0 {
+        for (yk, xk) in y.iter_mut().zip(x) {
+            *yk += a * xk;
+        }
+    }
+}

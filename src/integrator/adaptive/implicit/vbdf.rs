@@ -1,0 +1,482 @@
+use super::bdf_history::{coefficients, gamma, DifferenceHistory, MAX_ORDER, NDF_KAPPA};
+use super::common::{adaptive_newton_options, end_derivative, fit, free_accelerations, write_end, StartPoint};
+use crate::integrator::adaptive::{AdaptiveOptions, EmbeddedScheme};
+use crate::integrator::implicit::{NewtonOptions, NewtonProblem, NewtonSolver};
+use crate::integrator::{Integrator, StepError, StepStats};
+use crate::model::Model;
+use crate::state::State;
+
+/// Most growth of the step in one change (SciPy's and ode15s' MAX_FACTOR).
+const MAX_GROWTH: f64 = 10.0;
+
+/// Least shrink after a rejection.
+const MIN_SHRINK: f64 = 0.2;
+
+/// Newton iterations per attempt (CVODE's maxcor is 3: a corrector that needs more is better
+/// restarted with a fresh matrix or a smaller step).
+const NEWTON_ITERATIONS: usize = 4;
+
+/// Steps after which a nonlinear scene's factorization is refreshed even when Newton still
+/// converges with it (CVODE's msbp = 20).
+const REFACTOR_STEPS: usize = 20;
+
+/// The corrector family.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BdfFamily {
+    /// Backward differentiation formulas (κ = 0).
+    Bdf,
+    /// Klopfenstein–Shampine numerical differentiation formulas (ode15s' default): the same
+    /// work as BDF, error constants smaller by up to 26 % at orders 1–4.
+    Ndf,
+}
+
+/// Variable-order (1–5), variable-step BDF or NDF in the quasi-constant-step form of Shampine &
+/// Reichelt (*The MATLAB ODE Suite*, 1997; [`super::bdf_history`]), each step solved by the
+/// velocity-level Newton of [`crate::integrator::implicit`].
+///
+/// With y = (x, v) the corrector d = (h/α_q)·F(y⁽⁰⁾ + d) − ψ has the position rows
+/// x = x⁽⁰⁾ − ψ_x + c·v (c = h/α_q), so it is the Newton problem in the end velocities
+/// M(v − v̄) − c·f(x̂ + c·v, v) = 0, x̂ = x⁽⁰⁾ − ψ_x, v̄ = v⁽⁰⁾ − ψ_v, whose matrix
+/// A = M − c·D − c²·K is the exact reduction of the first-order Newton matrix I − c·J. The
+/// predicted v⁽⁰⁾ is Newton's guess. The local error estimate is C_q·d.
+///
+/// **Factorizations** follow CVODE (Hindmarsh et al., *ACM TOMS* 31, 2005, §2.1): modified
+/// Newton keeps the factorization across iterations and steps while c changes by at most 30 %
+/// ([`NewtonOptions::reuse_step_ratio`]) and Newton contracts; it is refreshed after
+/// [`REFACTOR_STEPS`] steps on a nonlinear scene, and after a convergence failure with an old
+/// factorization the attempt is retried at once with a fresh one (the driver shrinks h only if
+/// that fails too). Linear scenes keep one factorization while c does not move.
+///
+/// **Order and step** (Shampine & Reichelt §2.3): after q + 1 steps at the same h and order,
+/// the errors of orders q − 1, q, q + 1 (C_{q−1}·D_q, C_q·d, C_{q+1}·D_{q+2}) give step factors
+/// ‖e‖^(−1/(k+1)), and the order with the largest is taken (growth ≤ [`MAX_GROWTH`]). A
+/// rejection shrinks h by safety·err^(−1/(q+1)) ≥ [`MIN_SHRINK`] and, from the second in a row,
+/// lowers the order. A fresh start is order 1 with D₁ = h·F(y₀).
+pub struct VariableBdf {
+    family: BdfFamily,
+    /// Orders allowed (fixed-order runs set both).
+    min_order: usize,
+    max_order: usize,
+    newton: NewtonSolver,
+    base: NewtonOptions,
+    rtol: f64,
+    atol_x: f64,
+    atol_v: f64,
+    history: DifferenceHistory,
+    /// Order of the next attempt.
+    order: usize,
+    /// Accepted steps since the last change of h or order.
+    equal_steps: usize,
+    /// Consecutive error-test rejections.
+    rejections: usize,
+    /// Accepted steps since the last factorization.
+    since_factorization: usize,
+    /// Newton iterations of the last attempt.
+    last_iterations: usize,
+    start: StartPoint,
+    gammas: [f64; MAX_ORDER + 1],
+    x0: Vec<f64>,
+    v0: Vec<f64>,
+    a0: Vec<f64>,
+    y0: Vec<f64>,
+    f0: Vec<f64>,
+    x_hat: Vec<f64>,
+    v_bar: Vec<f64>,
+    guess: Vec<f64>,
+    /// y = (x, v) of the last attempt's result, its correction d and its accelerations.
+    y1: Vec<f64>,
+    d: Vec<f64>,
+    a1: Vec<f64>,
+    e_x: Vec<f64>,
+    e_v: Vec<f64>,
+    full: Vec<f64>,
+    end: Vec<f64>,
+    has_end: bool,
+    /// The estimate of fixed steps (computed and ignored).
+    error_buf: Vec<f64>,
+    h_try: f64,
+    /// The attempt's result is ready to be accepted.
+    pending: bool,
+}
+
+impl VariableBdf {
+    /// The scheme of `family` with orders 1–5 and `newton` as the base of its Newton options.
+    pub fn new(family: BdfFamily, newton: NewtonOptions) -> Self {
+        Self {
+            family,
+            min_order: 1,
+            max_order: MAX_ORDER,
+            newton: NewtonSolver::new(newton),
+            base: newton,
+            rtol: 1e-6,
+            atol_x: 1e-6,
+            atol_v: 1e-6,
+            history: DifferenceHistory::default(),
+            order: 1,
+            equal_steps: 0,
+            rejections: 0,
+            since_factorization: 0,
+            last_iterations: 0,
+            start: StartPoint::default(),
+            gammas: std::array::from_fn(gamma),
+            x0: Vec::new(),
+            v0: Vec::new(),
+            a0: Vec::new(),
+            y0: Vec::new(),
+            f0: Vec::new(),
+            x_hat: Vec::new(),
+            v_bar: Vec::new(),
+            guess: Vec::new(),
+            y1: Vec::new(),
+            d: Vec::new(),
+            a1: Vec::new(),
+            e_x: Vec::new(),
+            e_v: Vec::new(),
+            full: Vec::new(),
+            end: Vec::new(),
+            has_end: false,
+            error_buf: Vec::new(),
+            h_try: 0.0,
+            pending: false,
+        }
+    }
+
+    /// NDF, orders 1–5 (the default of the `vbdf` registry entry).
+    pub fn ndf() -> Self {
+        Self::new(BdfFamily::Ndf, NewtonOptions::default())
+    }
+
+    /// BDF, orders 1–5.
+    pub fn bdf() -> Self {
+        Self::new(BdfFamily::Bdf, NewtonOptions::default())
+    }
+
+    /// Restricts the orders to `min..=max` (clamped to 1–5; `min = max` gives a fixed-order
+    /// method, which starts at order 1 unless [`VariableBdf::seed_history`] gives it a history).
+    pub fn with_orders(mut self, min: usize, max: usize) -> Self {
+        self.max_order = max.clamp(1, MAX_ORDER);
+        self.min_order = min.clamp(1, self.max_order);
+        self
+    }
+
+    /// The order the next attempt uses.
+    pub fn current_order(&self) -> usize {
+        self.order
+    }
+
+    /// The Newton solver.
+    pub fn newton(&self) -> &NewtonSolver {
+        &self.newton
+    }
+
+    fn kappa(&self, q: usize) -> f64 {
+        match self.family {
+            BdfFamily::Bdf => 0.0,
+            BdfFamily::Ndf => NDF_KAPPA[q],
+        }
+    }
+
+    /// Gives the scheme the values y_{n−1}, …, y_{n−q} (free DOFs, positions then velocities of
+    /// each: `past[i] = (x, v)` at t − (i+1)·h) before the state the next attempt starts from,
+    /// e.g. from a known solution: it then runs at order q = `past.len()` (within the allowed
+    /// orders) with step h from the start.
+    pub fn seed_history<const D: usize>(
+        &mut self,
+        model: &mut Model<D>,
+        state: &State<D>,
+        h: f64,
+        past: &[(&[f64], &[f64])],
+    ) {
+        let n = self.newton.prepare(model, state).len();
+        self.fit_buffers(n);
+        let dofs = self.newton.dofs();
+        dofs.gather(state.positions_flat(), &mut self.x0);
+        dofs.gather(state.velocities_flat(), &mut self.v0);
+        self.start.set(state.t, &self.x0, &self.v0);
+        let mut values: Vec<Vec<f64>> = Vec::with_capacity(past.len() + 1);
+        values.push([&self.x0[..], &self.v0[..]].concat());
+        for (x, v) in past {
+            values.push([*x, *v].concat());
+        }
+        let refs: Vec<&[f64]> = values.iter().map(|v| &v[..]).collect();
+        self.history.from_values(&refs, h);
+        self.order = past.len().clamp(self.min_order, self.max_order);
+        self.equal_steps = 0;
+        self.rejections = 0;
+    }
+
+    fn fit_buffers(&mut self, n: usize) {
+        fit(
+            n,
+            [
+                &mut self.x0,
+                &mut self.v0,
+                &mut self.a0,
+                &mut self.x_hat,
+                &mut self.v_bar,
+                &mut self.guess,
+                &mut self.a1,
+                &mut self.e_x,
+                &mut self.e_v,
+            ],
+        );
+        fit(2 * n, [&mut self.y0, &mut self.f0, &mut self.y1, &mut self.d]);
+        if self.history.len() != 2 * n {
+            self.history.resize(2 * n);
+            self.start.clear();
+        }
+    }
+
+    /// The weighted RMS norm of `e` over the free components, scales from y1 (as the driver's
+    /// [`crate::integrator::adaptive::ErrorNorm`], whose counted components these are).
+    fn norm(&self, e: impl Iterator<Item = f64>) -> f64 {
+        let n = self.y1.len() / 2;
+        let mut sum = 0.0;
+        for (i, ei) in e.enumerate() {
+            let atol = if i < n { self.atol_x } else { self.atol_v };
+            let r = ei / (atol + self.rtol * self.y1[i].abs());
+            sum += r * r;
+        }
+        if self.y1.is_empty() {
+            0.0
+        } else {
+            (sum / self.y1.len() as f64).sqrt()
+        }
+    }
+
+    // Several parallel per-DOF arrays are combined: an index reads more clearly than zips.
+    #[allow(clippy::needless_range_loop)]
+    fn attempt_step<const D: usize>(
+        &mut self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        error: &mut [f64],
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        self.has_end = false;
+        self.pending = false;
+        self.h_try = h;
+        let t = state.t;
+        let n = self.newton.prepare(model, state).len();
+        if n == 0 {
+            return Ok(());
+        }
+        self.fit_buffers(n);
+        let dofs = self.newton.dofs();
+        dofs.gather(state.positions_flat(), &mut self.x0);
+        dofs.gather(state.velocities_flat(), &mut self.v0);
+        if !self.start.holds(t, &self.x0, &self.v0) {
+            free_accelerations(model, state, dofs, &mut self.full, &mut self.a0);
+            stats.force_evaluations += 1;
+            self.y0[..n].copy_from_slice(&self.x0);
+            self.y0[n..].copy_from_slice(&self.v0);
+            self.f0[..n].copy_from_slice(&self.v0);
+            self.f0[n..].copy_from_slice(&self.a0);
+            self.history.start(&self.y0, &self.f0, h);
+            self.order = self.min_order;
+            self.equal_steps = 0;
+            self.rejections = 0;
+            self.start.set(t, &self.x0, &self.v0);
+        }
+        let q = self.order;
+        self.history.rescale(q, h);
+        let coef = coefficients(q, self.kappa(q));
+        let c = h / coef.alpha;
+        // y⁽⁰⁾ into y1 (d is formed from it after the solve), ψ into d.
+        self.history.predict(q, coef.alpha, &self.gammas, &mut self.y1, &mut self.d);
+        for k in 0..n {
+            self.x_hat[k] = self.y1[k] - self.d[k];
+            self.v_bar[k] = self.y1[n + k] - self.d[n + k];
+        }
+        self.guess.copy_from_slice(&self.y1[n..]);
+        let problem = NewtonProblem {
+            t0: t,
+            t_end: t + h,
+            t_eval: t + h,
+            x_hat: &self.x_hat,
+            x_scale: c,
+            v_hat: None,
+            v_scale: 1.0,
+            v_base: &self.v_bar,
+            force_scale: c,
+            single_iteration: false,
+        };
+        let nonlinear = !model.properties().linear;
+        if nonlinear && self.since_factorization >= REFACTOR_STEPS {
+            self.newton.reset();
+            self.since_factorization = 0;
+        }
+        let (factorizations, iterations) = (stats.factorizations, stats.newton_iterations);
+        let mut result = self.newton.solve(model, &problem, &self.guess, stats);
+        let stale = stats.factorizations == factorizations && stats.newton_iterations > iterations;
+        if stale && matches!(result, Err(StepError::NewtonNotConverged { .. })) {
+            // Failed with an old factorization: CVODE refreshes it and retries the same step.
+            self.newton.reset();
+            result = self.newton.solve(model, &problem, &self.guess, stats);
+        }
+        if stats.factorizations > factorizations {
+            self.since_factorization = 0;
+        }
+        self.last_iterations = stats.newton_iterations - iterations;
+        result?;
+        let v1 = self.newton.solution();
+        let ec = coef.error_constant;
+        for k in 0..n {
+            let x1 = self.x_hat[k] + c * v1[k];
+            self.d[k] = x1 - self.y1[k];
+            self.d[n + k] = v1[k] - self.y1[n + k];
+            self.y1[k] = x1;
+            self.y1[n + k] = v1[k];
+            self.a1[k] = (v1[k] - self.v_bar[k]) / c;
+            self.e_x[k] = ec * self.d[k];
+            self.e_v[k] = ec * self.d[n + k];
+        }
+        let dofs = self.newton.dofs();
+        write_end(state, dofs, (&self.y1[..n], v1), (&self.e_x, &self.e_v), error);
+        end_derivative(model, state, t + h, dofs, &self.a1, &mut self.end);
+        self.has_end = true;
+        self.pending = true;
+        Ok(())
+    }
+
+    fn commit(&mut self, t: f64) {
+        if !self.pending {
+            return;
+        }
+        self.pending = false;
+        self.history.accept(self.order, &self.d);
+        let n = self.x0.len();
+        self.start.set(t, &self.y1[..n], &self.y1[n..]);
+        self.equal_steps += 1;
+        self.rejections = 0;
+        self.since_factorization += 1;
+    }
+
+    /// The next step and order after an accepted attempt of size h with error norm `err`.
+    fn choose_after_accept(&mut self, h: f64, err: f64) -> f64 {
+        let q = self.order;
+        if self.equal_steps < q + 1 {
+            return h;
+        }
+        let safety = 0.9 * (2 * NEWTON_ITERATIONS + 1) as f64 / (2 * NEWTON_ITERATIONS + self.last_iterations) as f64;
+        let factor = |norm: f64, k: usize| if norm > 0.0 { norm.powf(-1.0 / (k + 1) as f64) } else { f64::INFINITY };
+        let mut best = (factor(err, q), q);
+        if q > self.min_order {
+            let cm = coefficients(q - 1, self.kappa(q - 1)).error_constant;
+            let e = self.norm(self.history.get(q).iter().map(|d| cm * d));
+            let f = factor(e, q - 1);
+            if f > best.0 {
+                best = (f, q - 1);
+            }
+        }
+        if q < self.max_order {
+            let cp = coefficients(q + 1, self.kappa(q + 1)).error_constant;
+            let e = self.norm(self.history.get(q + 2).iter().map(|d| cp * d));
+            let f = factor(e, q + 1);
+            if f > best.0 {
+                best = (f, q + 1);
+            }
+        }
+        self.order = best.1;
+        self.equal_steps = 0;
+        h * (safety * best.0).min(MAX_GROWTH)
+    }
+
+    /// The retry size after the error test rejected an attempt of size h with norm `err`.
+    fn choose_after_reject(&mut self, h: f64, err: f64) -> f64 {
+        self.rejections += 1;
+        let q = self.order;
+        let safety = 0.9 * (2 * NEWTON_ITERATIONS + 1) as f64 / (2 * NEWTON_ITERATIONS + self.last_iterations) as f64;
+        let factor = if err.is_finite() { (safety * err.powf(-1.0 / (q + 1) as f64)).max(MIN_SHRINK) } else { MIN_SHRINK };
+        if self.rejections >= 2 && q > self.min_order {
+            self.order = q - 1;
+        }
+        self.equal_steps = 0;
+        h * factor.min(1.0)
+    }
+}
+
+impl<const D: usize> EmbeddedScheme<D> for VariableBdf {
+    fn name(&self) -> &'static str {
+        match self.family {
+            BdfFamily::Bdf => "vbdf-bdf",
+            BdfFamily::Ndf => "vbdf",
+        }
+    }
+    fn order(&self) -> usize {
+        self.order
+    }
+    fn estimate_order(&self) -> usize {
+        self.order + 1
+    }
+    fn attempt(
+        &mut self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        error: &mut [f64],
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        self.attempt_step(model, state, h, error, stats)
+    }
+    fn accept(&mut self, state: &State<D>) {
+        self.commit(state.t);
+    }
+    fn reject(&mut self) {
+        self.pending = false;
+        self.has_end = false;
+    }
+    fn propose_step(&mut self, h: f64, error_norm: f64, accepted: bool, _proposal: f64) -> f64 {
+        if accepted {
+            self.choose_after_accept(h, error_norm)
+        } else {
+            self.choose_after_reject(h, error_norm)
+        }
+    }
+    fn reset(&mut self) {
+        self.start.clear();
+        self.pending = false;
+        self.has_end = false;
+        self.newton.reset();
+    }
+    fn end_derivative(&self) -> Option<&[f64]> {
+        self.has_end.then_some(&self.end[..])
+    }
+    fn set_tolerances(&mut self, options: &AdaptiveOptions) {
+        self.rtol = options.rtol;
+        self.atol_x = options.atol;
+        self.atol_v = options.velocity_atol();
+        let newton = NewtonOptions { max_iterations: NEWTON_ITERATIONS, ..adaptive_newton_options(options, self.base) };
+        self.newton.set_options(newton);
+    }
+}
+
+/// A fixed step at the current order (the order climbs from 1 to the highest allowed, one per
+/// step, unless [`VariableBdf::seed_history`] seeded it; the estimate is computed and ignored).
+impl<const D: usize> Integrator<D> for VariableBdf {
+    fn name(&self) -> &'static str {
+        EmbeddedScheme::<D>::name(self)
+    }
+
+    fn step(&mut self, model: &mut Model<D>, state: &mut State<D>, h: f64) -> Result<StepStats, StepError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(StepError::InvalidStepSize { h });
+        }
+        let mut stats = StepStats { steps: 1, ..StepStats::default() };
+        let mut error = std::mem::take(&mut self.error_buf);
+        error.resize(state.y().len(), 0.0);
+        let result = self.attempt_step(model, state, h, &mut error, &mut stats);
+        self.error_buf = error;
+        result?;
+        self.commit(state.t + h);
+        if self.order < self.max_order && self.equal_steps > self.order {
+            self.order += 1;
+        }
+        Ok(stats)
+    }
+
+    fn reset(&mut self) {
+        EmbeddedScheme::<D>::reset(self);
+    }
+}
