@@ -11,7 +11,7 @@ use common::{down, pendulum_chain};
 use stiff::analysis::fit_power_law;
 use stiff::bench::case_scene::damped_oscillator;
 use stiff::force::{AnchorSpring, AnchorSprings, DampingJacobian, Drag, Gravity, HookeanSpring, HookeanSprings};
-use stiff::integrator::adaptive::implicit::rosenbrock_tableau::{RosenbrockTableau, ROS34PW2, RODAS5P};
+use stiff::integrator::adaptive::implicit::rosenbrock_tableau::{RosenbrockTableau, RODAS5P, ROS34PW2};
 use stiff::integrator::adaptive::implicit::Rosenbrock;
 use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions, AdaptiveStepper};
 use stiff::prelude::*;
@@ -58,11 +58,12 @@ fn stability_oracle(tab: &RosenbrockTableau, z: [[f64; 2]; 2], y0: [f64; 2]) -> 
     for col in 0..n {
         let p = (col..n).max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs())).unwrap();
         m.swap(col, p);
-        for row in 0..n {
+        let pivot = m[col].clone();
+        for (row, r) in m.iter_mut().enumerate() {
             if row != col {
-                let f = m[row][col] / m[col][col];
-                for c in col..=n {
-                    m[row][c] -= f * m[col][c];
+                let f = r[col] / pivot[col];
+                for (x, p) in r[col..].iter_mut().zip(&pivot[col..]) {
+                    *x -= f * p;
                 }
             }
         }
@@ -146,7 +147,11 @@ fn one_step_matches_the_exact_matrix_exponential_to_the_methods_order() {
         let slope = fit_power_law(&points).unwrap().exponent;
         eprintln!("{}: local error {points:?}, slope {slope:.2}", tab.name);
         assert!(slope >= (tab.order + 1) as f64 - 0.3, "{}: local error ∝ h^{slope:.2}", tab.name);
-        assert!(slope <= (tab.order + 3) as f64, "{}: local error ∝ h^{slope:.2}: not in the asymptotic range", tab.name);
+        assert!(
+            slope <= (tab.order + 3) as f64,
+            "{}: local error ∝ h^{slope:.2}: not in the asymptotic range",
+            tab.name
+        );
     }
 }
 

@@ -62,7 +62,8 @@ fn fixed_order_error(q: usize, n: usize) -> f64 {
         vs.copy_from_slice(v);
     }
     // Free DOFs: particle 0 is pinned, the others follow in order.
-    let past: Vec<(Vec<f64>, Vec<f64>)> = (0..q).rev().map(|i| (exact[i].0[2..].to_vec(), exact[i].1[2..].to_vec())).collect();
+    let past: Vec<(Vec<f64>, Vec<f64>)> =
+        (0..q).rev().map(|i| (exact[i].0[2..].to_vec(), exact[i].1[2..].to_vec())).collect();
     let past_refs: Vec<(&[f64], &[f64])> = past.iter().map(|(x, v)| (&x[..], &v[..])).collect();
     let mut bdf = VariableBdf::new(BdfFamily::Bdf, tight()).with_orders(q, q);
     let (model, state) = sys.parts_mut();

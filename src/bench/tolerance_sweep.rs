@@ -20,8 +20,16 @@ pub const QUICK_TOLERANCES: [f64; 3] = [1e-2, 1e-4, 1e-6];
 
 /// Schemes made for error control: fixed-step phases (stability, step sweeps) run them in the
 /// full suite only.
-const ADAPTIVE_FIRST: [IntegratorKind; 4] =
-    [IntegratorKind::Dopri5, IntegratorKind::Dop853, IntegratorKind::TrBdf2, IntegratorKind::Esdirk3];
+const ADAPTIVE_FIRST: [IntegratorKind; 8] = [
+    IntegratorKind::Dopri5,
+    IntegratorKind::Dop853,
+    IntegratorKind::TrBdf2,
+    IntegratorKind::Esdirk3,
+    IntegratorKind::Rodas5p,
+    IntegratorKind::Ros34pw2,
+    IntegratorKind::Vbdf,
+    IntegratorKind::Auto,
+];
 
 /// The integrators of the fixed-step phases of `suite`: every scheme in the full suite; the
 /// quick suite leaves out the ones made for error control (`ADAPTIVE_FIRST`).

@@ -1,5 +1,6 @@
 use super::adaptive::explicit::{Dop853, Dopri5};
 use super::adaptive::implicit::{Esdirk, Rosenbrock, VariableBdf};
+use super::adaptive::{AdaptiveOptions, Auto};
 use super::explicit::{ExplicitMidpoint, ForwardEuler, Rk4, SymplecticEuler, SymplecticEulerAdjoint, VelocityVerlet};
 use super::implicit::{BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler, NewtonOptions};
 use super::Integrator;
@@ -42,6 +43,8 @@ pub enum IntegratorKind {
     Ros34pw2,
     /// Variable-order NDF/BDF 1–5 ([`VariableBdf::ndf`]).
     Vbdf,
+    /// The automatic choice between an explicit pair and [`VariableBdf`] ([`Auto`]).
+    Auto,
 }
 
 impl IntegratorKind {
@@ -64,6 +67,7 @@ impl IntegratorKind {
         Self::Rodas5p,
         Self::Ros34pw2,
         Self::Vbdf,
+        Self::Auto,
     ];
 
     /// The command-line name (kebab-case).
@@ -86,6 +90,7 @@ impl IntegratorKind {
             Self::Rodas5p => "rodas5p",
             Self::Ros34pw2 => "ros34pw2",
             Self::Vbdf => "vbdf",
+            Self::Auto => "auto",
         }
     }
 
@@ -102,7 +107,7 @@ impl IntegratorKind {
             Self::ExplicitMidpoint | Self::VelocityVerlet => 2,
             Self::ImplicitMidpoint | Self::Bdf2 | Self::TrBdf2 => 2,
             Self::Esdirk3 | Self::Ros34pw2 => 3,
-            Self::Rodas5p | Self::Vbdf => 5,
+            Self::Rodas5p | Self::Vbdf | Self::Auto => 5,
             Self::Rk4 => 4,
             Self::Dopri5 => 5,
             Self::Dop853 => 8,
@@ -124,6 +129,7 @@ impl IntegratorKind {
                 | Self::Rodas5p
                 | Self::Ros34pw2
                 | Self::Vbdf
+                | Self::Auto
         )
     }
 
@@ -160,6 +166,7 @@ impl IntegratorKind {
             Self::Rodas5p => Box::new(Rosenbrock::rodas5p()),
             Self::Ros34pw2 => Box::new(Rosenbrock::ros34pw2()),
             Self::Vbdf => Box::new(VariableBdf::new(super::adaptive::implicit::BdfFamily::Ndf, newton)),
+            Self::Auto => Box::new(Auto::new(&AdaptiveOptions::default(), newton)),
             Self::ForwardEuler => Box::new(ForwardEuler::default()),
             Self::SymplecticEuler => Box::new(SymplecticEuler::default()),
             Self::SymplecticEulerAdjoint => Box::new(SymplecticEulerAdjoint::default()),

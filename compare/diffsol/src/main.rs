@@ -10,6 +10,7 @@
 //! Both libraries run single-threaded (faer `Par::Seq`) with the exact sparse Jacobian (see
 //! [`particle_ode`]); scene and problem construction are not timed.
 
+mod auto_check;
 mod cpu_clock;
 mod particle_ode;
 mod reference;
@@ -26,7 +27,7 @@ const TARGETS: [f64; 2] = [1e-3, 1e-5];
 
 /// The scheme under test.
 #[derive(Clone, Copy, Debug)]
-enum Scheme {
+pub(crate) enum Scheme {
     Stiff(IntegratorKind),
     Diffsol(DiffsolMethod),
 }
@@ -46,10 +47,12 @@ struct Args {
     schemes: Vec<String>,
     time_limit: f64,
     verbose: bool,
+    /// Run the `auto` check on the quick suite instead of the comparison.
+    auto: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
-    let mut args = Args { cases: Vec::new(), schemes: Vec::new(), time_limit: 10.0, verbose: false };
+    let mut args = Args { cases: Vec::new(), schemes: Vec::new(), time_limit: 10.0, verbose: false, auto: false };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
@@ -60,13 +63,15 @@ fn parse_args() -> Result<Args, String> {
                 args.time_limit = v.parse().map_err(|e| format!("--time-limit {v}: {e}"))?;
             }
             "--verbose" => args.verbose = true,
-            "--help" | "-h" => {
-                return Err("usage: stiff-compare-diffsol [--case NAME]... [--scheme LABEL-PART]... [--time-limit S] [--verbose]".into())
-            }
+            "--auto" => args.auto = true,
+            "--help" | "-h" => return Err(
+                "usage: stiff-compare-diffsol [--auto] [--case NAME]... [--scheme LABEL-PART]... [--time-limit S] [--verbose]"
+                    .into(),
+            ),
             other => return Err(format!("unknown argument {other}")),
         }
     }
-    if args.cases.is_empty() {
+    if args.cases.is_empty() && !args.auto {
         args.cases = ["cloth-16-damped", "cloth-32-damped", "chain-100-damped", "chain-100-k1e4", "oscillator-bank"]
             .map(String::from)
             .to_vec();
@@ -85,7 +90,14 @@ const REFERENCE_MARGIN: f64 = 0.1;
 /// Sweeps the tolerance down until error `finest` is met or a run exceeds the time limit
 /// (tighter tolerances would only be slower). A run that fails otherwise (Newton, step size)
 /// does not stop the sweep: a tighter tolerance may succeed.
-fn sweep(case: &BenchCase, scheme: Scheme, reference: &[[f64; 3]], finest: f64, limit: f64, verbose: bool) -> Vec<Run> {
+pub(crate) fn sweep(
+    case: &BenchCase,
+    scheme: Scheme,
+    reference: &[[f64; 3]],
+    finest: f64,
+    limit: f64,
+    verbose: bool,
+) -> Vec<Run> {
     let mut runs = Vec::new();
     for tol in tolerances() {
         let run = match scheme {
@@ -105,7 +117,7 @@ fn sweep(case: &BenchCase, scheme: Scheme, reference: &[[f64; 3]], finest: f64, 
 }
 
 /// The `(time, error)` points of the runs that finished.
-fn points(runs: &[Run]) -> Vec<(f64, f64)> {
+pub(crate) fn points(runs: &[Run]) -> Vec<(f64, f64)> {
     runs.iter().filter_map(|r| r.error.map(|e| (r.time, e))).collect()
 }
 
@@ -122,6 +134,13 @@ fn main() {
         }
     };
     faer::set_global_parallelism(faer::Par::Seq);
+    if args.auto {
+        if let Err(e) = auto_check::run(&args.cases, args.time_limit, args.verbose) {
+            eprintln!("{e}");
+            std::process::exit(1);
+        }
+        return;
+    }
     let schemes: Vec<Scheme> = [
         IntegratorKind::Dopri5,
         IntegratorKind::Dop853,

@@ -38,6 +38,8 @@ pub struct Run {
     /// Max position error at T (m); `None` when the run failed.
     pub error: Option<f64>,
     pub steps: usize,
+    /// Scheme switches (`auto`; 0 for the others).
+    pub switches: usize,
     pub note: String,
 }
 
@@ -52,8 +54,9 @@ impl Run {
     }
 }
 
-/// The end positions, the steps and a note of a finished run, or why it failed.
-type Outcome = Result<(Vec<[f64; 3]>, usize, String), String>;
+/// The end positions, the steps, the scheme switches and a note of a finished run, or why it
+/// failed.
+type Outcome = Result<(Vec<[f64; 3]>, usize, usize, String), String>;
 
 /// Repeats a run while they total under 1 s (at most 5) and keeps the fastest: the least
 /// disturbed by other work on the (shared) machine.
@@ -78,11 +81,11 @@ fn finish(case: &BenchCase, tol: f64, reference: &[[f64; 3]], (time, r): (f64, O
         sys.model().kinds().iter().map(|k| k.is_free()).collect()
     };
     match r {
-        Ok((x, steps, note)) => {
+        Ok((x, steps, switches, note)) => {
             let e = position_error(&x, reference, &free);
-            Run { tol, time, error: Some(e.max), steps, note }
+            Run { tol, time, error: Some(e.max), steps, switches, note }
         }
-        Err(note) => Run { tol, time, error: None, steps: 0, note },
+        Err(note) => Run { tol, time, error: None, steps: 0, switches: 0, note },
     }
 }
 
@@ -114,7 +117,7 @@ pub fn stiff_run(case: &BenchCase, kind: IntegratorKind, tol: f64, reference: &[
             st.factorizations(),
             st.force_evaluations()
         );
-        (time, Ok((sys.positions().to_vec(), st.accepted, note)))
+        (time, Ok((sys.positions().to_vec(), st.accepted, st.work.scheme_switches, note)))
     });
     finish(case, tol, reference, outcome)
 }
@@ -154,6 +157,7 @@ pub fn diffsol_run(case: &BenchCase, method: DiffsolMethod, tol: f64, reference:
                 (
                     problem.eqn.positions(&y),
                     steps,
+                    0,
                     format!("{note}, {} f-evals, {} Jacobians, {} J·v)", ev.rhs, ev.jacobians, ev.jac_muls),
                 )
             }),

@@ -11,10 +11,14 @@
 //! - [`AdaptiveOde`]: the same for a plain [`crate::ode::OdeSystem`] with an explicit pair;
 //! - [`explicit`]: Dormand–Prince 5(4) and 8(5,3);
 //! - [`implicit`]: backward Euler and BDF2 with local error estimates, TR-BDF2 and
-//!   ESDIRK3(2)4L\[2\]SA with one factorization per step for all stages;
+//!   ESDIRK3(2)4L\[2\]SA with one factorization per step for all stages, the variable-order
+//!   BDF/NDF 1–5, and the Rosenbrock methods Rodas5P and ROS34PW2 (no Newton iteration);
 //! - [`StepDoubling`]: a Richardson estimate for any one-step scheme, and [`embedded_scheme`]
-//!   for the error-controlled form of every registry scheme.
+//!   for the error-controlled form of every registry scheme;
+//! - [`Auto`]: the automatic choice between an explicit pair and the variable-order BDF,
+//!   switching when the explicit pair is limited by stability and BDF is measured cheaper.
 
+mod auto;
 mod controller;
 mod dense;
 mod driver;
@@ -31,6 +35,7 @@ mod scheme;
 mod stats;
 mod step_doubling;
 
+pub use auto::{Auto, AutoMode};
 pub use controller::PiController;
 pub use dense::HermiteSegment;
 pub use driver::{reached, AdaptiveStepper, Frame};

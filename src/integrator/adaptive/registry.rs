@@ -1,6 +1,8 @@
 use super::explicit::{Dop853, Dopri5};
-use super::implicit::{adaptive_newton_options, AdaptiveBackwardEuler, AdaptiveBdf2, BdfFamily, Esdirk, Rosenbrock, VariableBdf};
-use super::{AdaptiveOptions, EmbeddedScheme, StepDoubling};
+use super::implicit::{
+    adaptive_newton_options, AdaptiveBackwardEuler, AdaptiveBdf2, BdfFamily, Esdirk, Rosenbrock, VariableBdf,
+};
+use super::{AdaptiveOptions, Auto, EmbeddedScheme, StepDoubling};
 use crate::integrator::implicit::NewtonOptions;
 use crate::integrator::IntegratorKind;
 
@@ -21,6 +23,7 @@ pub fn embedded_scheme<const D: usize>(kind: IntegratorKind, options: &AdaptiveO
         IntegratorKind::Rodas5p => Box::new(Rosenbrock::rodas5p()),
         IntegratorKind::Ros34pw2 => Box::new(Rosenbrock::ros34pw2()),
         IntegratorKind::Vbdf => Box::new(VariableBdf::new(BdfFamily::Ndf, newton)),
+        IntegratorKind::Auto => Box::new(Auto::new(options, newton)),
         _ => Box::new(StepDoubling::new(kind.build_with::<D>(adaptive_newton_options(options, newton)), kind.order())),
     }
 }

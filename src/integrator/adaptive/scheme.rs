@@ -10,6 +10,12 @@ pub trait EmbeddedScheme<const D: usize> {
     /// The scheme's name (e.g. `"dopri5"`).
     fn name(&self) -> &'static str;
 
+    /// The scheme taking the steps now: [`EmbeddedScheme::name`] except for a composite such as
+    /// [`super::Auto`], which names its current partner.
+    fn active_scheme(&self) -> &'static str {
+        self.name()
+    }
+
     /// Order p of the solution it propagates.
     fn order(&self) -> usize;
 

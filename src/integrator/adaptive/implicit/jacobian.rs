@@ -138,4 +138,9 @@ impl AssembledJacobian {
     pub(crate) fn mul_damping(&self, w: &[f64], out: &mut [f64]) {
         CscRef::new(self.diagonal.len(), &self.col_offsets, &self.row_indices, &self.d).mul_vec(w, out);
     }
+
+    /// out = K·w.
+    pub(crate) fn mul_stiffness(&self, w: &[f64], out: &mut [f64]) {
+        CscRef::new(self.diagonal.len(), &self.col_offsets, &self.row_indices, &self.k).mul_vec(w, out);
+    }
 }

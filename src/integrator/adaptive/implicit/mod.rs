@@ -22,6 +22,7 @@ mod esdirk;
 mod jacobian;
 mod rosenbrock;
 pub mod rosenbrock_tableau;
+mod stiffness;
 mod vbdf;
 
 pub use backward_euler::AdaptiveBackwardEuler;
@@ -29,4 +30,5 @@ pub use bdf2::{AdaptiveBdf2, MAX_RATIO as BDF2_MAX_RATIO};
 pub use common::{adaptive_newton_options, NEWTON_SHARE};
 pub use esdirk::Esdirk;
 pub use rosenbrock::Rosenbrock;
+pub use stiffness::StiffnessEstimate;
 pub use vbdf::{BdfFamily, VariableBdf};

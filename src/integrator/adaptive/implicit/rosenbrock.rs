@@ -1,6 +1,6 @@
 use super::common::{fit, write_end, StartPoint};
 use super::jacobian::AssembledJacobian;
-use super::rosenbrock_tableau::{RosenbrockTableau, MAX_STAGES, ROS34PW2, RODAS5P};
+use super::rosenbrock_tableau::{RosenbrockTableau, MAX_STAGES, RODAS5P, ROS34PW2};
 use crate::integrator::adaptive::EmbeddedScheme;
 use crate::integrator::implicit::FreeDofs;
 use crate::integrator::{Integrator, StepError, StepStats};
@@ -172,12 +172,18 @@ impl Rosenbrock {
             }
             self.accelerations(model, t + tab.alpha[i] * h);
             stats.force_evaluations += 1;
+            if let Some(particle) = model.take_non_finite_force() {
+                return Err(StepError::NonFinite { particle, quantity: "force", t: t + h });
+            }
             if i == 0 && time_dependent {
                 // ∂a/∂t by a forward difference at y₀ (acc_free holds a(t₀, y₀) now).
                 let delta = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
                 self.a_t.copy_from_slice(&self.acc_free);
                 self.accelerations(model, t + delta);
                 stats.force_evaluations += 1;
+                if let Some(particle) = model.take_non_finite_force() {
+                    return Err(StepError::NonFinite { particle, quantity: "force", t: t + h });
+                }
                 for (at, a) in self.a_t.iter_mut().zip(self.acc_free.iter_mut()) {
                     let a0 = *at;
                     *at = (*a - a0) / delta;

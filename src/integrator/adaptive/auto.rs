@@ -1,0 +1,523 @@
+use std::time::Instant;
+
+use super::explicit::{Dop853, Dopri5};
+use super::implicit::{BdfFamily, Rosenbrock, StiffnessEstimate, VariableBdf};
+use super::{AdaptiveOptions, EmbeddedScheme, ErrorNorm};
+use crate::integrator::implicit::NewtonOptions;
+use crate::integrator::{Integrator, StepError, StepStats};
+use crate::model::Model;
+use crate::state::State;
+
+/// At or below this rtol the explicit partner is DOP853, above it DOPRI5.
+const DOP853_AT_OR_BELOW: f64 = 1e-3;
+
+/// Accepted explicit steps between two stiffness checks.
+const CHECK_EVERY_EXPLICIT: usize = 40;
+
+/// Accepted implicit steps between two checks (an implicit step costs far more than a check).
+const CHECK_EVERY_IMPLICIT: usize = 8;
+
+/// An explicit pair counts as limited by stability when its mean step h has h·ρ ≥ this. Under
+/// error control both pairs settle near h·ρ ≈ 1.4–1.8 on undamped stiff springs (the imaginary
+/// axis) and 3–4.5 on damped ones: below 1, accuracy limits them.
+const LIMITED_H_RHO: f64 = 1.0;
+
+/// A fixed step of the explicit pair is taken while h·ρ is below this (a margin inside the
+/// imaginary-axis stability limits, ≈ 3.4 for DOPRI5 and ≈ 6 for DOP853's eighth-order step).
+const FIXED_STEP_H_RHO: f64 = 2.5;
+
+/// A switch is made only for a scheme this much cheaper per simulated second (hysteresis
+/// against switching back and forth on noise).
+const GAIN: f64 = 1.15;
+
+/// Accepted steps of each implicit trial; its cost is judged on the second half (the start —
+/// BDF's order 1, Rosenbrock's first steps growing from the explicit step — is what a switch
+/// costs once, not the running rate).
+const TRIAL_STEPS: usize = 24;
+
+/// After a failed trial the explicit pair runs until it has spent this many times the trials'
+/// cost before the next (doubled after each further failure): trials cost at most about
+/// 1/(1 + this) of the run.
+const TRIAL_SPACING: f64 = 8.0;
+
+/// Weight of the newest step in the running mean of the step size.
+const STEP_AVERAGE: f64 = 0.25;
+
+/// Least wall time of an explicit window before a stiffness check: a run too short to repay a
+/// switch is not checked at all (and checks stay a small share of tiny scenes' steps).
+const MIN_CHECK_SECONDS: f64 = 2e-4;
+
+/// A remembered implicit cost stands for the current one while ρ has moved by less than this
+/// factor since it was measured.
+const MEMORY_RHO_FACTOR: f64 = 1.5;
+
+/// Who takes the steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AutoMode {
+    /// The explicit pair.
+    Explicit,
+    /// Rodas5P.
+    Rosenbrock,
+    /// The variable-order NDF.
+    Bdf,
+}
+
+/// The explicit partner.
+enum ExplicitPair {
+    Dopri5(Dopri5),
+    Dop853(Dop853),
+}
+
+/// Wall time spent since a window started (attempts, checks, the driver between them), and
+/// the simulated time covered.
+#[derive(Clone, Copy, Debug)]
+struct Rate {
+    start: Instant,
+    seconds: f64,
+    covered: f64,
+    steps: usize,
+}
+
+impl Default for Rate {
+    fn default() -> Self {
+        Self { start: Instant::now(), seconds: 0.0, covered: 0.0, steps: 0 }
+    }
+}
+
+impl Rate {
+    /// Closes the window: its wall time until now.
+    fn close(&mut self) {
+        self.seconds = self.start.elapsed().as_secs_f64();
+    }
+
+    /// Seconds per simulated second (∞ before any step).
+    fn cost(&self) -> f64 {
+        if self.covered > 0.0 {
+            self.seconds / self.covered
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// The phase of the choice.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Phase {
+    /// Running the current mode.
+    Running,
+    /// Trying the implicit candidates in turn.
+    Trial,
+}
+
+/// The automatic choice between an explicit pair (DOP853 at rtol ≤ 10⁻³, DOPRI5 above) and two
+/// implicit schemes — Rodas5P ([`Rosenbrock`], L-stable, the better on oscillatory stiffness)
+/// and the variable-order NDF ([`VariableBdf`], the better on damped stiffness) — switching
+/// during the run: LSODA's idea (Petzold, *SIAM J. Sci. Stat. Comput.* 4, 1983) with measured
+/// costs in place of estimated ones.
+///
+/// - **Stiffness test.** Every [`CHECK_EVERY_EXPLICIT`] accepted explicit steps the spectral
+///   radius ρ of the Jacobian is estimated ([`StiffnessEstimate`]). When the mean step has
+///   h·ρ ≥ [`LIMITED_H_RHO`], the pair is limited by stability rather than accuracy, and an
+///   implicit scheme may take larger steps.
+/// - **Trials.** A stiff verdict runs Rodas5P, then the NDF, for [`TRIAL_STEPS`] steps each, and
+///   keeps the cheapest of the three per simulated second (wall time of every attempt over the
+///   time covered, implicit ones on the second half of their trial), an implicit one only when
+///   [`GAIN`]× cheaper than the explicit pair. After a failed trial the next waits until the
+///   explicit pair has spent [`TRIAL_SPACING`]× (then twice that, …) the trials' cost.
+/// - **Back to explicit.** While implicit, ρ is checked every [`CHECK_EVERY_IMPLICIT`] steps: the
+///   explicit pair's stability-limited step is predicted as its last measured one scaled by the
+///   change of ρ, and the run switches back when that step reaches the implicit scheme's, or
+///   when its predicted cost is [`GAIN`]× below the implicit one's recent cost.
+///
+/// Every switch is counted in [`StepStats::scheme_switches`], and
+/// [`EmbeddedScheme::active_scheme`] names the scheme of the last step. The decisions use
+/// measured wall time, so the switching points of two runs can differ on a busy machine; every
+/// step meets the tolerance either way.
+pub struct Auto {
+    explicit: ExplicitPair,
+    rosenbrock: Rosenbrock,
+    bdf: VariableBdf,
+    mode: AutoMode,
+    phase: Phase,
+    stiffness: StiffnessEstimate,
+    /// Cost of the current mode since its last check (or the trial's second half).
+    window: Rate,
+    /// Accepted steps in the current mode, and since the last stiffness check.
+    steps_in_mode: usize,
+    since_check: usize,
+    /// Running mean of the accepted step in the current mode, and the last one.
+    mean_step: f64,
+    last_step: f64,
+    /// Measured explicit cost: per simulated second, per step; its mean step and ρ then.
+    explicit_cost: f64,
+    explicit_step_cost: f64,
+    explicit_step: f64,
+    explicit_rho: f64,
+    /// Costs per simulated second of the trials of Rodas5P and the NDF (∞: not tried).
+    trial_costs: [f64; 2],
+    /// Wall time spent on trials since the last successful one.
+    trial_seconds: f64,
+    /// Explicit wall time still to spend before the next trial, and the spacing factor.
+    trial_wait: f64,
+    spacing: f64,
+    /// Last estimated ρ.
+    rho: f64,
+    /// ρ at which `trial_costs` were measured.
+    memory_rho: f64,
+    /// A switch happened and is not yet counted in an attempt's stats.
+    switch_pending: bool,
+    /// An accepted step happened since the last review.
+    review_due: bool,
+    /// The estimate of fixed steps (computed and ignored).
+    error: Vec<f64>,
+    switches: usize,
+}
+
+impl Auto {
+    /// The automatic scheme for `options` (the explicit pair is chosen by rtol), the NDF with
+    /// `newton` as the base of its Newton options.
+    pub fn new(options: &AdaptiveOptions, newton: NewtonOptions) -> Self {
+        Self {
+            explicit: Self::pair_for(options.rtol),
+            rosenbrock: Rosenbrock::rodas5p(),
+            bdf: VariableBdf::new(BdfFamily::Ndf, newton),
+            mode: AutoMode::Explicit,
+            phase: Phase::Running,
+            stiffness: StiffnessEstimate::default(),
+            window: Rate::default(),
+            steps_in_mode: 0,
+            since_check: 0,
+            mean_step: 0.0,
+            last_step: 0.0,
+            explicit_cost: f64::INFINITY,
+            explicit_step_cost: f64::NAN,
+            explicit_step: f64::NAN,
+            explicit_rho: f64::NAN,
+            trial_costs: [f64::INFINITY; 2],
+            trial_seconds: 0.0,
+            trial_wait: 0.0,
+            spacing: TRIAL_SPACING,
+            rho: 0.0,
+            memory_rho: 0.0,
+            switch_pending: false,
+            review_due: false,
+            error: Vec::new(),
+            switches: 0,
+        }
+    }
+
+    fn pair_for(rtol: f64) -> ExplicitPair {
+        if rtol <= DOP853_AT_OR_BELOW {
+            ExplicitPair::Dop853(Dop853::default())
+        } else {
+            ExplicitPair::Dopri5(Dopri5::default())
+        }
+    }
+
+    /// Who takes the steps now.
+    pub fn mode(&self) -> AutoMode {
+        self.mode
+    }
+
+    /// Switches made so far.
+    pub fn switches(&self) -> usize {
+        self.switches
+    }
+
+    /// The last spectral-radius estimate ρ (1/s; 0 before the first check).
+    pub fn spectral_radius(&self) -> f64 {
+        self.rho
+    }
+
+    fn current<const D: usize>(&mut self) -> &mut dyn EmbeddedScheme<D> {
+        match (self.mode, &mut self.explicit) {
+            (AutoMode::Explicit, ExplicitPair::Dopri5(s)) => s,
+            (AutoMode::Explicit, ExplicitPair::Dop853(s)) => s,
+            (AutoMode::Rosenbrock, _) => &mut self.rosenbrock,
+            (AutoMode::Bdf, _) => &mut self.bdf,
+        }
+    }
+
+    fn current_ref<const D: usize>(&self) -> &dyn EmbeddedScheme<D> {
+        match (self.mode, &self.explicit) {
+            (AutoMode::Explicit, ExplicitPair::Dopri5(s)) => s,
+            (AutoMode::Explicit, ExplicitPair::Dop853(s)) => s,
+            (AutoMode::Rosenbrock, _) => &self.rosenbrock,
+            (AutoMode::Bdf, _) => &self.bdf,
+        }
+    }
+
+    fn switch_to(&mut self, mode: AutoMode) {
+        if mode == self.mode {
+            return;
+        }
+        self.mode = mode;
+        self.switches += 1;
+        self.switch_pending = true;
+        self.since_check = 0;
+        self.steps_in_mode = 0;
+        self.window = Rate::default();
+    }
+
+    /// The explicit pair's stability-limited step at the current ρ: its last measured mean
+    /// step scaled by ρ then / ρ now (∞ when it has not run limited).
+    fn predicted_explicit_step(&self) -> f64 {
+        let h = self.explicit_step * self.explicit_rho / self.rho;
+        if h.is_finite() && h > 0.0 {
+            h
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Estimates ρ at the accepted state (its cost is part of the current window).
+    fn check_stiffness<const D: usize>(&mut self, model: &mut Model<D>, state: &State<D>, stats: &mut StepStats) {
+        self.rho = self.stiffness.spectral_radius(model, state, stats);
+        self.since_check = 0;
+    }
+
+    /// The remembered cost of the cheaper implicit scheme, when it was measured at a ρ close
+    /// to the current one.
+    fn remembered_implicit(&self) -> Option<(f64, AutoMode)> {
+        let [ros, bdf] = self.trial_costs;
+        let valid = self.memory_rho > 0.0
+            && self.rho <= MEMORY_RHO_FACTOR * self.memory_rho
+            && self.memory_rho <= MEMORY_RHO_FACTOR * self.rho;
+        let best = if ros <= bdf { (ros, AutoMode::Rosenbrock) } else { (bdf, AutoMode::Bdf) };
+        (valid && best.0.is_finite()).then_some(best)
+    }
+
+    /// Ends a trial: keeps the cheapest of the explicit pair and the candidates tried.
+    fn finish_trial(&mut self) {
+        self.phase = Phase::Running;
+        self.memory_rho = self.rho;
+        match self.remembered_implicit() {
+            Some((cost, mode)) if cost * GAIN < self.explicit_cost => {
+                self.spacing = TRIAL_SPACING;
+                self.trial_seconds = 0.0;
+                self.switch_to(mode);
+            }
+            _ => {
+                self.trial_wait = self.spacing * self.trial_seconds;
+                self.spacing *= 2.0;
+                self.trial_seconds = 0.0;
+                self.switch_to(AutoMode::Explicit);
+            }
+        }
+    }
+
+    /// At the start of an attempt from a newly accepted state: decides whether to switch.
+    fn review<const D: usize>(&mut self, model: &mut Model<D>, state: &State<D>, stats: &mut StepStats) {
+        match (self.mode, self.phase) {
+            (AutoMode::Explicit, _) => {
+                if self.since_check < CHECK_EVERY_EXPLICIT || self.window.start.elapsed().as_secs_f64() < MIN_CHECK_SECONDS
+                {
+                    return;
+                }
+                self.check_stiffness(model, state, stats);
+                self.window.close();
+                self.explicit_cost = self.window.cost();
+                self.explicit_step_cost = self.window.seconds / self.window.steps.max(1) as f64;
+                self.trial_wait -= self.window.seconds;
+                self.window = Rate::default();
+                if self.mean_step * self.rho < LIMITED_H_RHO {
+                    return;
+                }
+                self.explicit_step = self.mean_step;
+                self.explicit_rho = self.rho;
+                match self.remembered_implicit() {
+                    // Measured before at this stiffness: no new trial needed.
+                    Some((cost, mode)) => {
+                        if cost * GAIN < self.explicit_cost {
+                            self.switch_to(mode);
+                        }
+                    }
+                    None if self.trial_wait <= 0.0 => {
+                        self.phase = Phase::Trial;
+                        self.trial_costs = [f64::INFINITY; 2];
+                        // Rosenbrock first: it starts from the step the explicit pair managed.
+                        self.switch_to(AutoMode::Rosenbrock);
+                    }
+                    None => {}
+                }
+            }
+            (mode, Phase::Trial) => {
+                if self.steps_in_mode == TRIAL_STEPS / 2 {
+                    // Only the second half is judged: the start is a one-off cost.
+                    self.window.close();
+                    self.trial_seconds += self.window.seconds;
+                    self.window = Rate::default();
+                }
+                if self.since_check >= CHECK_EVERY_IMPLICIT {
+                    // A trial that outlives the stiffness ends with it.
+                    self.check_stiffness(model, state, stats);
+                    if self.last_step * self.rho < 0.5 * LIMITED_H_RHO {
+                        self.window.close();
+                        self.trial_seconds = 0.0;
+                        self.phase = Phase::Running;
+                        self.switch_to(AutoMode::Explicit);
+                        return;
+                    }
+                }
+                if self.steps_in_mode < TRIAL_STEPS {
+                    return;
+                }
+                self.window.close();
+                self.trial_seconds += self.window.seconds;
+                self.trial_costs[usize::from(mode == AutoMode::Bdf)] = self.window.cost();
+                if mode == AutoMode::Rosenbrock {
+                    self.switch_to(AutoMode::Bdf);
+                } else {
+                    self.finish_trial();
+                }
+            }
+            (mode, Phase::Running) => {
+                if self.since_check < CHECK_EVERY_IMPLICIT {
+                    return;
+                }
+                self.check_stiffness(model, state, stats);
+                self.window.close();
+                let cost = self.window.cost();
+                self.trial_costs[usize::from(mode == AutoMode::Bdf)] = cost;
+                self.memory_rho = self.rho;
+                self.window = Rate::default();
+                // Back when the implicit step is one the explicit pair takes stably, or when
+                // the explicit pair's predicted cost is lower.
+                let h = self.predicted_explicit_step();
+                let cheaper = self.explicit_step_cost / h * GAIN < cost;
+                if self.last_step * self.rho < 0.5 * LIMITED_H_RHO || cheaper {
+                    self.switch_to(AutoMode::Explicit);
+                }
+            }
+        }
+    }
+}
+
+impl<const D: usize> EmbeddedScheme<D> for Auto {
+    fn name(&self) -> &'static str {
+        "auto"
+    }
+    fn active_scheme(&self) -> &'static str {
+        self.current_ref::<D>().name()
+    }
+    fn order(&self) -> usize {
+        self.current_ref::<D>().order()
+    }
+    fn estimate_order(&self) -> usize {
+        self.current_ref::<D>().estimate_order()
+    }
+    fn attempt(
+        &mut self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        error: &mut [f64],
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        if std::mem::take(&mut self.review_due) {
+            self.review(model, state, stats);
+        }
+        if std::mem::take(&mut self.switch_pending) {
+            stats.scheme_switches += 1;
+        }
+        self.current::<D>().attempt(model, state, h, error, stats)
+    }
+    fn error_norm(&self, norm: &ErrorNorm, error: &[f64], y0: &[f64], y1: &[f64]) -> f64 {
+        self.current_ref::<D>().error_norm(norm, error, y0, y1)
+    }
+    fn accept(&mut self, state: &State<D>) {
+        self.current::<D>().accept(state);
+    }
+    fn reject(&mut self) {
+        self.current::<D>().reject();
+    }
+    fn propose_step(&mut self, h: f64, error_norm: f64, accepted: bool, proposal: f64) -> f64 {
+        let proposal = self.current::<D>().propose_step(h, error_norm, accepted, proposal);
+        if accepted {
+            self.window.covered += h;
+            self.window.steps += 1;
+            self.mean_step =
+                if self.steps_in_mode == 0 { h } else { self.mean_step + STEP_AVERAGE * (h - self.mean_step) };
+            self.last_step = h;
+            self.steps_in_mode += 1;
+            self.since_check += 1;
+            self.review_due = true;
+        } else if self.mode == AutoMode::Explicit && self.steps_in_mode == 0 {
+            // Just back from an implicit scheme with its (larger) step: the explicit pair's
+            // predicted stable step is a better retry.
+            return proposal.min(self.predicted_explicit_step());
+        }
+        proposal
+    }
+    fn reset(&mut self) {
+        match &mut self.explicit {
+            ExplicitPair::Dopri5(s) => EmbeddedScheme::<D>::reset(s),
+            ExplicitPair::Dop853(s) => EmbeddedScheme::<D>::reset(s),
+        }
+        EmbeddedScheme::<D>::reset(&mut self.rosenbrock);
+        EmbeddedScheme::<D>::reset(&mut self.bdf);
+        self.stiffness.reset();
+    }
+    fn max_step_ratio(&self) -> f64 {
+        self.current_ref::<D>().max_step_ratio()
+    }
+    fn end_derivative(&self) -> Option<&[f64]> {
+        self.current_ref::<D>().end_derivative()
+    }
+    fn set_tolerances(&mut self, options: &AdaptiveOptions) {
+        // The run's tolerance picks the explicit partner (set before the first step).
+        let dop853 = options.rtol <= DOP853_AT_OR_BELOW;
+        if dop853 != matches!(self.explicit, ExplicitPair::Dop853(_)) {
+            self.explicit = Self::pair_for(options.rtol);
+        }
+        match &mut self.explicit {
+            ExplicitPair::Dopri5(s) => EmbeddedScheme::<D>::set_tolerances(s, options),
+            ExplicitPair::Dop853(s) => EmbeddedScheme::<D>::set_tolerances(s, options),
+        }
+        EmbeddedScheme::<D>::set_tolerances(&mut self.rosenbrock, options);
+        EmbeddedScheme::<D>::set_tolerances(&mut self.bdf, options);
+    }
+}
+
+/// A fixed step h: the explicit pair's fixed step (its higher-order formula) while
+/// h·ρ < [`FIXED_STEP_H_RHO`], the NDF's otherwise, ρ re-estimated every
+/// [`CHECK_EVERY_EXPLICIT`] steps: stiffness switching without error control.
+impl<const D: usize> Integrator<D> for Auto {
+    fn name(&self) -> &'static str {
+        "auto"
+    }
+
+    fn step(&mut self, model: &mut Model<D>, state: &mut State<D>, h: f64) -> Result<StepStats, StepError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(StepError::InvalidStepSize { h });
+        }
+        let mut stats = StepStats { steps: 1, ..StepStats::default() };
+        if self.since_check == 0 || self.since_check >= CHECK_EVERY_EXPLICIT {
+            self.since_check = 0;
+            self.rho = self.stiffness.spectral_radius(model, state, &mut stats);
+            let mode = if h * self.rho < FIXED_STEP_H_RHO { AutoMode::Explicit } else { AutoMode::Bdf };
+            if mode != self.mode {
+                self.switch_to(mode);
+                self.switch_pending = false;
+                stats.scheme_switches += 1;
+            }
+        }
+        self.since_check += 1;
+        let mut error = std::mem::take(&mut self.error);
+        error.resize(state.y().len(), 0.0);
+        let t = state.t;
+        let result = self.current::<D>().attempt(model, state, h, &mut error, &mut stats);
+        self.error = error;
+        result?;
+        // The scheme commits the end of the step, at t + h (the wrapper then sets that time
+        // itself and snaps kinematic particles, which neither scheme's history depends on).
+        state.t = t + h;
+        self.current::<D>().accept(state);
+        state.t = t;
+        Ok(stats)
+    }
+
+    fn reset(&mut self) {
+        EmbeddedScheme::<D>::reset(self);
+    }
+}

@@ -1,0 +1,131 @@
+//! The automatic scheme (`auto`): on a scene that turns stiff mid-run and back it switches to
+//! an implicit method while stiff and returns to the explicit pair afterwards, each switch
+//! counted; the result keeps the tolerance; a scene that never turns stiff never switches.
+
+mod common;
+
+use stiff::assembly::JacobianWriter;
+use stiff::bench::case_scene::damped_oscillator;
+use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions, AdaptiveStepper};
+use stiff::prelude::*;
+
+/// ω² of the spring and the damping c(t): light outside [ON, OFF), overdamped inside (the
+/// fast mode decays at λ ≈ −c: stiff; the slow one at −ω²/c).
+const OMEGA2: f64 = 9.0;
+const LIGHT: f64 = 0.4;
+const HEAVY: f64 = 2e4;
+const ON: f64 = 0.5;
+const OFF: f64 = 1.5;
+const T: f64 = 2.5;
+
+fn damping(t: f64) -> f64 {
+    if (ON..OFF).contains(&t) {
+        HEAVY
+    } else {
+        LIGHT
+    }
+}
+
+/// A unit mass on a spring to the origin with time-dependent linear damping (a user force with
+/// its exact Jacobian), released at x = 1 along the first axis.
+fn scene() -> ParticleSystem<2> {
+    let mut sys = ParticleSystem::<2>::new();
+    sys.add_particle([1.0, 0.0], [0.0; 2], 1.0).unwrap();
+    let force = UserForce::<2>::new("spring with switched damping", |ctx, f| {
+        let c = damping(ctx.t);
+        for ((fr, x), v) in f[0].iter_mut().zip(ctx.x[0]).zip(ctx.v[0]) {
+            *fr -= OMEGA2 * x + c * v;
+        }
+    })
+    .with_properties(ForceProperties {
+        velocity_dependent: true,
+        time_dependent: true,
+        symmetric_jacobian: true,
+        ..Default::default()
+    })
+    .with_jacobian(vec![(0, 0)], |ctx, jac: &mut JacobianWriter<'_, 2>| {
+        let c = damping(ctx.t);
+        jac.add_stiffness(0, &[[-OMEGA2, 0.0], [0.0, -OMEGA2]]);
+        jac.add_damping(0, &[[-c, 0.0], [0.0, -c]]);
+    });
+    sys.add_force(Box::new(force)).unwrap();
+    sys.set_energy_tracking(false);
+    sys
+}
+
+/// The exact x(T): the damped oscillator piece by piece.
+fn exact() -> f64 {
+    let omega = OMEGA2.sqrt();
+    let (x, v) = damped_oscillator(omega, LIGHT, 1.0, 0.0, ON);
+    let (x, v) = damped_oscillator(omega, HEAVY, x, v, OFF - ON);
+    damped_oscillator(omega, LIGHT, x, v, T - OFF).0
+}
+
+/// Runs `kind` at `tol`; returns the steps as (t_end, implicit?) and the stepper's stats.
+fn run(kind: IntegratorKind, tol: f64) -> (Vec<(f64, f64, bool)>, stiff::integrator::adaptive::AdaptiveStats, f64) {
+    let mut sys = scene();
+    let o = AdaptiveOptions::with_tolerances(tol, tol);
+    let mut s = AdaptiveStepper::new(embedded_scheme(kind, &o), o).unwrap();
+    let mut steps = Vec::new();
+    while sys.time() < T {
+        // The scheme that takes the step: the switch, if any, is made before the attempt.
+        let h = s.step(&mut sys, T).unwrap();
+        let implicit = !matches!(s.scheme().active_scheme(), "dopri5" | "dop853");
+        steps.push((sys.time() - h, sys.time(), implicit));
+    }
+    (steps, *s.stats(), (sys.positions()[0][0] - exact()).abs())
+}
+
+#[test]
+fn auto_switches_to_an_implicit_scheme_while_the_scene_is_stiff_and_back_after() {
+    // The explicit partner is DOP853 at both tolerances; the implicit one is whichever of
+    // Rodas5P and the NDF its trial finds cheaper.
+    for tol in [1e-5, 1e-7] {
+        let (steps, st, error) = run(IntegratorKind::Auto, tol);
+        let (explicit_steps, _, explicit_error) = run(IntegratorKind::Dopri5, tol);
+        let implicit_time: f64 = steps.iter().filter(|s| s.2).map(|s| s.1 - s.0).sum();
+        let implicit_in_stiff: f64 = steps.iter().filter(|s| s.2).map(|s| (s.1.min(OFF) - s.0.max(ON)).max(0.0)).sum();
+        let changes = steps.windows(2).filter(|w| w[0].2 != w[1].2).count();
+        for w in steps.windows(2).filter(|w| w[0].2 != w[1].2) {
+            eprintln!("  switch at t = {:.4} to {}", w[1].0, if w[1].2 { "implicit" } else { "explicit" });
+        }
+        eprintln!(
+            "tol {tol:.0e}: auto {} steps ({} switches; implicit over {implicit_time:.3} s, {implicit_in_stiff:.3} s of \
+             the stiff second), error {error:.2e}; dopri5 {} steps, error {explicit_error:.2e}",
+            st.accepted,
+            st.work.scheme_switches,
+            explicit_steps.len()
+        );
+        // Explicit before the damping turns on, implicit over most of the stiff second, explicit
+        // again at the end (the last second is not stiff).
+        assert!(steps.iter().filter(|s| s.1 <= ON).all(|s| !s.2), "tol {tol:e}: implicit before the stiff phase");
+        assert!(implicit_in_stiff >= 0.8 * (OFF - ON), "tol {tol:e}: implicit over {implicit_in_stiff} s of it");
+        assert!(steps.iter().filter(|s| s.0 >= OFF + 0.5).all(|s| !s.2), "tol {tol:e}: still implicit at the end");
+        // Each switch is counted: to an implicit scheme and back at least once, as observed in
+        // the steps (a switch between the two implicit trials is not visible here).
+        assert!(st.work.scheme_switches >= 2, "tol {tol:e}: {} switches", st.work.scheme_switches);
+        assert!(
+            st.work.scheme_switches >= changes,
+            "tol {tol:e}: {} counted, {changes} observed",
+            st.work.scheme_switches
+        );
+        // The point of it: far fewer steps than the explicit pair alone (stability-limited at
+        // h ≤ 3.3/2e4 over the stiff second), at the same accuracy class.
+        assert!(st.accepted * 5 < explicit_steps.len(), "{} vs {} steps", st.accepted, explicit_steps.len());
+        assert!(error <= 20.0 * tol, "tol {tol:e}: error {error:e}");
+    }
+}
+
+#[test]
+fn auto_never_switches_on_a_scene_that_is_not_stiff() {
+    // The light damping throughout: an explicit pair is limited by accuracy only.
+    let mut sys = common::oscillator(OMEGA2, 1.0, 1.0, 0.0);
+    sys.set_energy_tracking(false);
+    let o = AdaptiveOptions::with_tolerances(1e-9, 1e-9);
+    let mut s = AdaptiveStepper::new(embedded_scheme(IntegratorKind::Auto, &o), o).unwrap();
+    s.run_until(&mut sys, 100.0, |_, _| {}).unwrap();
+    let st = s.stats();
+    assert!(st.accepted > 5 * 40, "enough steps for several stiffness checks: {}", st.accepted);
+    assert_eq!(st.work.scheme_switches, 0);
+    assert_eq!(st.work.newton_iterations, 0);
+}
