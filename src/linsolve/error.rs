@@ -1,5 +1,6 @@
 /// A linear solve that failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum LinearSolveError {
     /// Every factorization tried hit a zero pivot: the system matrix is singular.
     #[error("system matrix is singular (zero pivot at row {row}, dimension {dim})")]
@@ -44,4 +45,15 @@ pub enum LinearSolveError {
     /// The matrix contains NaN or infinity.
     #[error("system matrix has a non-finite entry")]
     NonFinite,
+}
+
+impl LinearSolveError {
+    /// The error of a failed dense block solve whose first row is row `offset` of a matrix of
+    /// dimension `dim`.
+    pub fn from_block(e: crate::small_dense::SmallSolveError, offset: usize, dim: usize) -> Self {
+        match e {
+            crate::small_dense::SmallSolveError::Singular { row } => Self::Singular { row: offset + row, dim },
+            _ => Self::NonFinite,
+        }
+    }
 }
