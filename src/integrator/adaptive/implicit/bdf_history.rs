@@ -12,6 +12,9 @@
 //! re-interpolates the differences: D ← (R(ρ)·U)ᵀ·D over j = 0…q, with
 //! R(ρ)_{ij} = Π_{k≤i} (k − 1 − ρj)/k and U = R(1).
 
+// Index loops over orders mirror the formulas of the module doc.
+#![allow(clippy::needless_range_loop)]
+
 /// Highest order.
 pub const MAX_ORDER: usize = 5;
 
@@ -76,6 +79,11 @@ impl DifferenceHistory {
     /// Number of components.
     pub fn len(&self) -> usize {
         self.d.first().map_or(0, Vec::len)
+    }
+
+    /// True when no component is held.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 
     /// The step the differences are spaced at.

@@ -22,6 +22,9 @@
 //! formulas against these conditions, which include the linear ones bᵀB^{k−1}𝟙 = 1/k! that fix
 //! the stability function R(z) = 1 + z·bᵀ(I − zB)⁻¹𝟙 = e^z + O(z^{p+1}).
 
+// Coefficients are written digit for digit as published; index loops mirror the formulas.
+#![allow(clippy::excessive_precision, clippy::needless_range_loop)]
+
 /// Most stages of a tableau here.
 pub const MAX_STAGES: usize = 8;
 
@@ -227,13 +230,7 @@ pub const ROS34PW2: RosenbrockTableau = {
 /// Jacobian (with the symmetric approximation of damped springs it keeps the order of the
 /// W-conditions it satisfies, measured by the tests).
 pub const RODAS5P: RosenbrockTableau = {
-    let r6 = [
-        -7.502846399306121,
-        2.561846144803919,
-        -11.627539656261098,
-        -0.18268767659942256,
-        0.030198172008377946,
-    ];
+    let r6 = [-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256, 0.030198172008377946];
     let a = [
         row(&[]),
         row(&[3.0]),
@@ -278,7 +275,16 @@ pub const RODAS5P: RosenbrockTableau = {
         gamma: 0.21193756319429014,
         a,
         c,
-        alpha: row(&[0.0, 0.6358126895828704, 0.4095798393397535, 0.9769306725060716, 0.4288403609558664, 1.0, 1.0, 1.0]),
+        alpha: row(&[
+            0.0,
+            0.6358126895828704,
+            0.4095798393397535,
+            0.9769306725060716,
+            0.4288403609558664,
+            1.0,
+            1.0,
+            1.0,
+        ]),
         gamma_sum: row(&[
             0.21193756319429014,
             -0.42387512638858027,

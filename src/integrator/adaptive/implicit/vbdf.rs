@@ -388,7 +388,8 @@ impl VariableBdf {
         self.rejections += 1;
         let q = self.order;
         let safety = 0.9 * (2 * NEWTON_ITERATIONS + 1) as f64 / (2 * NEWTON_ITERATIONS + self.last_iterations) as f64;
-        let factor = if err.is_finite() { (safety * err.powf(-1.0 / (q + 1) as f64)).max(MIN_SHRINK) } else { MIN_SHRINK };
+        let factor =
+            if err.is_finite() { (safety * err.powf(-1.0 / (q + 1) as f64)).max(MIN_SHRINK) } else { MIN_SHRINK };
         if self.rejections >= 2 && q > self.min_order {
             self.order = q - 1;
         }
