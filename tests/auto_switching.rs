@@ -6,6 +6,7 @@ mod common;
 
 use stiff::assembly::JacobianWriter;
 use stiff::bench::case_scene::damped_oscillator;
+use stiff::force::{ForceProperties, UserForce};
 use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions, AdaptiveStepper};
 use stiff::prelude::*;
 

@@ -310,7 +310,8 @@ impl Auto {
     fn review<const D: usize>(&mut self, model: &mut Model<D>, state: &State<D>, stats: &mut StepStats) {
         match (self.mode, self.phase) {
             (AutoMode::Explicit, _) => {
-                if self.since_check < CHECK_EVERY_EXPLICIT || self.window.start.elapsed().as_secs_f64() < MIN_CHECK_SECONDS
+                if self.since_check < CHECK_EVERY_EXPLICIT
+                    || self.window.start.elapsed().as_secs_f64() < MIN_CHECK_SECONDS
                 {
                     return;
                 }
@@ -327,11 +328,10 @@ impl Auto {
                 self.explicit_rho = self.rho;
                 match self.remembered_implicit() {
                     // Measured before at this stiffness: no new trial needed.
-                    Some((cost, mode)) => {
-                        if cost * GAIN < self.explicit_cost {
-                            self.switch_to(mode);
-                        }
+                    Some((cost, mode)) if cost * GAIN < self.explicit_cost => {
+                        self.switch_to(mode);
                     }
+                    Some(_) => {}
                     None if self.trial_wait <= 0.0 => {
                         self.phase = Phase::Trial;
                         self.trial_costs = [f64::INFINITY; 2];
