@@ -69,6 +69,7 @@ pub mod analysis;
 pub mod assembly;
 pub mod bench;
 pub mod force;
+pub mod gradient;
 pub mod integrator;
 pub mod lifecycle;
 pub mod linsolve;

@@ -1,5 +1,5 @@
 use super::math::scaled_identity;
-use super::{EvalContext, Force, ForceError, ForceProperties};
+use super::{EvalContext, Force, ForceError, ForceParameter, ForceProperties, ParameterDerivatives};
 use crate::assembly::JacobianWriter;
 
 /// Linear drag f_i = −c·(v_i − w) on every particle, relative to a wind velocity `w`.
@@ -80,5 +80,32 @@ impl<const D: usize> Force<D> for Drag<D> {
     // Diagonal blocks of every free particle are always in the pattern, so nothing is declared.
     fn add_jacobian(&self, _ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) {
         jac.add_damping_on_diagonal(&scaled_identity(-self.coefficient));
+    }
+
+    /// One parameter, `coefficient` c (kg/s): ∂f_i/∂c = −(v_i − w).
+    fn parameters(&self) -> Vec<ForceParameter> {
+        vec![ForceParameter { name: "coefficient", unit: "kg/s", count: 1 }]
+    }
+
+    fn parameter(&self, kind: usize, index: usize) -> Option<f64> {
+        (kind == 0 && index == 0).then_some(self.coefficient)
+    }
+
+    fn set_parameter(&mut self, kind: usize, index: usize, value: f64) -> Result<(), ForceError> {
+        if kind != 0 || index != 0 {
+            return Err(ForceError::UnknownParameter { force: "drag".into(), kind, index });
+        }
+        ForceError::check("drag", 0, "coefficient", value, value >= 0.0, ">= 0")?;
+        self.coefficient = value;
+        Ok(())
+    }
+
+    fn add_parameter_derivatives(&self, kind: usize, ctx: &EvalContext<'_, D>, out: &mut ParameterDerivatives<'_, D>) {
+        if kind != 0 || !out.wants(0) {
+            return;
+        }
+        for (p, v) in ctx.v.iter().enumerate() {
+            out.add(0, p, &std::array::from_fn(|r| self.wind[r] - v[r]));
+        }
     }
 }

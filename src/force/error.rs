@@ -60,6 +60,16 @@ pub enum ForceError {
         /// The repeated particle.
         particle: usize,
     },
+    /// A parameter family or index the force does not have.
+    #[error("{force}: no parameter {index} in family {kind}")]
+    UnknownParameter {
+        /// Force name.
+        force: String,
+        /// Parameter family (position in [`crate::force::Force::parameters`]).
+        kind: usize,
+        /// Index inside the family.
+        index: usize,
+    },
     /// Declared properties contradict what the force provides.
     #[error("{force}: {reason}")]
     InconsistentProperties {

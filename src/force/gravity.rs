@@ -1,4 +1,4 @@
-use super::{EvalContext, Force, ForceError, ForceProperties};
+use super::{EvalContext, Force, ForceError, ForceParameter, ForceProperties, MassDependence, ParameterDerivatives};
 
 /// Uniform gravity f_i = m_i·g, with potential U = −Σ m_i g·x_i. Constant: K = D = 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,5 +60,48 @@ impl<const D: usize> Force<D> for Gravity<D> {
 
     fn potential_energy(&self, ctx: &EvalContext<'_, D>) -> Option<f64> {
         Some(-ctx.x.iter().zip(ctx.masses).map(|(x, &m)| m * super::math::dot(x, &self.g)).sum::<f64>())
+    }
+
+    /// One family `g` of D components (m/s²): ∂f_i/∂g_r = m_i·e_r.
+    fn parameters(&self) -> Vec<ForceParameter> {
+        vec![ForceParameter { name: "g", unit: "m/s²", count: D }]
+    }
+
+    fn parameter(&self, kind: usize, index: usize) -> Option<f64> {
+        (kind == 0).then(|| self.g.get(index).copied()).flatten()
+    }
+
+    fn set_parameter(&mut self, kind: usize, index: usize, value: f64) -> Result<(), ForceError> {
+        if kind != 0 || index >= D {
+            return Err(ForceError::UnknownParameter { force: "gravity".into(), kind, index });
+        }
+        ForceError::check("gravity", index, "g", value, true, "finite")?;
+        self.g[index] = value;
+        Ok(())
+    }
+
+    fn add_parameter_derivatives(&self, kind: usize, ctx: &EvalContext<'_, D>, out: &mut ParameterDerivatives<'_, D>) {
+        if kind != 0 {
+            return;
+        }
+        for r in 0..D {
+            if !out.wants(r) {
+                continue;
+            }
+            for (p, &m) in ctx.masses.iter().enumerate() {
+                out.add(r, p, &std::array::from_fn(|c| if c == r { m } else { 0.0 }));
+            }
+        }
+    }
+
+    fn mass_dependence(&self) -> MassDependence {
+        MassDependence::Differentiable
+    }
+
+    /// ∂f_p/∂m_p = g.
+    fn add_mass_derivatives(&self, ctx: &EvalContext<'_, D>, out: &mut ParameterDerivatives<'_, D>) {
+        for p in 0..ctx.masses.len() {
+            out.add(p, p, &self.g);
+        }
     }
 }

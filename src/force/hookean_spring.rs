@@ -1,5 +1,5 @@
 use super::math::{dot, identity_plus_outer, norm, sub};
-use super::{EvalContext, Force, ForceError, ForceProperties};
+use super::{spring_parameters, EvalContext, Force, ForceError, ForceParameter, ForceProperties, ParameterDerivatives};
 use crate::assembly::{BlockDeclarer, JacobianWriter};
 
 /// One Hookean spring between particles `i` and `j`.
@@ -204,6 +204,46 @@ impl<const D: usize> Force<D> for HookeanSprings {
     }
 
     fn add_jacobian(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) {
+        self.write_jacobian(ctx, jac, self.damping_jacobian == DampingJacobian::Full);
+    }
+
+    /// The damper's dependence on d̂ included, whatever [`DampingJacobian`] says.
+    fn add_exact_jacobian(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) {
+        self.write_jacobian(ctx, jac, true);
+    }
+
+    fn parameters(&self) -> Vec<ForceParameter> {
+        spring_parameters::families(self.springs.len())
+    }
+
+    fn parameter(&self, kind: usize, index: usize) -> Option<f64> {
+        spring_parameters::get(self.springs.get(index)?, kind)
+    }
+
+    fn set_parameter(&mut self, kind: usize, index: usize, value: f64) -> Result<(), ForceError> {
+        let spring = self.springs_mut().get_mut(index);
+        spring_parameters::set(spring, kind, index, value)
+    }
+
+    fn add_parameter_derivatives(&self, kind: usize, ctx: &EvalContext<'_, D>, out: &mut ParameterDerivatives<'_, D>) {
+        spring_parameters::add_derivatives(&self.springs, kind, ctx, out);
+    }
+
+    fn remap_particles(&mut self, new_index: &[Option<usize>]) {
+        self.springs.retain_mut(|s| match (new_index[s.i], new_index[s.j]) {
+            (Some(i), Some(j)) => {
+                s.i = i;
+                s.j = j;
+                true
+            }
+            _ => false,
+        });
+    }
+}
+
+impl HookeanSprings {
+    /// K (and D) into `jac`; `full_damping` includes the damper's non-symmetric ∂f/∂x.
+    fn write_jacobian<const D: usize>(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>, full_damping: bool) {
         let project = jac.project_definite();
         let want_d = jac.wants_damping();
         for (e, s) in self.springs.iter().enumerate() {
@@ -222,7 +262,7 @@ impl<const D: usize> Force<D> for HookeanSprings {
             // K = −k[(1 − c)·n̂n̂ᵀ + c·I] with c = 1 − L/ℓ; D = −k_d·n̂n̂ᵀ.
             let k_part = (-s.stiffness * cross, -s.stiffness * (1.0 - cross));
             let d_part = (0.0, if want_d { -s.damping } else { 0.0 });
-            if s.damping == 0.0 || self.damping_jacobian == DampingJacobian::Symmetric {
+            if s.damping == 0.0 || !full_damping {
                 jac.add_pair_central(first, &n, k_part, d_part);
                 continue;
             }
@@ -241,17 +281,6 @@ impl<const D: usize> Force<D> for HookeanSprings {
             let dii = want_d.then(|| identity_plus_outer(0.0, -s.damping, &n, &n));
             jac.add_pair(first, &kii, dii.as_ref());
         }
-    }
-
-    fn remap_particles(&mut self, new_index: &[Option<usize>]) {
-        self.springs.retain_mut(|s| match (new_index[s.i], new_index[s.j]) {
-            (Some(i), Some(j)) => {
-                s.i = i;
-                s.j = j;
-                true
-            }
-            _ => false,
-        });
     }
 }
 

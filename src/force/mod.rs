@@ -13,7 +13,9 @@ mod hookean_spring;
 mod math;
 mod oscillating_anchor;
 mod pairwise;
+mod parameter;
 pub mod serde_array;
+mod spring_parameters;
 mod user;
 mod wind;
 mod zero_length_spring;
@@ -26,6 +28,7 @@ pub use gravity::Gravity;
 pub use hookean_spring::{DampingJacobian, HookeanSpring, HookeanSprings};
 pub use oscillating_anchor::{OscillatingAnchor, OscillatingAnchors};
 pub use pairwise::{Coulomb, Gravitation};
+pub use parameter::{ForceParameter, MassDependence, ParameterDerivatives, ParameterSlots};
 pub use user::UserForce;
 pub use wind::{Gust, Wind, WindDrag};
 pub use zero_length_spring::{ZeroLengthSpring, ZeroLengthSprings};
@@ -139,5 +142,51 @@ pub trait Force<const D: usize>: Send + Sync {
     /// the particle was removed (interactions with it must be dropped).
     fn remap_particles(&mut self, new_index: &[Option<usize>]) {
         let _ = new_index;
+    }
+
+    /// Adds the exact K = ∂f/∂x and D = ∂f/∂v, without the approximations
+    /// [`Force::add_jacobian`] may make for Newton's sake (a dropped non-symmetric term); the
+    /// writer never asks for a definite K. Gradients ([`crate::gradient`]) differentiate the
+    /// scheme through it, so it must be the derivative of [`Force::add_force`] to round-off.
+    /// The default writes [`Force::add_jacobian`], for forces whose Jacobian is exact.
+    fn add_exact_jacobian(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) {
+        self.add_jacobian(ctx, jac);
+    }
+
+    /// The differentiable parameter families of this force, numbered by their position (see
+    /// [`ForceParameter`]); none by default.
+    fn parameters(&self) -> Vec<ForceParameter> {
+        Vec::new()
+    }
+
+    /// Value of index `index` of parameter family `kind`, or `None` when there is no such
+    /// parameter.
+    fn parameter(&self, kind: usize, index: usize) -> Option<f64> {
+        let _ = (kind, index);
+        None
+    }
+
+    /// Sets index `index` of parameter family `kind` to `value`, checked as
+    /// [`Force::validate`] checks it.
+    fn set_parameter(&mut self, kind: usize, index: usize, value: f64) -> Result<(), ForceError> {
+        let _ = value;
+        Err(ForceError::UnknownParameter { force: self.name().to_string(), kind, index })
+    }
+
+    /// Writes ∂f/∂p for every selected index of parameter family `kind` at `ctx`
+    /// (block `(index, particle)` = ∂f_particle/∂p_index).
+    fn add_parameter_derivatives(&self, kind: usize, ctx: &EvalContext<'_, D>, out: &mut ParameterDerivatives<'_, D>) {
+        let _ = (kind, ctx, out);
+    }
+
+    /// Whether f reads the context's masses, and whether it can differentiate them.
+    fn mass_dependence(&self) -> MassDependence {
+        MassDependence::None
+    }
+
+    /// Writes ∂f/∂m_p (parameter index = particle p) when
+    /// [`Force::mass_dependence`] is [`MassDependence::Differentiable`].
+    fn add_mass_derivatives(&self, ctx: &EvalContext<'_, D>, out: &mut ParameterDerivatives<'_, D>) {
+        let _ = (ctx, out);
     }
 }

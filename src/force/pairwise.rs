@@ -181,6 +181,11 @@ impl<const D: usize> Force<D> for Gravitation {
         GRAVITATION
     }
 
+    // f_i = Σ_j G·m_i·m_j·r/s^{3/2}: masses cannot be gradient parameters with this force.
+    fn mass_dependence(&self) -> super::MassDependence {
+        super::MassDependence::NotDifferentiable
+    }
+
     fn properties(&self) -> ForceProperties {
         ForceProperties { conservative: true, symmetric_jacobian: true, has_jacobian: true, ..Default::default() }
     }

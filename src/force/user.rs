@@ -126,6 +126,11 @@ impl<const D: usize> Force<D> for UserForce<D> {
         &self.name
     }
 
+    // The closures may read the context's masses, and say nothing of their derivative.
+    fn mass_dependence(&self) -> super::MassDependence {
+        super::MassDependence::NotDifferentiable
+    }
+
     fn properties(&self) -> ForceProperties {
         let has_jacobian = self.jacobian.is_some();
         ForceProperties {
