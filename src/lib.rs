@@ -68,6 +68,7 @@ pub mod advection;
 pub mod analysis;
 pub mod assembly;
 pub mod bench;
+pub mod fit;
 pub mod force;
 pub mod gradient;
 pub mod integrator;

@@ -99,30 +99,20 @@ impl<const D: usize> TrajectoryTargets<D> {
         self
     }
 
-    /// The largest particle index a frame refers to plus one, and whether every frame has
-    /// that many positions (checked by the gradient entry points against the system).
-    pub(crate) fn check(&self, n_particles: usize) -> Result<(), (usize, usize)> {
-        for f in &self.frames {
-            if f.positions.len() != n_particles {
-                return Err((f.step, f.positions.len()));
-            }
-            if let Some(v) = &f.velocities {
-                if v.len() != n_particles {
-                    return Err((f.step, v.len()));
-                }
-            }
-        }
-        if let Some(&p) = self.particles.iter().find(|&&p| p >= n_particles) {
-            return Err((usize::MAX, p));
-        }
-        Ok(())
+    /// The frame observing state `step`, if any.
+    pub fn frame(&self, step: usize) -> Option<&TargetFrame<D>> {
+        self.frames.binary_search_by_key(&step, |f| f.step).ok().map(|i| &self.frames[i])
+    }
+
+    /// The velocity weight w_v.
+    pub fn velocity_weight(&self) -> f64 {
+        self.velocity_weight
     }
 }
 
 impl<const D: usize> TrajectoryLoss<D> for TrajectoryTargets<D> {
     fn term(&self, n: usize, _t: f64, x: &[[f64; D]], v: &[[f64; D]], grad: Option<Gradients<'_, D>>) -> f64 {
-        let Ok(i) = self.frames.binary_search_by_key(&n, |f| f.step) else { return 0.0 };
-        let f = &self.frames[i];
+        let Some(f) = self.frame(n) else { return 0.0 };
         let (s, wv) = (self.scale, self.velocity_weight);
         let mut sum = 0.0;
         let mut grad = grad;

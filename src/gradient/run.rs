@@ -95,6 +95,20 @@ pub struct GradientStats {
     pub time_backward: Duration,
 }
 
+impl GradientStats {
+    /// Adds `other` (peak memory: the larger one).
+    pub fn accumulate(&mut self, other: &Self) {
+        self.steps += other.steps;
+        self.recomputed_steps += other.recomputed_steps;
+        self.newton_iterations += other.newton_iterations;
+        self.forward_factorizations += other.forward_factorizations;
+        self.backward.accumulate(&other.backward);
+        self.peak_states = self.peak_states.max(other.peak_states);
+        self.time_forward += other.time_forward;
+        self.time_backward += other.time_backward;
+    }
+}
+
 /// The loss of a run and its gradient with respect to the parameters, in their order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Gradient {
