@@ -53,7 +53,8 @@ pub fn standard_errors<const D: usize>(
             }
         }
         let weighted = [(tangents.state.positions(), Some(&frame.positions), tangents.x, 1.0)];
-        let velocities = (wv != 0.0).then_some((tangents.state.velocities(), frame.velocities.as_ref(), tangents.v, wv.sqrt()));
+        let velocities =
+            (wv != 0.0).then_some((tangents.state.velocities(), frame.velocities.as_ref(), tangents.v, wv.sqrt()));
         for (values, target, s, w) in weighted.into_iter().chain(velocities) {
             let Some(target) = target else { continue };
             for &p in targets.particles() {

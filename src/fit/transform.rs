@@ -76,7 +76,8 @@ mod tests {
 
     #[test]
     fn derivatives_match_differences_and_theta_zero_is_the_start() {
-        for (t, p0) in [(Transform::Identity, 3.0), (Transform::Log, 2e4), (Transform::Bounded { lower: 1.0, upper: 5.0 }, 2.0)]
+        for (t, p0) in
+            [(Transform::Identity, 3.0), (Transform::Log, 2e4), (Transform::Bounded { lower: 1.0, upper: 5.0 }, 2.0)]
         {
             t.check(p0).unwrap();
             assert!((t.apply(0.0, p0).0 - p0).abs() <= 1e-12 * p0.abs());

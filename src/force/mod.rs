@@ -15,6 +15,7 @@ mod oscillating_anchor;
 mod pairwise;
 mod parameter;
 pub mod serde_array;
+mod spring_kernel;
 mod spring_parameters;
 mod user;
 mod wind;

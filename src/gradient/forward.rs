@@ -138,12 +138,12 @@ pub fn forward_sensitivities<const D: usize>(
             combine(&[(&rule.x_from_x[..d], &sxs[..d]), (&rule.x_from_v[..d], &svs[..d])], &mut ex);
             combine(&[(&rule.u_from_v[..d], &svs[..d])], &mut eu);
             combine(&[(&rule.base_from_v[..d], &svs[..d])], &mut rhs);
-            for k in 0..n {
-                rhs[k] *= lin.mass[k];
+            for (r, m) in rhs.iter_mut().zip(&lin.mass) {
+                *r *= m;
             }
             lin.k_mul(&ex, &mut tmp, false);
-            for k in 0..n {
-                rhs[k] += hf * tmp[k];
+            for (r, t) in rhs.iter_mut().zip(&tmp) {
+                *r += hf * t;
             }
             lin.d_mul(&eu, &mut tmp, false);
             for (k, &i) in full.iter().enumerate() {

@@ -102,11 +102,6 @@ impl<const D: usize> Linearization<D> {
         })
     }
 
-    /// Number of free DOFs.
-    pub(crate) fn dim(&self) -> usize {
-        self.pattern.dim()
-    }
-
     /// Sets the evaluation point of a step from its history and converged v₊ (free DOFs):
     /// x_e = x̂ + c_x·v₊, u_e = û + c_v·v₊ as Newton evaluated them, kinematic particles on
     /// their path at t_e. `x_hat`, `u_hat` are the rule's history terms.

@@ -121,16 +121,16 @@ impl<const D: usize> TrajectoryLoss<D> for TrajectoryTargets<D> {
             let dx: [f64; D] = std::array::from_fn(|r| xp[r] - tp[r]);
             sum += dx.iter().map(|c| c * c).sum::<f64>();
             if let Some(g) = grad.as_mut() {
-                for r in 0..D {
-                    g.x[p][r] += 2.0 * s * dx[r];
+                for (gr, d) in g.x[p].iter_mut().zip(&dx) {
+                    *gr += 2.0 * s * d;
                 }
             }
             if let (Some(tv), true) = (&f.velocities, wv != 0.0) {
                 let dv: [f64; D] = std::array::from_fn(|r| v[p][r] - tv[p][r]);
                 sum += wv * dv.iter().map(|c| c * c).sum::<f64>();
                 if let Some(g) = grad.as_mut() {
-                    for r in 0..D {
-                        g.v[p][r] += 2.0 * s * wv * dv[r];
+                    for (gr, d) in g.v[p].iter_mut().zip(&dv) {
+                        *gr += 2.0 * s * wv * d;
                     }
                 }
             }

@@ -208,42 +208,42 @@ impl Parameters {
         let mut entries: Vec<Entry> = Vec::with_capacity(list.len());
         let mut offset = 0;
         for p in list {
-            let (target, label, unit, count, values): (Target, String, &'static str, usize, Vec<f64>) =
-                match &p.quantity {
-                    Quantity::Force { force, family } => {
-                        let f = forces.get(*force).ok_or_else(|| GradientError::UnknownForce {
-                            parameter: format!("force {force}.{family}"),
+            let (target, label, unit, count, values): (Target, String, &'static str, usize, Vec<f64>) = match &p
+                .quantity
+            {
+                Quantity::Force { force, family } => {
+                    let f = forces.get(*force).ok_or_else(|| GradientError::UnknownForce {
+                        parameter: format!("force {force}.{family}"),
+                        force: *force,
+                        n_forces: forces.len(),
+                    })?;
+                    let families = f.parameters();
+                    let label = format!("{}.{family}", force_label(f.as_ref()));
+                    let kind =
+                        families.iter().position(|q| q.name == family).ok_or_else(|| GradientError::UnknownFamily {
+                            parameter: label.clone(),
                             force: *force,
-                            n_forces: forces.len(),
+                            force_name: f.name().to_string(),
+                            family: family.clone(),
+                            available: families.iter().map(|q| q.name).collect::<Vec<_>>().join(", "),
                         })?;
-                        let families = f.parameters();
-                        let label = format!("{}.{family}", force_label(f.as_ref()));
-                        let kind = families.iter().position(|q| q.name == family).ok_or_else(|| {
-                            GradientError::UnknownFamily {
-                                parameter: label.clone(),
-                                force: *force,
-                                force_name: f.name().to_string(),
-                                family: family.clone(),
-                                available: families.iter().map(|q| q.name).collect::<Vec<_>>().join(", "),
-                            }
-                        })?;
-                        let q = families[kind];
-                        let values = (0..q.count).map(|i| f.parameter(kind, i).unwrap_or(0.0)).collect();
-                        (Target::Force { force: *force, family: kind }, label, q.unit, q.count, values)
+                    let q = families[kind];
+                    let values = (0..q.count).map(|i| f.parameter(kind, i).unwrap_or(0.0)).collect();
+                    (Target::Force { force: *force, family: kind }, label, q.unit, q.count, values)
+                }
+                Quantity::Mass => {
+                    if let Some((i, f)) = forces
+                        .iter()
+                        .enumerate()
+                        .find(|(_, f)| f.mass_dependence() == MassDependence::NotDifferentiable)
+                    {
+                        return Err(GradientError::MassNotDifferentiable { force: i, name: f.name().to_string() });
                     }
-                    Quantity::Mass => {
-                        if let Some((i, f)) = forces
-                            .iter()
-                            .enumerate()
-                            .find(|(_, f)| f.mass_dependence() == MassDependence::NotDifferentiable)
-                        {
-                            return Err(GradientError::MassNotDifferentiable { force: i, name: f.name().to_string() });
-                        }
-                        (Target::Mass, "mass".into(), "kg", free.len(), model.masses().to_vec())
-                    }
-                    Quantity::InitialPosition => (Target::Position, "x0".into(), "m", free.len(), Vec::new()),
-                    Quantity::InitialVelocity => (Target::Velocity, "v0".into(), "m/s", free.len(), Vec::new()),
-                };
+                    (Target::Mass, "mass".into(), "kg", free.len(), model.masses().to_vec())
+                }
+                Quantity::InitialPosition => (Target::Position, "x0".into(), "m", free.len(), Vec::new()),
+                Quantity::InitialVelocity => (Target::Velocity, "v0".into(), "m/s", free.len(), Vec::new()),
+            };
             let per_particle = !matches!(target, Target::Force { .. });
             let elements = match &p.elements {
                 Some(e) => e.clone(),
@@ -286,8 +286,7 @@ impl Parameters {
         }
         if u32::try_from(offset).is_err() {
             return Err(GradientError::Selection {
-                parameter: "all".into(),
-                reason: "more than 2³² − 1 parameters",
+                parameter: "all".into(), reason: "more than 2³² − 1 parameters"
             });
         }
         let mut this = Self { entries, len: offset, families: Vec::new(), mass: None, position: None, velocity: None };
@@ -445,10 +444,8 @@ impl Parameters {
                     for (k, (&p, &ratio)) in e.elements.iter().zip(&e.ratios).enumerate() {
                         let slot = e.offset + if e.shared { 0 } else { k };
                         let value = if e.shared { ratio * values[slot] } else { values[slot] };
-                        sys.set_mass(p, value).map_err(|source| GradientError::InvalidState {
-                            parameter: names[slot].clone(),
-                            source,
-                        })?;
+                        sys.set_mass(p, value)
+                            .map_err(|source| GradientError::InvalidState { parameter: names[slot].clone(), source })?;
                     }
                 }
                 Target::Position | Target::Velocity => {

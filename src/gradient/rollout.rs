@@ -78,7 +78,15 @@ impl<const D: usize> Rollout<D> {
     /// Restarts at state `index` (time `t`) from the free-DOF state `current`, with `previous`
     /// and `h_prev` as the history (used by BDF2 from its second step on). Non-free particles:
     /// pinned ones stay, kinematic ones are put on their path at `t`.
-    pub(crate) fn restart(&mut self, model: &Model<D>, index: usize, t: f64, current: &[f64], previous: &[f64], h_prev: f64) {
+    pub(crate) fn restart(
+        &mut self,
+        model: &Model<D>,
+        index: usize,
+        t: f64,
+        current: &[f64],
+        previous: &[f64],
+        h_prev: f64,
+    ) {
         self.index = index;
         self.h_prev = h_prev;
         self.current.copy_from_slice(current);
@@ -92,7 +100,12 @@ impl<const D: usize> Rollout<D> {
     }
 
     /// Takes one step of size `h`: y_{n+1} becomes the current state.
-    pub(crate) fn advance(&mut self, model: &mut Model<D>, scheme: GradientScheme, h: f64) -> Result<(), GradientError> {
+    pub(crate) fn advance(
+        &mut self,
+        model: &mut Model<D>,
+        scheme: GradientScheme,
+        h: f64,
+    ) -> Result<(), GradientError> {
         let rule = self.rule(scheme, h);
         let (step, t) = (self.index, self.state.t);
         let wrap = |source| GradientError::Step { step, t, source };

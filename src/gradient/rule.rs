@@ -196,7 +196,12 @@ impl StepRule {
 
     /// The Newton problem of this step, with x̂, û and v_b already combined from the history
     /// by [`combine`] (see [`StepRule::history_terms`]).
-    pub(crate) fn problem<'a>(&self, x_hat: &'a [f64], u_hat: Option<&'a [f64]>, v_base: &'a [f64]) -> NewtonProblem<'a> {
+    pub(crate) fn problem<'a>(
+        &self,
+        x_hat: &'a [f64],
+        u_hat: Option<&'a [f64]>,
+        v_base: &'a [f64],
+    ) -> NewtonProblem<'a> {
         NewtonProblem {
             t0: self.t_start,
             t_end: self.t_end,

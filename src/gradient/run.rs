@@ -156,13 +156,8 @@ pub(crate) fn loss_term<const D: usize>(
         Some((gx, gv, out)) => {
             gx.fill(0.0);
             gv.fill(0.0);
-            let value = loss.term(
-                n,
-                state.t,
-                x,
-                v,
-                Some(Gradients { x: as_points_mut::<D>(gx), v: as_points_mut::<D>(gv) }),
-            );
+            let value =
+                loss.term(n, state.t, x, v, Some(Gradients { x: as_points_mut::<D>(gx), v: as_points_mut::<D>(gv) }));
             let m = full.len();
             let (ox, ov) = out.split_at_mut(m);
             let (gxp, gvp) = (as_points::<D>(gx), as_points::<D>(gv));
@@ -189,8 +184,7 @@ pub(crate) fn prepare<const D: usize>(
     sys.validate()?;
     let model = sys.model_mut();
     model.refresh_dofs();
-    let full: Vec<usize> =
-        model.dofs().free_particles().iter().flat_map(|&p| (0..D).map(move |r| D * p + r)).collect();
+    let full: Vec<usize> = model.dofs().free_particles().iter().flat_map(|&p| (0..D).map(move |r| D * p + r)).collect();
     Ok((sys.state().clone(), full))
 }
 
@@ -245,7 +239,10 @@ pub fn run_loss<const D: usize>(
 /// The free-DOF trajectory of a run: the full state after each of the run's steps
 /// (index 0: the initial state), as [`ParticleSystem::step`] with the scheme's integrator
 /// would produce them.
-pub fn run_states<const D: usize>(sys: &mut ParticleSystem<D>, run: &GradientRun) -> Result<Vec<State<D>>, GradientError> {
+pub fn run_states<const D: usize>(
+    sys: &mut ParticleSystem<D>,
+    run: &GradientRun,
+) -> Result<Vec<State<D>>, GradientError> {
     let (initial, _) = prepare(sys, run)?;
     let model = sys.model_mut();
     let mut rollout = Rollout::new(model, &initial, run.newton);
