@@ -41,7 +41,8 @@ fn bench(c: &mut Criterion) {
             if parallelism == Parallelism::Sequential && scheme != AdvectionScheme::ForwardEuler {
                 continue;
             }
-            let mut adv = Advector::<D>::with_options(AdvectionOptions { scheme, parallelism, ..Default::default() });
+            let mut adv =
+                Advector::<D>::with_options(AdvectionOptions::default().scheme(scheme).parallelism(parallelism));
             let id = BenchmarkId::new(format!("uniform/{scheme}"), format!("{parallelism:?}"));
             g.bench_function(id, |b| b.iter(|| adv.step(&uniform, &mut tr, 1e-3).expect("step")));
         }

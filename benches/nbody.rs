@@ -21,7 +21,7 @@ const FACTOR_SIZES: [usize; 3] = [100, 200, 400];
 const FACTORIZATIONS: [(&str, f64); 2] = [("dense", stiff::linsolve::DEFAULT_DENSE_FRACTION), ("sparse", 2.0)];
 
 fn cluster(n: usize, parallelism: Parallelism) -> ParticleSystem<3> {
-    let bodies = ClusterOptions { n, ..ClusterOptions::default() }.bodies::<3>().expect("valid cluster");
+    let bodies = ClusterOptions::default().n(n).bodies::<3>().expect("valid cluster");
     let force = Gravitation::new(1.0, 0.01).with_parallelism(parallelism);
     bodies.system(vec![Box::new(force)]).expect("valid system")
 }

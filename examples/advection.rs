@@ -67,7 +67,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("  {:<28} {:>16} {:>12} {:>10}", "scheme (uniform field)", "particle-steps/s", "GB/s", "of copy");
     for &scheme in AdvectionScheme::ALL {
         for parallelism in [Parallelism::Rayon, Parallelism::Sequential] {
-            let mut adv = Advector::with_options(AdvectionOptions { scheme, parallelism, ..Default::default() });
+            let mut adv = Advector::with_options(AdvectionOptions::default().scheme(scheme).parallelism(parallelism));
             adv.step(&uniform, &mut tr, 1e-3)?; // sizes the buffer
             let mut result = Ok(());
             let t = best_of(10, || {

@@ -42,7 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for method in [EquilibriumMethod::Newton, EquilibriumMethod::Lbfgs] {
         let mut sys = cloth(n)?;
         let start = Instant::now();
-        let report = solve_equilibrium(&mut sys, &EquilibriumOptions { method, ..EquilibriumOptions::default() })?;
+        let report = solve_equilibrium(&mut sys, &EquilibriumOptions::default().method(method))?;
         let elapsed = start.elapsed();
         println!(
             "{method:?}: {} iterations, {} energy and {} force evaluations, {:.1} ms",

@@ -70,7 +70,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let n = 1000;
     println!("\nCluster of {n} bodies, one force evaluation (best of 5):");
-    let bodies = ClusterOptions { n, ..ClusterOptions::default() }.bodies::<3>()?;
+    let bodies = ClusterOptions::default().n(n).bodies::<3>()?;
     let mut results = Vec::new();
     for (name, parallelism) in [("sequential", Parallelism::Sequential), ("rayon", Parallelism::Rayon)] {
         let mut sys = bodies.system(vec![Box::new(Gravitation::new(1.0, 0.01).with_parallelism(parallelism))])?;

@@ -81,6 +81,7 @@ pub mod parallelism;
 pub mod random;
 pub mod sampling;
 pub mod scene;
+mod setters;
 pub mod small_dense;
 pub mod state;
 pub mod system;

@@ -212,7 +212,7 @@ fn rayon_and_sequential_results_are_bitwise_identical() {
     for &scheme in AdvectionScheme::ALL {
         let run = |parallelism| {
             let mut tr = Tracers::from_points(0.0, &pts).unwrap();
-            let mut adv = Advector::with_options(AdvectionOptions { scheme, parallelism, ..Default::default() });
+            let mut adv = Advector::with_options(AdvectionOptions::default().scheme(scheme).parallelism(parallelism));
             let stats = adv.run(&gyre, &mut tr, 0.5, 4).unwrap();
             (tr, stats)
         };
@@ -247,7 +247,7 @@ fn non_finite_velocity_names_the_first_particle_and_leaves_tracers_unchanged() {
     for parallelism in [Parallelism::Sequential, Parallelism::Rayon] {
         for &scheme in &AdvectionScheme::ALL[..3] {
             let mut tr = Tracers::from_points(0.25, &pts).unwrap();
-            let mut adv = Advector::with_options(AdvectionOptions { scheme, parallelism, ..Default::default() });
+            let mut adv = Advector::with_options(AdvectionOptions::default().scheme(scheme).parallelism(parallelism));
             let err = adv.step(&field, &mut tr, 0.1).unwrap_err();
             match &err {
                 AdvectionError::NonFiniteVelocity { particle, t, position } => {
@@ -284,8 +284,10 @@ fn singular_newton_block_names_the_particle() {
     let pts = [[1.0, 0.1], [1.0, 0.2], [1.0, 1.0 / (h * c)], [1.0, 0.3]];
     for parallelism in [Parallelism::Sequential, Parallelism::Rayon] {
         let mut tr = Tracers::from_points(0.0, &pts).unwrap();
-        let opts =
-            AdvectionOptions { scheme: AdvectionScheme::BackwardEuler, parallelism, newton: NewtonOptions::default() };
+        let opts = AdvectionOptions::default()
+            .scheme(AdvectionScheme::BackwardEuler)
+            .parallelism(parallelism)
+            .newton(NewtonOptions::default());
         let err = Advector::with_options(opts).step(&field, &mut tr, h).unwrap_err();
         assert_eq!(err, AdvectionError::SingularBlock { particle: 2, iteration: 1, t: h });
         assert_eq!(tr.positions(), &pts[..]);
@@ -306,11 +308,9 @@ fn non_converging_newton_names_the_particle() {
         .with_jacobian(|_p: &[f64; 2], _t: f64| [[0.0; 2]; 2]);
     let pts = [[0.01, 0.0], [3.0, 0.0]];
     let mut tr = Tracers::from_points(0.0, &pts).unwrap();
-    let opts = AdvectionOptions {
-        scheme: AdvectionScheme::BackwardEuler,
-        newton: NewtonOptions { tolerance: 1e-12, max_iterations: 8 },
-        ..Default::default()
-    };
+    let opts = AdvectionOptions::default()
+        .scheme(AdvectionScheme::BackwardEuler)
+        .newton(NewtonOptions::default().tolerance(1e-12).max_iterations(8));
     let err = Advector::with_options(opts).step(&field, &mut tr, 0.5).unwrap_err();
     assert_eq!(err.particle(), Some(1), "{err}");
     assert!(

@@ -49,7 +49,7 @@ fn steady_state_steps_do_not_allocate() {
     for &scheme in AdvectionScheme::ALL {
         for parallelism in [Parallelism::Sequential, Parallelism::Rayon] {
             let mut tr = Tracers::from_points(0.0, &pts).unwrap();
-            let opts = AdvectionOptions { scheme, parallelism, ..Default::default() };
+            let opts = AdvectionOptions::default().scheme(scheme).parallelism(parallelism);
             let mut adv = Advector::with_options(opts);
             adv.step(&gyre, &mut tr, 0.01).unwrap(); // sizes the buffer
             let before = ALLOCATIONS.load(Ordering::SeqCst);

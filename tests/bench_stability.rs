@@ -31,7 +31,7 @@ fn symplectic_limit_matches_two_over_omega_max() {
 #[test]
 fn forward_euler_is_unstable_at_the_symplectic_limit() {
     let (build, omega) = chain(1e4);
-    let opts = StabilityOptions { max_steps: 20_000, ..StabilityOptions::default() };
+    let opts = StabilityOptions::default().max_steps(20_000);
     let r = largest_stable_step::<3>(&build, IntegratorKind::ForwardEuler, 1.0, 0.1, &opts).unwrap();
     assert!(r.limit.value() < 0.5 * 2.0 / omega, "{:?}", r.limit);
 }
@@ -39,7 +39,7 @@ fn forward_euler_is_unstable_at_the_symplectic_limit() {
 #[test]
 fn a_stable_schemes_take_the_largest_step_and_beat_forward_euler() {
     let (build, _) = chain(1e6);
-    let opts = StabilityOptions { max_steps: 10_000, ..StabilityOptions::default() };
+    let opts = StabilityOptions::default().max_steps(10_000);
     let fe = largest_stable_step::<3>(&build, IntegratorKind::ForwardEuler, 1.0, 0.1, &opts).unwrap();
     for name in ["backward-euler", "bdf2"] {
         let Some(kind) = IntegratorKind::from_name(name) else { continue };

@@ -72,7 +72,7 @@ fn damped_rest() -> ParticleSystem<3> {
 
 fn equilibrium(method: EquilibriumMethod) -> (ParticleSystem<3>, stiff::minimize::EquilibriumReport) {
     let mut sys = cloth();
-    let report = solve_equilibrium(&mut sys, &EquilibriumOptions { method, ..EquilibriumOptions::default() }).unwrap();
+    let report = solve_equilibrium(&mut sys, &EquilibriumOptions::default().method(method)).unwrap();
     (sys, report)
 }
 

@@ -80,7 +80,7 @@ fn backward_euler_flow_scales_offsets_by_one_over_one_plus_tau_k() {
 #[test]
 fn newton_finds_the_anchor_points_in_one_step() {
     let (mut sys, anchors) = anchored();
-    let options = EquilibriumOptions { method: EquilibriumMethod::Newton, ..EquilibriumOptions::default() };
+    let options = EquilibriumOptions::default().method(EquilibriumMethod::Newton);
     let report = solve_equilibrium(&mut sys, &options).unwrap();
     assert_eq!(report.iterations, 1, "{report:?}");
     assert_eq!(report.projected_iterations, 0);
@@ -97,12 +97,12 @@ fn newton_needs_jacobians_lbfgs_does_not() {
         .with_properties(ForceProperties::default())
         .with_potential(|ctx| 0.5 * (ctx.x[1][1] - 0.5).powi(2));
     sys.add_force(Box::new(well)).unwrap();
-    let newton = EquilibriumOptions { method: EquilibriumMethod::Newton, ..EquilibriumOptions::default() };
+    let newton = EquilibriumOptions::default().method(EquilibriumMethod::Newton);
     let err = solve_equilibrium(&mut sys, &newton).unwrap_err();
     assert!(matches!(&err, MinimizeError::MissingJacobian { force: 1, name } if name == "well"), "{err}");
     let err = GradientFlow::new(FlowScheme::BackwardEuler).step(&mut sys, 0.1).unwrap_err();
     assert!(matches!(err, MinimizeError::MissingJacobian { .. }), "{err}");
-    let lbfgs = EquilibriumOptions { method: EquilibriumMethod::Lbfgs, ..EquilibriumOptions::default() };
+    let lbfgs = EquilibriumOptions::default().method(EquilibriumMethod::Lbfgs);
     solve_equilibrium(&mut sys, &lbfgs).unwrap();
     // Particle 1: anchor spring k = 2 towards y = 0 and the well k = 1 towards y = 0.5.
     assert!((sys.positions()[1][1] - 0.5 / 3.0).abs() < 1e-9);
@@ -188,7 +188,7 @@ fn non_convergence_reports_iterations_and_residual() {
     let cloth = hanging_cloth(&ClothOptions { n: 4, ..ClothOptions::default() }).build::<3>().unwrap().0;
     for (mut sys, method) in [(anchors, EquilibriumMethod::Lbfgs), (cloth, EquilibriumMethod::Newton)] {
         let before = sys.positions().to_vec();
-        let options = EquilibriumOptions { method, max_iterations: 1, force_tolerance: 1e-12, ..Default::default() };
+        let options = EquilibriumOptions::default().method(method).max_iterations(1).force_tolerance(1e-12);
         match solve_equilibrium(&mut sys, &options) {
             Err(MinimizeError::NotConverged { iterations, residual, tolerance, .. }) => {
                 assert_eq!(iterations, 1, "{method:?}");
@@ -222,7 +222,7 @@ fn nan_energy_or_force_is_an_error() {
     sys.state_mut().positions_mut()[1][0] = 5.0;
     let before = sys.positions().to_vec();
     for method in [EquilibriumMethod::Newton, EquilibriumMethod::Lbfgs] {
-        let err = solve_equilibrium(&mut sys, &EquilibriumOptions { method, ..Default::default() }).unwrap_err();
+        let err = solve_equilibrium(&mut sys, &EquilibriumOptions::default().method(method)).unwrap_err();
         assert!(matches!(err, MinimizeError::NonFinite { iteration: 0, .. }), "{method:?}: {err}");
         assert_unchanged(&sys, &before);
     }
@@ -239,9 +239,9 @@ fn bad_options_are_errors() {
         assert!(matches!(err, MinimizeError::InvalidOption { name: "tau", .. }), "{err}");
     }
     for options in [
-        EquilibriumOptions { force_tolerance: 0.0, ..Default::default() },
-        EquilibriumOptions { max_iterations: 0, ..Default::default() },
-        EquilibriumOptions { lbfgs_memory: 0, ..Default::default() },
+        EquilibriumOptions::default().force_tolerance(0.0),
+        EquilibriumOptions::default().max_iterations(0),
+        EquilibriumOptions::default().lbfgs_memory(0),
     ] {
         assert!(matches!(solve_equilibrium(&mut sys, &options), Err(MinimizeError::InvalidOption { .. })));
     }

@@ -25,7 +25,7 @@ fn forces<const D: usize>(n: usize, parallelism: Parallelism) -> Vec<(&'static s
 }
 
 fn cluster<const D: usize>(n: usize) -> Bodies<D> {
-    ClusterOptions { n, seed: 3, ..ClusterOptions::default() }.bodies::<D>().unwrap()
+    ClusterOptions::default().n(n).seed(3).bodies::<D>().unwrap()
 }
 
 fn bits(v: &[f64]) -> Vec<u64> {
@@ -122,7 +122,7 @@ fn momentum_drift<const D: usize>(
     steps: usize,
     h: f64,
 ) -> (f64, f64) {
-    let bodies = ClusterOptions { n, speed: 0.3, seed: 9, ..ClusterOptions::default() }.bodies::<D>().unwrap();
+    let bodies = ClusterOptions::default().n(n).speed(0.3).seed(9).bodies::<D>().unwrap();
     let mut sys = bodies.system(vec![force]).unwrap();
     sys.set_energy_tracking(false);
     let (p0, l0) = (sys.momentum(), angular_momentum(&sys));

@@ -13,7 +13,7 @@ use stiff::system::ParticleSystem;
 /// 40 bodies in 3D: 120 free DOFs (≥ DENSE_MIN_DIM = 64), every pair coupled, so the pattern
 /// is 100% full.
 fn cluster() -> ParticleSystem<3> {
-    let bodies = ClusterOptions { n: 40, speed: 0.3, seed: 4, ..ClusterOptions::default() }.bodies::<3>().unwrap();
+    let bodies = ClusterOptions::default().n(40).speed(0.3).seed(4).bodies::<3>().unwrap();
     bodies.system(vec![Box::new(Gravitation::new(1.0, 0.1))]).unwrap()
 }
 

@@ -48,7 +48,7 @@ fn the_counter_sees_allocations() {
 #[test]
 fn sequential_all_pairs_evaluation_does_not_allocate() {
     let n = 500;
-    let bodies = ClusterOptions { n, ..ClusterOptions::default() }.bodies::<3>().unwrap();
+    let bodies = ClusterOptions::default().n(n).bodies::<3>().unwrap();
     let charges: Vec<f64> = (0..n).map(|i| if i % 3 == 0 { 0.0 } else { 1.0 - (i % 2) as f64 * 2.0 }).collect();
     let forces: Vec<Box<dyn Force<3>>> = vec![
         Box::new(Gravitation::new(1.0, 0.01).with_parallelism(Parallelism::Sequential)),

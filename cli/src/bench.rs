@@ -237,7 +237,7 @@ pub fn stability(args: &StabilityArgs) -> Result<(), CliError> {
     let kinds = if args.integrator.is_empty() { IntegratorKind::ALL.to_vec() } else { args.integrator.clone() };
     let t_end = args.t_end.unwrap_or(scene.run.t_end);
     let h_max = args.h_max.unwrap_or(0.1).min(t_end);
-    let opts = StabilityOptions { growth_factor: args.growth, ..StabilityOptions::default() };
+    let opts = StabilityOptions::default().growth_factor(args.growth);
     let (results, bound) = match scene.dimension {
         2 => stability_in::<2>(&scene, &kinds, t_end, h_max, &opts)?,
         _ => stability_in::<3>(&scene, &kinds, t_end, h_max, &opts)?,

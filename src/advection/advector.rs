@@ -1,11 +1,13 @@
 use super::scheme::{backward_euler, diagnose, explicit_step, probe_add, probe_ok};
 use super::{AdvectionError, AdvectionScheme, Tracers, VelocityField};
+use crate::setters::chainable_setters;
 use crate::state::{as_points, as_points_mut};
 
 pub use crate::parallelism::Parallelism;
 
 /// Per-particle Newton options for [`AdvectionScheme::BackwardEuler`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct NewtonOptions {
     /// Converged when the update's max-norm is at most `tolerance·max(1, |q|∞)` (default 1e-12;
     /// quadratic convergence leaves the last iterate far more accurate than that).
@@ -13,6 +15,8 @@ pub struct NewtonOptions {
     /// Iterations before [`AdvectionError::NewtonNotConverged`] (default 20).
     pub max_iterations: usize,
 }
+
+chainable_setters!(NewtonOptions { tolerance: f64, max_iterations: usize });
 
 impl Default for NewtonOptions {
     fn default() -> Self {
@@ -22,6 +26,7 @@ impl Default for NewtonOptions {
 
 /// Options of an [`Advector`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[non_exhaustive]
 pub struct AdvectionOptions {
     /// The scheme (default [`AdvectionScheme::Rk4`]).
     pub scheme: AdvectionScheme,
@@ -30,6 +35,8 @@ pub struct AdvectionOptions {
     /// Newton options for backward Euler.
     pub newton: NewtonOptions,
 }
+
+chainable_setters!(AdvectionOptions { scheme: AdvectionScheme, parallelism: Parallelism, newton: NewtonOptions });
 
 /// What one advection step did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -27,11 +27,13 @@ use super::error::BenchError;
 use crate::assembly::BlockDeclarer;
 use crate::force::EvalContext;
 use crate::integrator::IntegratorKind;
+use crate::setters::chainable_setters;
 use crate::state::as_points;
 use crate::system::ParticleSystem;
 
 /// Options of the stability criterion and search.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[non_exhaustive]
 pub struct StabilityOptions {
     /// γ: the allowed energy rise as a multiple of the energy scale S (default 1).
     pub growth_factor: f64,
@@ -42,6 +44,8 @@ pub struct StabilityOptions {
     /// Largest number of steps of one trial run (default 200 000).
     pub max_steps: usize,
 }
+
+chainable_setters!(StabilityOptions { growth_factor: f64, rel_tol: f64, shrink: f64, max_steps: usize });
 
 impl Default for StabilityOptions {
     fn default() -> Self {

@@ -1,6 +1,7 @@
 //! Work-precision: error at T against wall time over a sweep of step sizes, with the Pareto
 //! front (the points no other point beats in both time and error).
 
+use crate::setters::chainable_setters;
 use std::time::Instant;
 
 use super::case::BenchCase;
@@ -11,12 +12,15 @@ use crate::integrator::{IntegratorKind, StepStats};
 
 /// Options of one work-precision measurement.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[non_exhaustive]
 pub struct TimingOptions {
     /// Most timed repeats per point (the median is reported).
     pub repeats: usize,
     /// Stop repeating a point once its runs took this long in total (s); at least one run.
     pub time_budget: f64,
 }
+
+chainable_setters!(TimingOptions { repeats: usize, time_budget: f64 });
 
 /// One run of a case with one integrator at one step size.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -1,6 +1,7 @@
 use super::newton::{self, NewtonSettings, NewtonWorkspace};
 use super::{lbfgs, EnergyBuffers, MinimizeError, StaticEnergy};
 use crate::linsolve::LinearSolverKind;
+use crate::setters::chainable_setters;
 use crate::state::as_points_mut;
 use crate::system::ParticleSystem;
 
@@ -18,6 +19,7 @@ pub enum EquilibriumMethod {
 
 /// Options of [`solve_equilibrium`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct EquilibriumOptions {
     /// The method (default [`EquilibriumMethod::Newton`]).
     pub method: EquilibriumMethod,
@@ -34,6 +36,14 @@ pub struct EquilibriumOptions {
     /// (default 30).
     pub max_backtracks: usize,
 }
+
+chainable_setters!(EquilibriumOptions {
+    method: EquilibriumMethod,
+    force_tolerance: f64,
+    max_iterations: usize,
+    lbfgs_memory: usize,
+    max_backtracks: usize
+});
 
 impl Default for EquilibriumOptions {
     fn default() -> Self {

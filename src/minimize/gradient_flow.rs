@@ -1,6 +1,7 @@
 use super::equilibrium::check_jacobians;
 use super::newton::{self, NewtonSettings, NewtonWorkspace, Proximal};
 use super::{EnergyBuffers, MinimizeError, StaticEnergy};
+use crate::setters::chainable_setters;
 use crate::system::ParticleSystem;
 
 /// How [`GradientFlow`] discretises ṗ = −∇E(p) in pseudo-time with step τ.
@@ -19,6 +20,7 @@ pub enum FlowScheme {
 
 /// Newton settings of [`FlowScheme::BackwardEuler`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct FlowOptions {
     /// A step is solved when max|∇E(p₁) + (p₁ − p₀)/τ| is at most this times max|∇E(p₀)|
     /// (default 1e-10).
@@ -29,6 +31,8 @@ pub struct FlowOptions {
     /// Step halvings per line search (default 30).
     pub max_backtracks: usize,
 }
+
+chainable_setters!(FlowOptions { newton_rtol: f64, max_newton_iterations: usize, max_backtracks: usize });
 
 impl Default for FlowOptions {
     fn default() -> Self {

@@ -1,10 +1,12 @@
 use super::NBodyError;
 use crate::force::Force;
 use crate::random::{Distributions, Rng, SeedableRng};
+use crate::setters::chainable_setters;
 use crate::system::ParticleSystem;
 
 /// Options of a seeded random cluster of n bodies ([`ClusterOptions::bodies`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct ClusterOptions {
     /// Number of bodies (default 256; at least 1).
     pub n: usize,
@@ -17,6 +19,8 @@ pub struct ClusterOptions {
     /// Seed of the [`Rng`] stream (default 1).
     pub seed: u64,
 }
+
+chainable_setters!(ClusterOptions { n: usize, radius: f64, total_mass: f64, speed: f64, seed: u64 });
 
 impl Default for ClusterOptions {
     fn default() -> Self {

@@ -1,8 +1,10 @@
 use super::SamplingError;
+use crate::setters::chainable_setters;
 
 /// Parameters of [`crate::sampling::SurfaceSampler`]. Defaults follow Witkin & Heckbert (1994)
 /// §4–5 where the paper gives a value; the rest are this implementation's choices.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct SamplerOptions {
     /// Desired repulsion radius σ̂ (length). At equilibrium neighbours sit about 1.4σ̂–2σ̂
     /// apart, so it sets the target density. No default: [`SamplerOptions::new`].
@@ -50,6 +52,28 @@ pub struct SamplerOptions {
     /// Seed of the random stream used by fission and death (default 0).
     pub seed: u64,
 }
+
+chainable_setters!(SamplerOptions {
+    sigma_target: f64,
+    alpha: f64,
+    desired_energy: f64,
+    feedback: f64,
+    sigma_rate: f64,
+    beta: f64,
+    sigma_max: f64,
+    fission_energy: f64,
+    equilibrium_speed: f64,
+    death_ratio: f64,
+    dt: f64,
+    max_step: f64,
+    quiet_iterations: usize,
+    settle_speed: f64,
+    projection_tolerance: f64,
+    projection_iterations: usize,
+    min_gradient: f64,
+    max_particles: usize,
+    seed: u64
+});
 
 impl SamplerOptions {
     /// Defaults with desired repulsion radius `sigma_target`.
