@@ -185,6 +185,9 @@ impl SparseDirectSolver {
         self.factored = None;
         self.expect_indefinite = false;
         self.lu_symbolic = None;
+        // faer's numeric LU keeps the previous pattern's column pointers: a factor of another
+        // dimension must start from a fresh one (else its solve indexes the old layout).
+        self.lu_numeric = NumericLu::new();
         self.dim = dim;
         self.col_offsets.clear();
         self.col_offsets.extend_from_slice(col_offsets);

@@ -197,8 +197,11 @@ impl Newton {
                 LinearSolverChoice::Pcg(p) => (p.forcing * r).max(0.1 * tolerance),
                 _ if self.system.is_krylov() => {
                     // A single iteration must be as exact as a direct solve would make it.
+                    // No floor at the Newton tolerance: the last iterations then solve as
+                    // exactly as a factorization would, and the converged step lands as close
+                    // to the root as exact Newton's (smooth in the scene's parameters).
                     let eta = if s.single_iteration { 1e-10 } else { KRYLOV_FORCING_MAX.min(r / r_first) };
-                    (eta * r).max(0.1 * tolerance)
+                    (eta * r).max(1e-14 * r_first)
                 }
                 _ => 0.0,
             };
