@@ -11,6 +11,7 @@ pub mod advection;
 pub mod analysis;
 pub mod assembly;
 pub mod bench;
+pub mod driver;
 pub mod force;
 pub mod integrator;
 pub mod lifecycle;

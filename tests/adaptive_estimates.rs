@@ -5,10 +5,9 @@
 //! doubling, TR-BDF2). ESDIRK3 propagates its higher-order solution, so its estimate is checked
 //! against the embedded solution's error (see the test).
 
-use stiff::integrator::adaptive::implicit::{AdaptiveBackwardEuler, AdaptiveBdf2, Esdirk};
-use stiff::integrator::adaptive::{EmbeddedScheme, StepDoubling};
-use stiff::integrator::implicit::{ImplicitMidpoint, NewtonOptions};
-use stiff::integrator::StepStats;
+use stiff::integrator::adaptive::StepDoubling;
+use stiff::integrator::implicit::{Esdirk, ImplicitMidpoint, NewtonOptions};
+use stiff::integrator::{Scheme, StepStats};
 use stiff::prelude::*;
 
 const OMEGA: f64 = 3.0;
@@ -32,18 +31,18 @@ fn oscillator(t: f64) -> ParticleSystem<2> {
 }
 
 /// (|estimate|, |true local error|) over (x, v) for one attempt of `scheme` of size h.
-fn one_attempt(scheme: &mut dyn EmbeddedScheme<2>, sys: &mut ParticleSystem<2>, h: f64) -> (f64, f64) {
+fn one_attempt(scheme: &mut dyn Scheme<2>, sys: &mut ParticleSystem<2>, h: f64) -> (f64, f64) {
     let (estimate, truth, _) = attempt_with_embedded(scheme, sys, h);
     (estimate, truth)
 }
 
 /// (|e|, |y(t₀+h) − y₁|, |y(t₀+h) − (y₁ − e)|): the last is the local error of the embedded
 /// solution y₁ − e, which e estimates when y₁ is the more accurate one (local extrapolation).
-fn attempt_with_embedded(scheme: &mut dyn EmbeddedScheme<2>, sys: &mut ParticleSystem<2>, h: f64) -> (f64, f64, f64) {
+fn attempt_with_embedded(scheme: &mut dyn Scheme<2>, sys: &mut ParticleSystem<2>, h: f64) -> (f64, f64, f64) {
     let (model, state) = sys.parts_mut();
     let mut error = vec![0.0; state.y().len()];
     let mut stats = StepStats::default();
-    scheme.attempt(model, state, h, &mut error, &mut stats).unwrap();
+    scheme.attempt(model, state, h, Some(&mut error), &mut stats).unwrap();
     let (x, v) = exact(T0 + h);
     let (x1, v1) = (state.positions()[0][0], state.velocities()[0][0]);
     let truth = ((x - x1).powi(2) + (v - v1).powi(2)).sqrt();
@@ -66,7 +65,7 @@ fn check(name: &str, mut attempt: impl FnMut(f64) -> (f64, f64)) {
 
 #[test]
 fn backward_euler_estimate_tracks_the_local_error() {
-    check("backward-euler", |h| one_attempt(&mut AdaptiveBackwardEuler::default(), &mut oscillator(T0), h));
+    check("backward-euler", |h| one_attempt(&mut BackwardEuler::default(), &mut oscillator(T0), h));
 }
 
 #[test]
@@ -74,7 +73,7 @@ fn bdf2_estimate_tracks_the_local_error() {
     for omega_ratio in [1.0, 0.5, 2.0] {
         check(&format!("bdf2 (ω = {omega_ratio})"), |h| {
             let mut sys = oscillator(T0);
-            let mut s = AdaptiveBdf2::default();
+            let mut s = Bdf2::default();
             // Exact y_{n−1} one step of h/ω_ratio earlier: the step ratio is ω_ratio.
             let h_prev = h / omega_ratio;
             let (xp, vp) = exact(T0 - h_prev);
@@ -88,7 +87,7 @@ fn bdf2_estimate_tracks_the_local_error() {
 #[test]
 fn implicit_midpoint_step_doubling_estimate_tracks_the_local_error() {
     check("implicit-midpoint", |h| {
-        let mut s = StepDoubling::new(Box::new(ImplicitMidpoint::default()), 2);
+        let mut s = StepDoubling::new(ImplicitMidpoint::default());
         one_attempt(&mut s, &mut oscillator(T0), h)
     });
 }

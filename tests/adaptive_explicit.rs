@@ -3,8 +3,8 @@
 //! on the Kepler problem (smooth, nonlinear, exact solution after one period).
 
 use stiff::analysis::fit_power_law;
-use stiff::integrator::adaptive::explicit::{Dop853, Dopri5};
 use stiff::integrator::adaptive::{AdaptiveError, AdaptiveOde, AdaptiveOptions, ErrorNorm};
+use stiff::integrator::explicit::{Dop853, Dopri5};
 use stiff::ode::{LinearScalar, OdeSystem};
 
 /// y' = t^q.

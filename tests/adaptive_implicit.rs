@@ -9,9 +9,10 @@ use common::pendulum_chain;
 use stiff::analysis::fit_power_law;
 use stiff::assembly::JacobianWriter;
 use stiff::bench::case_scene::damped_oscillator;
-use stiff::integrator::adaptive::implicit::Esdirk;
-use stiff::integrator::adaptive::{embedded_scheme, AdaptiveError, AdaptiveOptions, AdaptiveStepper, EmbeddedScheme};
-use stiff::integrator::implicit::NewtonOptions;
+use stiff::driver::AdaptiveStepper;
+use stiff::integrator::adaptive::{embedded_scheme, AdaptiveError, AdaptiveOptions};
+use stiff::integrator::implicit::{Esdirk, NewtonOptions};
+use stiff::integrator::Scheme;
 use stiff::prelude::*;
 
 const T: f64 = 1.0;
@@ -25,7 +26,7 @@ fn chain() -> ParticleSystem<2> {
     sys
 }
 
-fn stepper(scheme: Box<dyn EmbeddedScheme<2>>, options: AdaptiveOptions) -> AdaptiveStepper<2> {
+fn stepper(scheme: Box<dyn Scheme<2>>, options: AdaptiveOptions) -> AdaptiveStepper<2> {
     AdaptiveStepper::new(scheme, options).unwrap()
 }
 

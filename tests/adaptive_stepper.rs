@@ -6,8 +6,10 @@
 use std::sync::Arc;
 
 use stiff::bench::case_scene::{damped_oscillator, oscillator_scene};
-use stiff::integrator::adaptive::explicit::{Dop853, Dopri5};
-use stiff::integrator::adaptive::{embedded_scheme, AdaptiveError, AdaptiveOptions, AdaptiveStepper, EmbeddedScheme};
+use stiff::driver::AdaptiveStepper;
+use stiff::integrator::adaptive::{embedded_scheme, AdaptiveError, AdaptiveOptions};
+use stiff::integrator::explicit::{Dop853, Dopri5};
+use stiff::integrator::Scheme;
 use stiff::prelude::*;
 use stiff::state::{OscillatingPath, Trajectory};
 
@@ -20,7 +22,7 @@ fn oscillator() -> ParticleSystem<3> {
     sys
 }
 
-fn stepper(scheme: Box<dyn EmbeddedScheme<3>>, rtol: f64, atol: f64) -> AdaptiveStepper<3> {
+fn stepper(scheme: Box<dyn Scheme<3>>, rtol: f64, atol: f64) -> AdaptiveStepper<3> {
     AdaptiveStepper::new(scheme, AdaptiveOptions::with_tolerances(rtol, atol)).unwrap()
 }
 

@@ -5,7 +5,8 @@ use std::time::Instant;
 
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::Args;
-use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions, AdaptiveStepper};
+use stiff::driver::AdaptiveStepper;
+use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions};
 use stiff::integrator::{IntegratorKind, StepStats};
 use stiff::scene::{to_string_pretty, DynScene, RunSettings, RunSpec, SceneError, SceneFile};
 use stiff::system::ParticleSystem;
@@ -266,7 +267,7 @@ fn simulate_adaptive<const D: usize>(
         scene,
         dimension: D,
         counts,
-        integrator: stepper.scheme().name().to_string(),
+        integrator: stepper.scheme().info().name.to_string(),
         dt: run.dt,
         t_end: run.t_end,
         t: sys.time(),

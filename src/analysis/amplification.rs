@@ -11,80 +11,21 @@
 //! for the Runge–Kutta types (ORACLES: forward Euler 1 + θ², backward Euler 1/(1 + θ²)) and
 //! asymptotically for multistep ones (BDF2: the dominant root).
 //!
-//! Not covered: schemes without a model here ([`StabilityModel::for_kind`] returns `None`), and
-//! multistep schemes of more than two steps.
+//! The models are data on the scheme types ([`crate::integrator::SchemeInfo::linear_model`]);
+//! this module evaluates them, and the stability functions of ESDIRK tableaux
+//! ([`esdirk_stability`]). Not covered: schemes without a model
+//! ([`StabilityModel::for_kind`] returns `None`), and multistep schemes of more than two steps.
 
 use super::complex::Complex;
+use crate::integrator::implicit::EsdirkTableau;
 use crate::integrator::IntegratorKind;
-
-/// A 2×2 step matrix in the coordinates (x, h·v), given q = h²ω² and s = h·c.
-pub type StepMatrixFn = fn(q: f64, s: f64) -> [[f64; 2]; 2];
-
-/// How a scheme's step map acts on the linear test problem.
-#[derive(Clone, Copy, Debug)]
-pub enum StabilityModel {
-    /// One-step scheme with R(z) = P(z)/Q(z); coefficients lowest degree first.
-    Rational {
-        /// P.
-        numerator: &'static [f64],
-        /// Q.
-        denominator: &'static [f64],
-    },
-    /// Two-step linear multistep scheme Σ αⱼ ξʲ = z Σ βⱼ ξʲ (j = 0, 1, 2).
-    TwoStep {
-        /// α₀, α₁, α₂.
-        alpha: [f64; 3],
-        /// β₀, β₁, β₂.
-        beta: [f64; 3],
-    },
-    /// Partitioned second-order scheme given by its step matrix.
-    Partitioned(StepMatrixFn),
-}
-
-fn symplectic_euler(q: f64, s: f64) -> [[f64; 2]; 2] {
-    // v⁺ = v + h(−ω²x − c·v), x⁺ = x + h·v⁺.
-    [[1.0 - q, 1.0 - s], [-q, 1.0 - s]]
-}
-
-fn symplectic_euler_adjoint(q: f64, s: f64) -> [[f64; 2]; 2] {
-    // x⁺ = x + h·v, v⁺ = v + h(−ω²x⁺ − c·v).
-    [[1.0, 1.0], [-q, 1.0 - q - s]]
-}
-
-fn velocity_verlet(q: f64, s: f64) -> [[f64; 2]; 2] {
-    // Kick-drift-kick with the predictor ṽ = v + h·a₀ in the second kick (see VelocityVerlet).
-    let col = |x: f64, u: f64| {
-        let ha0 = -q * x - s * u;
-        let u_pred = u + ha0;
-        let u_half = u + 0.5 * ha0;
-        let x1 = x + u_half;
-        let u1 = u_half + 0.5 * (-q * x1 - s * u_pred);
-        [x1, u1]
-    };
-    let (c0, c1) = (col(1.0, 0.0), col(0.0, 1.0));
-    [[c0[0], c1[0]], [c0[1], c1[1]]]
-}
+pub use crate::integrator::{StabilityModel, StepMatrixFn};
 
 impl StabilityModel {
-    /// The model of a registered scheme, matched by its command-line name; `None` for a scheme
-    /// this module does not know.
+    /// The model of a registered scheme ([`crate::integrator::SchemeInfo::linear_model`]);
+    /// `None` for a scheme this module has no closed form for.
     pub fn for_kind(kind: IntegratorKind) -> Option<Self> {
-        const RK4: &[f64] = &[1.0, 1.0, 0.5, 1.0 / 6.0, 1.0 / 24.0];
-        let rational = |numerator, denominator| Some(Self::Rational { numerator, denominator });
-        match kind.name() {
-            "forward-euler" => rational(&[1.0, 1.0], &[1.0]),
-            "explicit-midpoint" => rational(&[1.0, 1.0, 0.5], &[1.0]),
-            "rk4" => rational(RK4, &[1.0]),
-            // A linearized backward-Euler step solves a linear problem exactly (ORACLES).
-            "backward-euler" | "linearized-backward-euler" => rational(&[1.0], &[1.0, -1.0]),
-            "implicit-midpoint" => rational(&[1.0, 0.5], &[1.0, -0.5]),
-            // (3/2)ξ² − 2ξ + 1/2 = z·ξ².
-            "bdf2" => Some(Self::TwoStep { alpha: [0.5, -2.0, 1.5], beta: [0.0, 0.0, 1.0] }),
-            "symplectic-euler" => Some(Self::Partitioned(symplectic_euler)),
-            "symplectic-euler-adjoint" => Some(Self::Partitioned(symplectic_euler_adjoint)),
-            "velocity-verlet" => Some(Self::Partitioned(velocity_verlet)),
-            _ => None,
-        }
+        kind.info().linear_model
     }
 
     /// ρ(z): the spectral radius of the step map at z = hλ (∞ at a pole).
@@ -153,6 +94,28 @@ impl StabilityModel {
     }
 }
 
+/// R(z) of the propagated (`embedded` false) or embedded formula of an ESDIRK tableau on
+/// y' = λy, z = hλ: R(z) = 1 + z·bᵀY with the stage values Y_i = (1 + z·Σ_{j<i} a_ij·Y_j)/(1 − z·a_ii)
+/// (Hairer & Wanner, *Solving ODEs II*, §IV.3).
+pub fn esdirk_stability(tableau: &EsdirkTableau, z: Complex, embedded: bool) -> Complex {
+    let one = Complex::new(1.0, 0.0);
+    let mut y = [Complex::new(0.0, 0.0); crate::integrator::implicit::MAX_STAGES];
+    y[0] = one;
+    for i in 1..tableau.stages {
+        let mut rhs = one;
+        for (j, yj) in y.iter().enumerate().take(i) {
+            rhs = rhs + z * *yj * tableau.a[i][j];
+        }
+        y[i] = rhs / (one - z * tableau.a[i][i]);
+    }
+    let w = if embedded { &tableau.b_hat } else { &tableau.b };
+    let mut r = one;
+    for i in 0..tableau.stages {
+        r = r + z * y[i] * w[i];
+    }
+    r
+}
+
 /// Roots of a·ξ² + b·ξ + c (the linear root when a = 0; `None` when a = b = 0).
 fn quadratic_roots(a: Complex, b: Complex, c: Complex) -> Option<(Complex, Complex)> {
     if a.norm_sqr() == 0.0 {
@@ -218,6 +181,41 @@ mod tests {
             let im = (q - re * re).max(0.0).sqrt();
             let rho = m.spectral_radius(Complex::new(re, im));
             assert_eq!(rho <= 1.0, stable, "q={q} s={s} rho={rho}");
+        }
+    }
+
+    #[test]
+    fn esdirk_tableaux_are_l_stable() {
+        use crate::integrator::implicit::{ESDIRK3, TR_BDF2};
+        for t in [TR_BDF2, ESDIRK3] {
+            // L-stable: R(−∞) = 0 (stiffly accurate with invertible implicit part); A-stable:
+            // |R(iθ)| ≤ 1 on the imaginary axis.
+            let r_inf = esdirk_stability(&t, Complex::new(-1e9, 0.0), false).abs();
+            assert!(r_inf < 1e-8, "{}: |R(-1e9)| = {r_inf}", t.name);
+            for k in 1..200 {
+                let theta = 0.1 * k as f64;
+                let r = esdirk_stability(&t, Complex::new(0.0, theta), false).abs();
+                assert!(r <= 1.0 + 1e-12, "{}: |R({theta}i)| = {r}", t.name);
+            }
+        }
+    }
+
+    #[test]
+    fn linear_models_agree_with_the_stability_classes() {
+        use crate::integrator::Stability;
+        // The class on each type and its model: |R| ≤ 1 on the imaginary axis for A-stable
+        // schemes, and → 0 as z → −∞ for L-stable ones.
+        for &kind in IntegratorKind::ALL {
+            let (info, Some(m)) = (kind.info(), StabilityModel::for_kind(kind)) else { continue };
+            let a_stable = (1..200).all(|k| m.spectral_radius(Complex::new(0.0, 0.1 * k as f64)) <= 1.0 + 1e-12)
+                && m.spectral_radius(Complex::new(-1e3, 0.0)) <= 1.0;
+            let r_inf = m.spectral_radius(Complex::new(-1e9, 0.0));
+            match info.stability {
+                Stability::Conditional => assert!(!a_stable, "{kind}"),
+                Stability::AStable => assert!(a_stable && r_inf > 0.5, "{kind}"),
+                // BDF2's roots shrink like |z|^(−1/2): 2.2e-5 at z = −1e9.
+                Stability::LStable => assert!(a_stable && r_inf < 1e-4, "{kind}: {r_inf}"),
+            }
         }
     }
 

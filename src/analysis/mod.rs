@@ -8,7 +8,7 @@ pub mod energy_series;
 pub mod loglog_fit;
 pub mod spectral_bound;
 
-pub use amplification::StabilityModel;
+pub use amplification::{esdirk_stability, StabilityModel};
 pub use complex::Complex;
 pub use energy_regression::{
     assert_bounded, assert_decay_factor, assert_non_increasing, compare_series, EnergyGolden, EnergyRegressionError,

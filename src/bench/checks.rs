@@ -2,12 +2,27 @@
 
 use super::report::{AnalyticLimit, Bound, CaseReport, Check};
 use super::stability::StableStep;
+use crate::integrator::{Implicitness, IntegratorKind, Stability};
 
-/// Backward Euler and BDF2 are stable at the largest step tried on every case.
-fn a_stable_at_h_max(cases: &[CaseReport]) -> Vec<Check> {
-    ["backward-euler", "bdf2"]
-        .iter()
-        .map(|&name| {
+/// Every L-stable scheme that solves its nonlinear system to convergence
+/// ([`Implicitness::Implicit`], [`Stability::LStable`] on its type: backward Euler, BDF2, TR-BDF2,
+/// ESDIRK3) and ran is stable at the largest step tried on every case. Linearly implicit
+/// schemes are left out: their L-stability holds for linear forces only.
+fn l_stable_at_h_max(cases: &[CaseReport]) -> Vec<Check> {
+    let claimed = |k: &IntegratorKind| {
+        let info = k.info();
+        info.implicitness == Implicitness::Implicit && info.stability == Stability::LStable
+    };
+    let ran = |name: &str| cases.iter().any(|c| c.results.iter().any(|r| r.integrator == name));
+    let names: Vec<&str> =
+        IntegratorKind::ALL.iter().filter(|k| claimed(k)).map(|k| k.name()).filter(|n| ran(n)).collect();
+    if names.is_empty() {
+        let claim = "every L-stable implicit scheme is stable at the largest h tried (≥ 0.1 s) on every case".into();
+        return vec![Check { claim, passed: None, detail: "no L-stable implicit scheme was selected".into() }];
+    }
+    names
+        .into_iter()
+        .map(|name| {
             let mut failed = Vec::new();
             let mut seen = 0;
             for c in cases {
@@ -19,10 +34,10 @@ fn a_stable_at_h_max(cases: &[CaseReport]) -> Vec<Check> {
                 }
             }
             let claim = format!("{name} is stable at the largest h tried (≥ 0.1 s) on every case");
-            match seen {
-                0 => Check { claim, passed: None, detail: format!("{name} is not registered or not selected") },
-                _ if failed.is_empty() => Check { claim, passed: Some(true), detail: format!("{seen} cases") },
-                _ => Check { claim, passed: Some(false), detail: format!("unstable on: {}", failed.join(", ")) },
+            if failed.is_empty() {
+                Check { claim, passed: Some(true), detail: format!("{seen} cases") }
+            } else {
+                Check { claim, passed: Some(false), detail: format!("unstable on: {}", failed.join(", ")) }
             }
         })
         .collect()
@@ -91,7 +106,7 @@ fn implicit_beats_forward_euler(cases: &[CaseReport]) -> Check {
 
 /// All checks.
 pub fn evaluate(cases: &[CaseReport]) -> Vec<Check> {
-    let mut checks = a_stable_at_h_max(cases);
+    let mut checks = l_stable_at_h_max(cases);
     checks.push(chain_limits_match_theory(cases));
     checks.push(implicit_beats_forward_euler(cases));
     checks

@@ -9,7 +9,8 @@ use super::error::BenchError;
 use super::error_metric::{position_error, PositionError};
 use super::reference::ReferenceSolution;
 use super::work_precision::{median, TimingOptions, WorkPoint};
-use crate::integrator::adaptive::{embedded_scheme, reached, AdaptiveOptions, AdaptiveStats, AdaptiveStepper};
+use crate::driver::AdaptiveStepper;
+use crate::integrator::adaptive::{embedded_scheme, reached, AdaptiveOptions, AdaptiveStats};
 use crate::integrator::IntegratorKind;
 
 /// Tolerances of the full suite.
@@ -18,15 +19,11 @@ pub const FULL_TOLERANCES: [f64; 7] = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8]
 /// Tolerances of the quick suite.
 pub const QUICK_TOLERANCES: [f64; 3] = [1e-2, 1e-4, 1e-6];
 
-/// Schemes made for error control: fixed-step phases (stability, step sweeps) run them in the
-/// full suite only.
-const ADAPTIVE_FIRST: [IntegratorKind; 4] =
-    [IntegratorKind::Dopri5, IntegratorKind::Dop853, IntegratorKind::TrBdf2, IntegratorKind::Esdirk3];
-
 /// The integrators of the fixed-step phases of `suite`: every scheme in the full suite; the
-/// quick suite leaves out the ones made for error control (`ADAPTIVE_FIRST`).
+/// quick suite leaves out the ones made for error control
+/// ([`crate::integrator::SchemeInfo::made_for_error_control`]).
 pub fn fixed_step_kinds(suite: Suite) -> Vec<IntegratorKind> {
-    IntegratorKind::ALL.iter().copied().filter(|k| suite == Suite::Full || !ADAPTIVE_FIRST.contains(k)).collect()
+    IntegratorKind::ALL.iter().copied().filter(|k| suite == Suite::Full || !k.info().made_for_error_control).collect()
 }
 
 /// The schemes whose tolerance `suite` sweeps, each in its error-controlled form

@@ -48,7 +48,7 @@ pub enum StepError {
         last: Box<StepError>,
     },
     /// The local error estimate of an error-controlled step exceeded its tolerance: the step is
-    /// rejected (and retried smaller by [`crate::integrator::adaptive::AdaptiveStepper`]).
+    /// rejected (and retried smaller by [`crate::driver::AdaptiveStepper`]).
     #[error("local error {error_norm:.3e} (weighted RMS, 1 = tolerance) of the step from t = {t} with h = {h:.3e} exceeds the tolerance")]
     LocalErrorTooLarge {
         /// Start time of the step.

@@ -1,80 +1,74 @@
-use super::adaptive::explicit::{Dop853, Dopri5};
-use super::adaptive::implicit::Esdirk;
-use super::explicit::{ExplicitMidpoint, ForwardEuler, Rk4, SymplecticEuler, SymplecticEulerAdjoint, VelocityVerlet};
-use super::implicit::{BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler, NewtonOptions};
-use super::Integrator;
+use super::explicit::{
+    Dop853, Dopri5, ExplicitMidpoint, ForwardEuler, Rk4, SymplecticEuler, SymplecticEulerAdjoint, VelocityVerlet,
+};
+use super::implicit::{BackwardEuler, Bdf2, Esdirk3, ImplicitMidpoint, LinearizedBackwardEuler, NewtonOptions, TrBdf2};
+use super::{Integrator, Scheme, SchemeInfo, SchemeType};
 
-/// Every built-in scheme by name, for scene files, the CLI and the benchmark suite.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum IntegratorKind {
-    /// [`ForwardEuler`].
-    ForwardEuler,
-    /// [`SymplecticEuler`] (velocity first).
-    SymplecticEuler,
-    /// [`SymplecticEulerAdjoint`] (position first).
-    SymplecticEulerAdjoint,
-    /// [`ExplicitMidpoint`].
-    ExplicitMidpoint,
-    /// [`Rk4`].
-    Rk4,
-    /// [`VelocityVerlet`].
-    VelocityVerlet,
-    /// [`Dopri5`] (Dormand–Prince 5(4); as a fixed step, its fifth-order formula).
-    Dopri5,
-    /// [`Dop853`] (Dormand–Prince 8(5,3); as a fixed step, its eighth-order formula).
-    Dop853,
-    /// [`BackwardEuler`].
-    BackwardEuler,
-    /// [`ImplicitMidpoint`].
-    ImplicitMidpoint,
-    /// [`Bdf2`].
-    Bdf2,
-    /// [`LinearizedBackwardEuler`].
-    LinearizedBackwardEuler,
-    /// TR-BDF2 ([`Esdirk::tr_bdf2`]).
-    TrBdf2,
-    /// ESDIRK3(2)4L\[2\]SA ([`Esdirk::esdirk3`]).
-    Esdirk3,
+/// Declares [`IntegratorKind`] from `Variant => Type` lines: the variant list, and `info` and
+/// the constructors matched onto each type's [`SchemeType`] items. Names, orders and every other
+/// fact come from the types.
+macro_rules! registry {
+    ($($variant:ident => $ty:ty,)*) => {
+        /// Every built-in scheme, for scene files, the CLI and the benchmark suite; each variant's
+        /// facts are those of its type's [`SchemeType::INFO`], and it (de)serializes as its name.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum IntegratorKind {
+            $(
+                #[doc = concat!("[`", stringify!($ty), "`].")]
+                $variant,
+            )*
+        }
+
+        impl IntegratorKind {
+            /// All schemes, in registry order (explicit first).
+            pub const ALL: &'static [IntegratorKind] = &[$(Self::$variant,)*];
+
+            /// The facts about the scheme ([`SchemeType::INFO`] of its type).
+            pub fn info(self) -> &'static SchemeInfo {
+                match self {
+                    $(Self::$variant => &<$ty as SchemeType>::INFO,)*
+                }
+            }
+
+            /// A fresh scheme of this kind; implicit schemes use `newton` (explicit ones ignore
+            /// it).
+            pub fn build_scheme<const D: usize>(self, newton: NewtonOptions) -> Box<dyn Scheme<D>> {
+                match self {
+                    $(Self::$variant => Box::new(<$ty as SchemeType>::with_options(newton)),)*
+                }
+            }
+
+            /// A fresh fixed-step integrator of this kind; implicit schemes use `newton`.
+            pub fn build_with<const D: usize>(self, newton: NewtonOptions) -> Box<dyn Integrator<D>> {
+                match self {
+                    $(Self::$variant => Box::new(<$ty as SchemeType>::with_options(newton)),)*
+                }
+            }
+        }
+    };
+}
+
+registry! {
+    ForwardEuler => ForwardEuler,
+    SymplecticEuler => SymplecticEuler,
+    SymplecticEulerAdjoint => SymplecticEulerAdjoint,
+    ExplicitMidpoint => ExplicitMidpoint,
+    Rk4 => Rk4,
+    VelocityVerlet => VelocityVerlet,
+    Dopri5 => Dopri5,
+    Dop853 => Dop853,
+    BackwardEuler => BackwardEuler,
+    ImplicitMidpoint => ImplicitMidpoint,
+    Bdf2 => Bdf2,
+    LinearizedBackwardEuler => LinearizedBackwardEuler,
+    TrBdf2 => TrBdf2,
+    Esdirk3 => Esdirk3,
 }
 
 impl IntegratorKind {
-    /// All schemes, explicit first.
-    pub const ALL: &'static [IntegratorKind] = &[
-        Self::ForwardEuler,
-        Self::SymplecticEuler,
-        Self::SymplecticEulerAdjoint,
-        Self::ExplicitMidpoint,
-        Self::Rk4,
-        Self::VelocityVerlet,
-        Self::Dopri5,
-        Self::Dop853,
-        Self::BackwardEuler,
-        Self::ImplicitMidpoint,
-        Self::Bdf2,
-        Self::LinearizedBackwardEuler,
-        Self::TrBdf2,
-        Self::Esdirk3,
-    ];
-
     /// The command-line name (kebab-case).
     pub fn name(self) -> &'static str {
-        match self {
-            Self::ForwardEuler => "forward-euler",
-            Self::SymplecticEuler => "symplectic-euler",
-            Self::SymplecticEulerAdjoint => "symplectic-euler-adjoint",
-            Self::ExplicitMidpoint => "explicit-midpoint",
-            Self::Rk4 => "rk4",
-            Self::VelocityVerlet => "velocity-verlet",
-            Self::Dopri5 => "dopri5",
-            Self::Dop853 => "dop853",
-            Self::BackwardEuler => "backward-euler",
-            Self::ImplicitMidpoint => "implicit-midpoint",
-            Self::Bdf2 => "bdf2",
-            Self::LinearizedBackwardEuler => "linearized-backward-euler",
-            Self::TrBdf2 => "tr-bdf2",
-            Self::Esdirk3 => "esdirk3",
-        }
+        self.info().name
     }
 
     /// Parses a command-line name.
@@ -84,61 +78,24 @@ impl IntegratorKind {
 
     /// Global order of accuracy.
     pub fn order(self) -> usize {
-        match self {
-            Self::ForwardEuler | Self::SymplecticEuler | Self::SymplecticEulerAdjoint => 1,
-            Self::BackwardEuler | Self::LinearizedBackwardEuler => 1,
-            Self::ExplicitMidpoint | Self::VelocityVerlet => 2,
-            Self::ImplicitMidpoint | Self::Bdf2 | Self::TrBdf2 => 2,
-            Self::Esdirk3 => 3,
-            Self::Rk4 => 4,
-            Self::Dopri5 => 5,
-            Self::Dop853 => 8,
-        }
+        self.info().order
     }
 
     /// True for schemes with their own local error estimate (an embedded formula or a
     /// multistep predictor); the others get one by step doubling under error control (see
     /// [`crate::integrator::adaptive::embedded_scheme`]).
     pub fn has_embedded_estimate(self) -> bool {
-        matches!(self, Self::Dopri5 | Self::Dop853 | Self::BackwardEuler | Self::Bdf2 | Self::TrBdf2 | Self::Esdirk3)
+        self.info().estimate_order.is_some()
     }
 
-    /// True for schemes that solve a nonlinear system per step.
+    /// True for schemes that solve a linear or nonlinear system per step.
     pub fn is_implicit(self) -> bool {
-        matches!(
-            self,
-            Self::BackwardEuler
-                | Self::ImplicitMidpoint
-                | Self::Bdf2
-                | Self::LinearizedBackwardEuler
-                | Self::TrBdf2
-                | Self::Esdirk3
-        )
+        self.info().is_implicit()
     }
 
-    /// A fresh integrator of this kind with default options.
+    /// A fresh fixed-step integrator of this kind with default options.
     pub fn build<const D: usize>(self) -> Box<dyn Integrator<D>> {
         self.build_with(NewtonOptions::default())
-    }
-
-    /// A fresh integrator of this kind; implicit schemes use `newton` (explicit ones ignore it).
-    pub fn build_with<const D: usize>(self, newton: NewtonOptions) -> Box<dyn Integrator<D>> {
-        match self {
-            Self::BackwardEuler => Box::new(BackwardEuler::new(newton)),
-            Self::ImplicitMidpoint => Box::new(ImplicitMidpoint::new(newton)),
-            Self::Bdf2 => Box::new(Bdf2::new(newton)),
-            Self::LinearizedBackwardEuler => Box::new(LinearizedBackwardEuler::new(newton)),
-            Self::TrBdf2 => Box::new(Esdirk::tr_bdf2(newton)),
-            Self::Esdirk3 => Box::new(Esdirk::esdirk3(newton)),
-            Self::ForwardEuler => Box::new(ForwardEuler::default()),
-            Self::SymplecticEuler => Box::new(SymplecticEuler::default()),
-            Self::SymplecticEulerAdjoint => Box::new(SymplecticEulerAdjoint::default()),
-            Self::ExplicitMidpoint => Box::new(ExplicitMidpoint::default()),
-            Self::Rk4 => Box::new(Rk4::default()),
-            Self::VelocityVerlet => Box::new(VelocityVerlet::default()),
-            Self::Dopri5 => Box::new(Dopri5::default()),
-            Self::Dop853 => Box::new(Dop853::default()),
-        }
     }
 }
 
@@ -155,5 +112,51 @@ impl std::str::FromStr for IntegratorKind {
             let names: Vec<_> = Self::ALL.iter().map(|k| k.name()).collect();
             format!("unknown integrator '{s}' (expected one of: {})", names.join(", "))
         })
+    }
+}
+
+impl serde::Serialize for IntegratorKind {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for IntegratorKind {
+    fn deserialize<De: serde::Deserializer<'de>>(deserializer: De) -> Result<Self, De::Error> {
+        let name = <std::borrow::Cow<'de, str>>::deserialize(deserializer)?;
+        name.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_unique_kebab_case_and_round_trip() {
+        for (i, k) in IntegratorKind::ALL.iter().enumerate() {
+            let name = k.name();
+            assert!(name.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-'), "{name}");
+            assert_eq!(IntegratorKind::from_name(name), Some(*k));
+            assert!(IntegratorKind::ALL[..i].iter().all(|o| o.name() != name), "{name} twice");
+            // The variant's name in kebab-case, as scene files wrote it before the names came
+            // from the types.
+            let variant = format!("{k:?}");
+            let mut kebab = String::new();
+            for (j, c) in variant.chars().enumerate() {
+                if c.is_ascii_uppercase() && j > 0 {
+                    kebab.push('-');
+                }
+                kebab.push(c.to_ascii_lowercase());
+            }
+            assert_eq!(kebab, name);
+            let json = serde_json::to_string(k).unwrap();
+            assert_eq!(json, format!("\"{name}\""));
+            assert_eq!(serde_json::from_str::<IntegratorKind>(&json).unwrap(), *k);
+            let scheme = k.build_scheme::<3>(NewtonOptions::default());
+            assert_eq!(scheme.info().name, name);
+            assert_eq!(k.build::<2>().name(), name);
+        }
+        assert!(serde_json::from_str::<IntegratorKind>("\"rk5\"").is_err());
     }
 }

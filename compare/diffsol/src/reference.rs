@@ -8,7 +8,8 @@ use std::path::Path;
 use stiff::bench::cache_key::reference_key;
 use stiff::bench::reference::{reference as suite_reference, REFERENCE_TOLERANCE};
 use stiff::bench::BenchCase;
-use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions, AdaptiveStepper};
+use stiff::driver::AdaptiveStepper;
+use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions};
 use stiff::integrator::IntegratorKind;
 
 /// Positions at T and how they were obtained.

@@ -5,7 +5,8 @@ use std::time::Instant;
 use diffsol::{FaerSparseLU, FaerSparseMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use stiff::bench::error_metric::position_error;
 use stiff::bench::BenchCase;
-use stiff::integrator::adaptive::{embedded_scheme, reached, AdaptiveOptions, AdaptiveStepper};
+use stiff::driver::AdaptiveStepper;
+use stiff::integrator::adaptive::{embedded_scheme, reached, AdaptiveOptions};
 use stiff::integrator::IntegratorKind;
 
 use crate::particle_ode::{exact_jacobian_system, ParticleOde};

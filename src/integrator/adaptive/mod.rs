@@ -1,45 +1,38 @@
-//! Error-controlled adaptive stepping: schemes choose their own step to meet a tolerance.
+//! Error control: what decides whether an attempt is accepted and how large the next one is.
 //!
 //! - [`ErrorNorm`]: the weighted RMS norm with rtol and separate position (m) and velocity
 //!   (m/s) absolute tolerances;
 //! - [`PiController`]: Gustafsson's PI step-size controller, rejections, failures;
-//! - [`AdaptiveStepper`]: drives a [`crate::system::ParticleSystem`] with any
-//!   [`EmbeddedScheme`], with a minimum step ([`AdaptiveError::StepTooSmall`]) and every
-//!   decision counted in [`AdaptiveStats`]; [`AdaptiveStepper::run_with_output`] gives values at
-//!   requested times by cubic Hermite interpolation ([`HermiteSegment`], order 3) without
-//!   shortening steps;
-//! - [`AdaptiveOde`]: the same for a plain [`crate::ode::OdeSystem`] with an explicit pair;
-//! - [`explicit`]: Dormand–Prince 5(4) and 8(5,3);
-//! - [`implicit`]: backward Euler and BDF2 with local error estimates, TR-BDF2 and
-//!   ESDIRK3(2)4L\[2\]SA with one factorization per step for all stages;
+//! - [`AdaptiveOptions`], [`AdaptiveStats`], [`AdaptiveError`]: what a run may do, did, and why
+//!   it stopped; [`HermiteSegment`]: dense output (cubic Hermite, order 3);
 //! - [`StepDoubling`]: a Richardson estimate for any one-step scheme, and [`embedded_scheme`]
-//!   for the error-controlled form of every registry scheme.
+//!   for the error-controlled form of every registry scheme;
+//! - [`AdaptiveOde`]: error-controlled integration of a plain [`crate::ode::OdeSystem`] with an
+//!   explicit pair.
+//!
+//! The schemes themselves (with their estimates) are in [`super::explicit`] and
+//! [`super::implicit`]; the driver of a particle system is [`crate::driver::AdaptiveStepper`].
 
 mod controller;
 mod dense;
-mod driver;
 mod error;
 mod error_norm;
-pub mod esdirk_tableau;
-pub mod explicit;
-pub mod implicit;
 mod initial_step;
 mod ode_driver;
 mod options;
 mod registry;
-mod scheme;
 mod stats;
 mod step_doubling;
+pub(crate) mod stepping;
 
 pub use controller::PiController;
 pub use dense::HermiteSegment;
-pub use driver::{reached, AdaptiveStepper, Frame};
 pub use error::AdaptiveError;
 pub use error_norm::ErrorNorm;
 pub use initial_step::starting_step;
 pub use ode_driver::{AdaptiveOde, EmbeddedRk};
 pub use options::AdaptiveOptions;
 pub use registry::embedded_scheme;
-pub use scheme::EmbeddedScheme;
 pub use stats::AdaptiveStats;
 pub use step_doubling::StepDoubling;
+pub use stepping::reached;

@@ -1,6 +1,6 @@
-use super::driver::{classify, clip_to_end, min_step_at, reached, Failure};
-use super::explicit::{Dop853, Dopri5};
+use super::stepping::{classify, clip_to_end, min_step_at, reached, Failure};
 use super::{starting_step, AdaptiveError, AdaptiveOptions, AdaptiveStats, ErrorNorm, PiController};
+use crate::integrator::explicit::{Dop853, Dopri5};
 use crate::integrator::StepError;
 use crate::ode::OdeSystem;
 
@@ -68,7 +68,7 @@ impl EmbeddedRk for Dop853 {
 }
 
 /// Error-controlled integration of a plain [`OdeSystem`] with an explicit pair, with the same
-/// controller, minimum step and statistics as [`super::AdaptiveStepper`]. The tolerance layout
+/// controller, minimum step and statistics as [`crate::driver::AdaptiveStepper`]. The tolerance layout
 /// is an [`ErrorNorm`] (e.g. [`ErrorNorm::second_order`] for y = (x, v)); `options.atol` and
 /// `atol_velocity` are not used.
 pub struct AdaptiveOde<R> {

@@ -1,23 +1,17 @@
-use super::explicit::{Dop853, Dopri5};
-use super::implicit::{adaptive_newton_options, AdaptiveBackwardEuler, AdaptiveBdf2, Esdirk};
-use super::{AdaptiveOptions, EmbeddedScheme, StepDoubling};
+use super::{AdaptiveOptions, StepDoubling};
 use crate::integrator::implicit::NewtonOptions;
-use crate::integrator::IntegratorKind;
+use crate::integrator::{IntegratorKind, Scheme};
 
-/// The error-controlled form of a registry scheme: its own estimate where it has one
-/// ([`IntegratorKind::has_embedded_estimate`]: the Dormand–Prince pairs, backward Euler, BDF2,
-/// TR-BDF2, ESDIRK3), otherwise [`StepDoubling`] around the fixed-step integrator (order
-/// [`IntegratorKind::order`]; implicit ones with the Newton options of
-/// [`adaptive_newton_options`] for `options`).
-pub fn embedded_scheme<const D: usize>(kind: IntegratorKind, options: &AdaptiveOptions) -> Box<dyn EmbeddedScheme<D>> {
-    let newton = NewtonOptions::default();
-    match kind {
-        IntegratorKind::Dopri5 => Box::new(Dopri5::default()),
-        IntegratorKind::Dop853 => Box::new(Dop853::default()),
-        IntegratorKind::BackwardEuler => Box::new(AdaptiveBackwardEuler::new(newton)),
-        IntegratorKind::Bdf2 => Box::new(AdaptiveBdf2::new(newton)),
-        IntegratorKind::TrBdf2 => Box::new(Esdirk::tr_bdf2(newton)),
-        IntegratorKind::Esdirk3 => Box::new(Esdirk::esdirk3(newton)),
-        _ => Box::new(StepDoubling::new(kind.build_with::<D>(adaptive_newton_options(options, newton)), kind.order())),
+/// The error-controlled form of a registry scheme: the scheme itself where it has its own
+/// estimate ([`crate::integrator::SchemeInfo::estimate_order`]: the Dormand–Prince pairs,
+/// backward Euler, BDF2, TR-BDF2, ESDIRK3), otherwise wrapped in [`StepDoubling`]. Implicit
+/// schemes get the Newton options of [`crate::integrator::implicit::adaptive_newton_options`]
+/// for `options` (also set again by [`crate::driver::AdaptiveStepper::new`]).
+pub fn embedded_scheme<const D: usize>(kind: IntegratorKind, options: &AdaptiveOptions) -> Box<dyn Scheme<D>> {
+    let mut scheme = kind.build_scheme::<D>(NewtonOptions::default());
+    if kind.info().estimate_order.is_none() {
+        scheme = Box::new(StepDoubling::new(scheme));
     }
+    scheme.set_tolerances(options);
+    scheme
 }

@@ -1,11 +1,27 @@
-use super::{first_order_integrator, fit};
+use super::fit;
+use crate::integrator::implicit::NewtonOptions;
+use crate::integrator::{Scheme, SchemeInfo, SchemeType, StabilityModel, StepError, StepStats};
+use crate::model::Model;
 use crate::ode::OdeSystem;
+use crate::state::State;
 
 /// Explicit midpoint (RK2): k₁ = F(y₀, t₀), y₁ = y₀ + h·F(y₀ + ½h·k₁, t₀ + ½h). Order 2.
 ///
 /// R(z) = 1 + z + z²/2: stable for h ≤ 2/|λ| on the negative real axis; not stable on the
 /// imaginary axis (an undamped oscillator's energy grows by 1 + θ⁴/4 per step, θ = hω)
 /// (Hairer & Wanner, *Solving ODEs II*, §IV.2).
+///
+/// ```
+/// use stiff::prelude::*;
+/// // x'' = −x: the energy grows by exactly 1 + h⁴/4 per step.
+/// let mut sys = ParticleSystem::<2>::new();
+/// let p = sys.add_particle([1.0, 0.0], [0.0; 2], 1.0).unwrap();
+/// let spring = AnchorSpring { particle: p, anchor: [0.0; 2], stiffness: 1.0 };
+/// sys.add_force(Box::new(AnchorSprings::from_springs(vec![spring]))).unwrap();
+/// let (h, e0) = (0.5, sys.energy().mechanical());
+/// sys.step(&mut ExplicitMidpoint::default(), h).unwrap();
+/// assert!((sys.energy().mechanical() / e0 - (1.0 + h.powi(4) / 4.0)).abs() < 1e-14);
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct ExplicitMidpoint {
     k: Vec<f64>,
@@ -26,4 +42,32 @@ impl ExplicitMidpoint {
     }
 }
 
-first_order_integrator!(ExplicitMidpoint, "explicit-midpoint", 2);
+impl SchemeType for ExplicitMidpoint {
+    const INFO: SchemeInfo = SchemeInfo::explicit(
+        "explicit-midpoint",
+        2,
+        Some(StabilityModel::Rational { numerator: &[1.0, 1.0, 0.5], denominator: &[1.0] }),
+    );
+    fn with_options(_: NewtonOptions) -> Self {
+        Self::default()
+    }
+}
+
+impl<const D: usize> Scheme<D> for ExplicitMidpoint {
+    fn info(&self) -> SchemeInfo {
+        Self::INFO
+    }
+    fn attempt(
+        &mut self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        _error: Option<&mut [f64]>,
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        let t = state.t;
+        self.step_ode(model, t, state.y_mut(), h);
+        stats.force_evaluations += 2;
+        Ok(())
+    }
+}

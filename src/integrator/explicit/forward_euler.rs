@@ -1,11 +1,27 @@
-use super::{first_order_integrator, fit};
+use super::fit;
+use crate::integrator::implicit::NewtonOptions;
+use crate::integrator::{Scheme, SchemeInfo, SchemeType, StabilityModel, StepError, StepStats};
+use crate::model::Model;
 use crate::ode::OdeSystem;
+use crate::state::State;
 
 /// Forward Euler: y₁ = y₀ + h·F(y₀, t₀). Order 1.
 ///
 /// Amplification R(z) = 1 + z on y' = λy: stable for |1 + hλ| ≤ 1 (h ≤ 2/|λ| on the negative
 /// real axis); on an undamped oscillator energy grows by exactly 1 + h²ω² per step, so it is
 /// unstable there for every h > 0 (Hairer & Wanner, *Solving ODEs II*, §IV.2).
+///
+/// ```
+/// use stiff::prelude::*;
+/// // x'' = −x (unit mass, unit spring): the energy grows by exactly 1 + h² per step.
+/// let mut sys = ParticleSystem::<2>::new();
+/// let p = sys.add_particle([1.0, 0.0], [0.0; 2], 1.0).unwrap();
+/// let spring = AnchorSpring { particle: p, anchor: [0.0; 2], stiffness: 1.0 };
+/// sys.add_force(Box::new(AnchorSprings::from_springs(vec![spring]))).unwrap();
+/// let (h, e0) = (0.1, sys.energy().mechanical());
+/// sys.step(&mut ForwardEuler::default(), h).unwrap();
+/// assert!((sys.energy().mechanical() / e0 - (1.0 + h * h)).abs() < 1e-14);
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct ForwardEuler {
     k: Vec<f64>,
@@ -20,4 +36,32 @@ impl ForwardEuler {
     }
 }
 
-first_order_integrator!(ForwardEuler, "forward-euler", 1);
+impl SchemeType for ForwardEuler {
+    const INFO: SchemeInfo = SchemeInfo::explicit(
+        "forward-euler",
+        1,
+        Some(StabilityModel::Rational { numerator: &[1.0, 1.0], denominator: &[1.0] }),
+    );
+    fn with_options(_: NewtonOptions) -> Self {
+        Self::default()
+    }
+}
+
+impl<const D: usize> Scheme<D> for ForwardEuler {
+    fn info(&self) -> SchemeInfo {
+        Self::INFO
+    }
+    fn attempt(
+        &mut self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        _error: Option<&mut [f64]>,
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        let t = state.t;
+        self.step_ode(model, t, state.y_mut(), h);
+        stats.force_evaluations += 1;
+        Ok(())
+    }
+}

@@ -1,11 +1,28 @@
-use super::{first_order_integrator, fit};
+use super::fit;
+use crate::integrator::implicit::NewtonOptions;
+use crate::integrator::{Scheme, SchemeInfo, SchemeType, StabilityModel, StepError, StepStats};
+use crate::model::Model;
 use crate::ode::OdeSystem;
+use crate::state::State;
 
 /// Classical Runge–Kutta: y₁ = y₀ + h(k₁ + 2k₂ + 2k₃ + k₄)/6. Order 4.
 ///
 /// R(z) = 1 + z + z²/2 + z³/6 + z⁴/24: stable on the negative real axis for hλ ≥ −2.7853
 /// (the real root of z³ + 4z² + 12z + 24) and on the imaginary axis for hω ≤ 2√2, where the
 /// oscillator energy factor is 1 − θ⁶/72 + θ⁸/576 (Hairer & Wanner, *Solving ODEs II*, §IV.2).
+///
+/// ```
+/// use stiff::prelude::*;
+/// // x'' = −x: the energy shrinks by exactly 1 − h⁶/72 + h⁸/576 per step.
+/// let mut sys = ParticleSystem::<2>::new();
+/// let p = sys.add_particle([1.0, 0.0], [0.0; 2], 1.0).unwrap();
+/// let spring = AnchorSpring { particle: p, anchor: [0.0; 2], stiffness: 1.0 };
+/// sys.add_force(Box::new(AnchorSprings::from_springs(vec![spring]))).unwrap();
+/// let (h, e0) = (0.5, sys.energy().mechanical());
+/// sys.step(&mut Rk4::default(), h).unwrap();
+/// let exact = 1.0 - h.powi(6) / 72.0 + h.powi(8) / 576.0;
+/// assert!((sys.energy().mechanical() / e0 - exact).abs() < 1e-14);
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct Rk4 {
     k: Vec<f64>,
@@ -34,4 +51,32 @@ impl Rk4 {
     }
 }
 
-first_order_integrator!(Rk4, "rk4", 4);
+impl SchemeType for Rk4 {
+    const INFO: SchemeInfo = SchemeInfo::explicit(
+        "rk4",
+        4,
+        Some(StabilityModel::Rational { numerator: &[1.0, 1.0, 0.5, 1.0 / 6.0, 1.0 / 24.0], denominator: &[1.0] }),
+    );
+    fn with_options(_: NewtonOptions) -> Self {
+        Self::default()
+    }
+}
+
+impl<const D: usize> Scheme<D> for Rk4 {
+    fn info(&self) -> SchemeInfo {
+        Self::INFO
+    }
+    fn attempt(
+        &mut self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        _error: Option<&mut [f64]>,
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        let t = state.t;
+        self.step_ode(model, t, state.y_mut(), h);
+        stats.force_evaluations += 4;
+        Ok(())
+    }
+}

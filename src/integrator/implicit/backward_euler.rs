@@ -1,82 +1,207 @@
-use super::stepper::ImplicitScheme;
-use super::{implicit_integrator, NewtonProblem, NewtonSolver};
-use crate::integrator::{StepError, StepStats};
+use super::common::{
+    end_derivative, fit, free_accelerations, velocity_stage, write_end, write_estimate, ImplicitSolver, StartPoint,
+};
+use super::{NewtonOptions, NewtonSolver};
+use crate::integrator::adaptive::AdaptiveOptions;
+use crate::integrator::{
+    Implicitness, Scheme, SchemeInfo, SchemeType, Stability, StabilityModel, StepError, StepStats,
+};
 use crate::model::Model;
 use crate::state::State;
 
-/// The backward-Euler step as a Newton problem: x₁ = x₀ + h·v₁,
-/// g(v₁) = M(v₁ − v₀) − h·f(x₁, v₁, t₀ + h), A = M − h·D − h²·K.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct BackwardEulerScheme {
+/// Backward (implicit) Euler: v₁ = v₀ + h·M⁻¹f(x₁, v₁, t₀ + h), x₁ = x₀ + h·v₁, solved by
+/// Newton on v₁ with A = M − h·D − h²·K.
+///
+/// Order 1; A- and L-stable (R(z) = 1/(1 − z) → 0 as z → −∞), so stiff springs are damped
+/// rather than resolved: on x'' = −ω²x the energy shrinks by exactly 1/(1 + h²ω²) per step.
+/// For a variational scene the step minimises the incremental potential
+/// ½‖v − v₀‖²_M + U(x₀ + h·v) + h·R(v) (Gast et al. 2015), which the line search uses
+/// (Hairer & Wanner, *Solving ODEs II*, §IV.3).
+///
+/// **Error estimate** (for error control): the local error is −(h²/2)·y'' + O(h³); the
+/// difference to the trapezoidal rule estimates it, e = (h/2)·(F(y₁) − F(y₀)), i.e.
+/// e_x = (h/2)(v₁ − v₀), e_v = (h/2)(a₁ − a₀), with a₁ = (v₁ − v₀)/h (the converged step's own
+/// acceleration) and a₀ the acceleration at the start (carried over from the previous step,
+/// else one force evaluation). The estimate is O(h²): the controller's order is k = 2. A fixed
+/// step computes no estimate.
+///
+/// ```
+/// use stiff::prelude::*;
+/// // x'' = −x: the energy shrinks by exactly 1/(1 + h²) per step, so a step of hω = 10⁴
+/// // leaves 10⁻⁸ of it (L-stability: stiff modes are damped, not resolved).
+/// let mut sys = ParticleSystem::<2>::new();
+/// let p = sys.add_particle([1.0, 0.0], [0.0; 2], 1.0).unwrap();
+/// let spring = AnchorSpring { particle: p, anchor: [0.0; 2], stiffness: 1.0 };
+/// sys.add_force(Box::new(AnchorSprings::from_springs(vec![spring]))).unwrap();
+/// let mut be = BackwardEuler::default();
+/// for h in [0.5, 1e4] {
+///     let e0 = sys.energy().mechanical();
+///     sys.step(&mut be, h).unwrap();
+///     let factor = sys.energy().mechanical() / e0;
+///     assert!((factor - 1.0 / (1.0 + h * h)).abs() < 1e-9 * factor);
+/// }
+/// ```
+pub struct BackwardEuler {
+    solver: ImplicitSolver,
     x0: Vec<f64>,
     v0: Vec<f64>,
-    /// Accept the first Newton step (linearized backward Euler).
-    pub(crate) single_iteration: bool,
+    a0: Vec<f64>,
+    x1: Vec<f64>,
+    a1: Vec<f64>,
+    e_x: Vec<f64>,
+    e_v: Vec<f64>,
+    full: Vec<f64>,
+    /// Where `a0` is the acceleration (valid only there).
+    start: StartPoint,
+    /// The last attempt succeeded with free DOFs: `x1`, `a1` and the solution are its end.
+    attempted: bool,
+    end: Vec<f64>,
+    has_end: bool,
 }
 
-impl BackwardEulerScheme {
-    /// Solves the step and returns nothing; the end state is written into `state`.
-    pub(crate) fn solve<const D: usize>(
+impl Default for BackwardEuler {
+    fn default() -> Self {
+        Self::new(NewtonOptions::default())
+    }
+}
+
+impl BackwardEuler {
+    /// The integrator with the given Newton options (the base of error control's, see
+    /// [`super::adaptive_newton_options`]).
+    pub fn new(options: NewtonOptions) -> Self {
+        Self {
+            solver: ImplicitSolver::new(options),
+            x0: Vec::new(),
+            v0: Vec::new(),
+            a0: Vec::new(),
+            x1: Vec::new(),
+            a1: Vec::new(),
+            e_x: Vec::new(),
+            e_v: Vec::new(),
+            full: Vec::new(),
+            start: StartPoint::default(),
+            attempted: false,
+            end: Vec::new(),
+            has_end: false,
+        }
+    }
+
+    /// The Newton options.
+    pub fn options(&self) -> &NewtonOptions {
+        self.solver.newton.options()
+    }
+
+    /// Replaces the Newton options (drops the held factorization).
+    pub fn set_options(&mut self, options: NewtonOptions) {
+        self.solver.set_options(options);
+    }
+
+    /// The Newton solver (last system matrix, factor diagnostics).
+    pub fn newton(&self) -> &NewtonSolver {
+        &self.solver.newton
+    }
+}
+
+impl SchemeType for BackwardEuler {
+    const INFO: SchemeInfo = SchemeInfo {
+        name: "backward-euler",
+        order: 1,
+        estimate_order: Some(2),
+        implicitness: Implicitness::Implicit,
+        stability: Stability::LStable,
+        linear_model: Some(StabilityModel::Rational { numerator: &[1.0], denominator: &[1.0, -1.0] }),
+        made_for_error_control: false,
+    };
+    fn with_options(newton: NewtonOptions) -> Self {
+        Self::new(newton)
+    }
+}
+
+impl<const D: usize> Scheme<D> for BackwardEuler {
+    fn info(&self) -> SchemeInfo {
+        Self::INFO
+    }
+
+    // Several parallel per-DOF arrays are combined: an index reads more clearly than zips.
+    #[allow(clippy::needless_range_loop)]
+    fn attempt(
         &mut self,
-        newton: &mut NewtonSolver,
         model: &mut Model<D>,
         state: &mut State<D>,
-        t: f64,
         h: f64,
+        error: Option<&mut [f64]>,
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
-        let dofs = newton.prepare(model, state);
-        if dofs.is_empty() {
+        self.has_end = false;
+        self.attempted = false;
+        let t = state.t;
+        let newton = &mut self.solver.newton;
+        let n = newton.prepare(model, state).len();
+        if n == 0 {
             return Ok(());
         }
-        self.x0.resize(dofs.len(), 0.0);
-        self.v0.resize(dofs.len(), 0.0);
+        fit(n, [&mut self.x0, &mut self.v0, &mut self.a0, &mut self.x1, &mut self.a1, &mut self.e_x, &mut self.e_v]);
+        let dofs = newton.dofs();
         dofs.gather(state.positions_flat(), &mut self.x0);
         dofs.gather(state.velocities_flat(), &mut self.v0);
-        let problem = NewtonProblem {
-            t0: t,
-            t_end: t + h,
-            t_eval: t + h,
-            x_hat: &self.x0,
-            x_scale: h,
-            v_hat: None,
-            v_scale: 1.0,
-            v_base: &self.v0,
-            force_scale: h,
-            single_iteration: self.single_iteration,
-        };
-        newton.solve(model, &problem, &self.v0, stats)?;
-        let (x, v) = state.split_mut();
-        let v1 = newton.solution();
-        for (k, &i) in newton.dofs().full_indices().iter().enumerate() {
-            x[i] = self.x0[k] + h * v1[k];
-            v[i] = v1[k];
+        let estimate = error.is_some();
+        if estimate && !self.start.holds(t, &self.x0, &self.v0) {
+            free_accelerations(model, state, dofs, &mut self.full, &mut self.a0);
+            stats.force_evaluations += 1;
+            self.start.set(t, &self.x0, &self.v0);
         }
+        let problem = velocity_stage(t, h, t + h, &self.x0, h, &self.v0);
+        newton.solve(model, &problem, &self.v0, stats)?;
+        let v1 = newton.solution();
+        for k in 0..n {
+            self.x1[k] = self.x0[k] + h * v1[k];
+            self.a1[k] = (v1[k] - self.v0[k]) / h;
+        }
+        let dofs = newton.dofs();
+        write_end(state, dofs, &self.x1, v1);
+        if let Some(error) = error {
+            for k in 0..n {
+                self.e_x[k] = 0.5 * h * (v1[k] - self.v0[k]);
+                self.e_v[k] = 0.5 * h * (self.a1[k] - self.a0[k]);
+            }
+            write_estimate(dofs, &self.e_x, &self.e_v, error);
+            end_derivative(model, state, t + h, dofs, &self.a1, &mut self.end);
+            self.has_end = true;
+        }
+        self.attempted = true;
         Ok(())
     }
-}
 
-impl ImplicitScheme for BackwardEulerScheme {
-    fn attempt<const D: usize>(
-        &mut self,
-        newton: &mut NewtonSolver,
-        model: &mut Model<D>,
-        state: &mut State<D>,
-        t: f64,
-        h: f64,
-        stats: &mut StepStats,
-    ) -> Result<(), StepError> {
-        self.solve(newton, model, state, t, h, stats)
+    fn accept(&mut self, state: &State<D>) {
+        if !self.attempted {
+            return;
+        }
+        self.start.set(state.t, &self.x1, self.solver.newton.solution());
+        std::mem::swap(&mut self.a0, &mut self.a1);
+        self.attempted = false;
     }
-}
 
-implicit_integrator! {
-    /// Backward (implicit) Euler: v₁ = v₀ + h·M⁻¹f(x₁, v₁, t₀ + h), x₁ = x₀ + h·v₁, solved by
-    /// Newton on v₁ with A = M − h·D − h²·K.
-    ///
-    /// Order 1; A- and L-stable (R(z) = 1/(1 − z) → 0 as z → −∞), so stiff springs are damped
-    /// rather than resolved: on x'' = −ω²x the energy shrinks by exactly 1/(1 + h²ω²) per step.
-    /// For a variational scene the step minimises the incremental potential
-    /// ½‖v − v₀‖²_M + U(x₀ + h·v) + h·R(v) (Gast et al. 2015), which the line search uses.
-    BackwardEuler, BackwardEulerScheme, "backward-euler"
+    fn reject(&mut self) {
+        self.has_end = false;
+        self.attempted = false;
+    }
+
+    fn reset(&mut self) {
+        self.start.clear();
+        self.has_end = false;
+        self.attempted = false;
+        self.solver.newton.reset();
+    }
+
+    fn end_derivative(&self) -> Option<&[f64]> {
+        self.has_end.then_some(&self.end[..])
+    }
+
+    fn set_tolerances(&mut self, options: &AdaptiveOptions) {
+        self.solver.set_tolerances(options);
+    }
+
+    fn halving(&self) -> Option<usize> {
+        self.solver.halving()
+    }
 }

@@ -1,45 +1,130 @@
-use super::backward_euler::BackwardEulerScheme;
-use super::stepper::ImplicitScheme;
-use super::{implicit_integrator, NewtonSolver};
-use crate::integrator::{StepError, StepStats};
+use super::common::{fit, velocity_stage, write_end, ImplicitSolver};
+use super::{NewtonOptions, NewtonProblem, NewtonSolver};
+use crate::integrator::adaptive::AdaptiveOptions;
+use crate::integrator::{
+    Implicitness, Scheme, SchemeInfo, SchemeType, Stability, StabilityModel, StepError, StepStats,
+};
 use crate::model::Model;
 use crate::state::State;
 
-/// Backward Euler truncated after one Newton step.
-#[derive(Clone, Debug)]
-pub(crate) struct LinearizedScheme(BackwardEulerScheme);
+/// Linearized backward Euler (Baraff & Witkin 1998): exactly one Newton step of backward
+/// Euler from v₀, (M − h·D − h²·K)·Δv = h·f(x₀ + h·v₀, v₀), v₁ = v₀ + Δv, x₁ = x₀ + h·v₁, with
+/// K and D at (x₀ + h·v₀, v₀); no line search, no convergence test. (Baraff & Witkin
+/// linearize at (x₀, v₀) instead, solving (M − h·D − h²·K)·Δv = h·(f₀ + h·K·v₀); the two
+/// differ by O(h²) per step and agree on linear scenes.)
+///
+/// Order 1 and, on a linear scene, exactly backward Euler (one Newton step solves a linear
+/// system), hence L-stable there. Linearly implicit: on nonlinear scenes it is stable in
+/// practice but not energy-bounded in theory; its error against converged backward Euler is
+/// O(h²) per step.
+///
+/// ```
+/// use stiff::prelude::*;
+/// // On a linear scene one step is backward Euler's: the energy of x'' = −x shrinks by
+/// // exactly 1/(1 + h²), with one linear solve.
+/// let mut sys = ParticleSystem::<2>::new();
+/// let p = sys.add_particle([1.0, 0.0], [0.0; 2], 1.0).unwrap();
+/// let spring = AnchorSpring { particle: p, anchor: [0.0; 2], stiffness: 1.0 };
+/// sys.add_force(Box::new(AnchorSprings::from_springs(vec![spring]))).unwrap();
+/// let (h, e0) = (0.5, sys.energy().mechanical());
+/// let stats = sys.step(&mut LinearizedBackwardEuler::default(), h).unwrap();
+/// assert_eq!(stats.newton_iterations, 1);
+/// assert!((sys.energy().mechanical() / e0 - 1.0 / (1.0 + h * h)).abs() < 1e-12);
+/// ```
+pub struct LinearizedBackwardEuler {
+    solver: ImplicitSolver,
+    x0: Vec<f64>,
+    v0: Vec<f64>,
+    x1: Vec<f64>,
+}
 
-impl Default for LinearizedScheme {
+impl Default for LinearizedBackwardEuler {
     fn default() -> Self {
-        let mut be = BackwardEulerScheme::default();
-        be.single_iteration = true;
-        Self(be)
+        Self::new(NewtonOptions::default())
     }
 }
 
-impl ImplicitScheme for LinearizedScheme {
-    fn attempt<const D: usize>(
+impl LinearizedBackwardEuler {
+    /// The integrator with the given Newton options (only the linear solver and the step
+    /// halving apply: there is no iteration to control).
+    pub fn new(options: NewtonOptions) -> Self {
+        Self { solver: ImplicitSolver::new(options), x0: Vec::new(), v0: Vec::new(), x1: Vec::new() }
+    }
+
+    /// The Newton options.
+    pub fn options(&self) -> &NewtonOptions {
+        self.solver.newton.options()
+    }
+
+    /// Replaces the Newton options (drops the held factorization).
+    pub fn set_options(&mut self, options: NewtonOptions) {
+        self.solver.set_options(options);
+    }
+
+    /// The Newton solver (last system matrix, factor diagnostics).
+    pub fn newton(&self) -> &NewtonSolver {
+        &self.solver.newton
+    }
+}
+
+impl SchemeType for LinearizedBackwardEuler {
+    const INFO: SchemeInfo = SchemeInfo {
+        name: "linearized-backward-euler",
+        order: 1,
+        estimate_order: None,
+        implicitness: Implicitness::LinearlyImplicit,
+        stability: Stability::LStable,
+        // A linearized backward-Euler step solves a linear problem exactly (ORACLES).
+        linear_model: Some(StabilityModel::Rational { numerator: &[1.0], denominator: &[1.0, -1.0] }),
+        made_for_error_control: false,
+    };
+    fn with_options(newton: NewtonOptions) -> Self {
+        Self::new(newton)
+    }
+}
+
+impl<const D: usize> Scheme<D> for LinearizedBackwardEuler {
+    fn info(&self) -> SchemeInfo {
+        Self::INFO
+    }
+
+    fn attempt(
         &mut self,
-        newton: &mut NewtonSolver,
         model: &mut Model<D>,
         state: &mut State<D>,
-        t: f64,
         h: f64,
+        _error: Option<&mut [f64]>,
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
-        self.0.solve(newton, model, state, t, h, stats)
+        let t = state.t;
+        let newton = &mut self.solver.newton;
+        let n = newton.prepare(model, state).len();
+        if n == 0 {
+            return Ok(());
+        }
+        fit(n, [&mut self.x0, &mut self.v0, &mut self.x1]);
+        let dofs = newton.dofs();
+        dofs.gather(state.positions_flat(), &mut self.x0);
+        dofs.gather(state.velocities_flat(), &mut self.v0);
+        let problem = NewtonProblem { single_iteration: true, ..velocity_stage(t, h, t + h, &self.x0, h, &self.v0) };
+        newton.solve(model, &problem, &self.v0, stats)?;
+        let v1 = newton.solution();
+        for ((x1, x0), v) in self.x1.iter_mut().zip(&self.x0).zip(v1) {
+            *x1 = x0 + h * v;
+        }
+        write_end(state, newton.dofs(), &self.x1, v1);
+        Ok(())
     }
-}
 
-implicit_integrator! {
-    /// Linearized backward Euler (Baraff & Witkin 1998): exactly one Newton step of backward
-    /// Euler from v₀, (M − h·D − h²·K)·Δv = h·f(x₀ + h·v₀, v₀), v₁ = v₀ + Δv, x₁ = x₀ + h·v₁, with
-    /// K and D at (x₀ + h·v₀, v₀); no line search, no convergence test. (Baraff & Witkin
-    /// linearize at (x₀, v₀) instead, solving (M − h·D − h²·K)·Δv = h·(f₀ + h·K·v₀); the two
-    /// differ by O(h²) per step and agree on linear scenes.)
-    ///
-    /// Order 1 and, on a linear scene, exactly backward Euler (one Newton step solves a
-    /// linear system). On nonlinear scenes it is stable in practice but not energy-bounded in
-    /// theory; its error against converged backward Euler is O(h²) per step.
-    LinearizedBackwardEuler, LinearizedScheme, "linearized-backward-euler"
+    fn reset(&mut self) {
+        self.solver.newton.reset();
+    }
+
+    fn set_tolerances(&mut self, options: &AdaptiveOptions) {
+        self.solver.set_tolerances(options);
+    }
+
+    fn halving(&self) -> Option<usize> {
+        self.solver.halving()
+    }
 }

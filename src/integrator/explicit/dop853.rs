@@ -1,7 +1,8 @@
 use super::dop853_tableau::{A, B, BHH, C, ER};
 use super::fsal::Fsal;
-use crate::integrator::adaptive::{EmbeddedScheme, ErrorNorm};
-use crate::integrator::{StepError, StepStats};
+use crate::integrator::adaptive::ErrorNorm;
+use crate::integrator::implicit::NewtonOptions;
+use crate::integrator::{Scheme, SchemeInfo, SchemeType, StepError, StepStats};
 use crate::model::Model;
 use crate::ode::OdeSystem;
 use crate::state::State;
@@ -15,8 +16,21 @@ use crate::state::State;
 /// as the next step's first stage (12 evaluations per accepted step, 11 per retry). Explicit: stable for
 /// h·λ ≥ −6.0 on the real axis.
 ///
-/// As a fixed-step [`crate::integrator::Integrator`] it takes the eighth-order step and
+/// As a fixed step (see [`crate::integrator::fixed_step`]) it takes the eighth-order step and
 /// ignores the estimates.
+///
+/// ```
+/// use stiff::integrator::explicit::Dop853;
+/// use stiff::prelude::*;
+/// // x'' = −x: one fixed step of h = 0.5 from x = 1 is accurate to order 8.
+/// let mut sys = ParticleSystem::<2>::new();
+/// let p = sys.add_particle([1.0, 0.0], [0.0; 2], 1.0).unwrap();
+/// let spring = AnchorSpring { particle: p, anchor: [0.0; 2], stiffness: 1.0 };
+/// sys.add_force(Box::new(AnchorSprings::from_springs(vec![spring]))).unwrap();
+/// let stats = sys.step(&mut Dop853::default(), 0.5).unwrap();
+/// assert_eq!(stats.force_evaluations, 12);
+/// assert!((sys.positions()[0][0] - 0.5f64.cos()).abs() < 1e-10);
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct Dop853 {
     /// k₁ … k₁₂.
@@ -123,22 +137,24 @@ impl Dop853 {
     }
 }
 
-impl<const D: usize> EmbeddedScheme<D> for Dop853 {
-    fn name(&self) -> &'static str {
-        "dop853"
+impl SchemeType for Dop853 {
+    const INFO: SchemeInfo =
+        SchemeInfo { estimate_order: Some(8), made_for_error_control: true, ..SchemeInfo::explicit("dop853", 8, None) };
+    fn with_options(_: NewtonOptions) -> Self {
+        Self::default()
     }
-    fn order(&self) -> usize {
-        8
-    }
-    fn estimate_order(&self) -> usize {
-        8
+}
+
+impl<const D: usize> Scheme<D> for Dop853 {
+    fn info(&self) -> SchemeInfo {
+        Self::INFO
     }
     fn attempt(
         &mut self,
         model: &mut Model<D>,
         state: &mut State<D>,
         h: f64,
-        _error: &mut [f64],
+        _error: Option<&mut [f64]>,
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
         let t = state.t;
@@ -155,5 +171,3 @@ impl<const D: usize> EmbeddedScheme<D> for Dop853 {
         self.forget();
     }
 }
-
-super::fixed_step_integrator!(Dop853, "dop853");

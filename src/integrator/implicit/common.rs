@@ -1,5 +1,8 @@
+//! What the implicit schemes share: their Newton solver with its options, the velocity-stage
+//! Newton problem, and the bookkeeping of free-DOF values between steps.
+
+use super::{FreeDofs, NewtonOptions, NewtonProblem, NewtonSolver};
 use crate::integrator::adaptive::AdaptiveOptions;
-use crate::integrator::implicit::{FreeDofs, NewtonOptions};
 use crate::model::Model;
 use crate::ode::SecondOrderSystem;
 use crate::state::State;
@@ -40,6 +43,62 @@ pub fn adaptive_newton_options(options: &AdaptiveOptions, base: NewtonOptions) -
     }
 }
 
+/// The Newton solver of an implicit scheme and the options it was given (the base that error
+/// control adapts, see [`adaptive_newton_options`]).
+#[derive(Default)]
+pub(crate) struct ImplicitSolver {
+    pub(crate) newton: NewtonSolver,
+    base: NewtonOptions,
+}
+
+impl ImplicitSolver {
+    pub(crate) fn new(options: NewtonOptions) -> Self {
+        Self { newton: NewtonSolver::new(options), base: options }
+    }
+
+    /// Replaces the options, also as the base of error control (drops the factorization).
+    pub(crate) fn set_options(&mut self, options: NewtonOptions) {
+        self.base = options;
+        self.newton.set_options(options);
+    }
+
+    /// Ties Newton's tolerances to those of an error-controlled run.
+    pub(crate) fn set_tolerances(&mut self, options: &AdaptiveOptions) {
+        self.newton.set_options(adaptive_newton_options(options, self.base));
+    }
+
+    /// Halvings a failed fixed step may take ([`crate::integrator::Scheme::halving`]).
+    pub(crate) fn halving(&self) -> Option<usize> {
+        let o = self.newton.options();
+        o.adaptive_halving.then_some(o.max_halvings)
+    }
+}
+
+/// The Newton problem of a stage whose positions follow its velocities as x = x̂ + c·v, with
+/// residual g(v) = M(v − v̂) − c·f(x, v, t_eval), hence A = M − c·D − c²·K: backward Euler
+/// (c = h), BDF2 (c = γh) and ESDIRK stages (c = γh), of a step from `t` of size `h`.
+pub(crate) fn velocity_stage<'a>(
+    t: f64,
+    h: f64,
+    t_eval: f64,
+    x_hat: &'a [f64],
+    c: f64,
+    v_hat: &'a [f64],
+) -> NewtonProblem<'a> {
+    NewtonProblem {
+        t0: t,
+        t_end: t + h,
+        t_eval,
+        x_hat,
+        x_scale: c,
+        v_hat: None,
+        v_scale: 1.0,
+        v_base: v_hat,
+        force_scale: c,
+        single_iteration: false,
+    }
+}
+
 /// Work vectors over the free DOFs, sized on use.
 pub(crate) fn fit<'a>(n: usize, bufs: impl IntoIterator<Item = &'a mut Vec<f64>>) {
     for b in bufs {
@@ -63,18 +122,16 @@ pub(crate) fn free_accelerations<const D: usize>(
     dofs.gather(full, out);
 }
 
-/// Writes the free end values into `state` and the free parts of an error estimate into the
-/// full-layout `error` (positions then velocities).
-pub(crate) fn write_end<const D: usize>(
-    state: &mut State<D>,
-    dofs: &FreeDofs,
-    (x1, v1): (&[f64], &[f64]),
-    (e_x, e_v): (&[f64], &[f64]),
-    error: &mut [f64],
-) {
+/// Writes the free end values into `state`.
+pub(crate) fn write_end<const D: usize>(state: &mut State<D>, dofs: &FreeDofs, x1: &[f64], v1: &[f64]) {
     let (x, v) = state.split_mut();
     dofs.scatter(x1, x);
     dofs.scatter(v1, v);
+}
+
+/// Writes the free parts (e_x, e_v) of an error estimate into the full-layout `error`
+/// (positions then velocities; the other entries stay zero).
+pub(crate) fn write_estimate(dofs: &FreeDofs, e_x: &[f64], e_v: &[f64], error: &mut [f64]) {
     let half = error.len() / 2;
     let (ex, ev) = error.split_at_mut(half);
     dofs.scatter(e_x, ex);
@@ -100,8 +157,11 @@ pub(crate) fn end_derivative<const D: usize>(
     dofs.scatter(a1, vdot);
 }
 
-/// Whether an attempt starts where the last accepted step of this scheme ended (so that
-/// values it computed there, such as the acceleration, still hold).
+/// Where the last accepted step of a scheme ended (free DOFs), so that an attempt can tell
+/// whether it continues it — and may use what was computed there (the acceleration, multistep
+/// history) — or starts afresh (the state was edited, or a step failed and was restored).
+/// Times are compared exactly: every driver hands the accepted end time to
+/// [`crate::integrator::Scheme::accept`] and starts the next attempt from it.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct StartPoint {
     valid: bool,
@@ -126,5 +186,11 @@ impl StartPoint {
 
     pub(crate) fn clear(&mut self) {
         self.valid = false;
+    }
+
+    /// Copies `other` into these buffers (no allocation once they are sized).
+    pub(crate) fn copy_from(&mut self, other: &StartPoint) {
+        self.set(other.t, &other.x, &other.v);
+        self.valid = other.valid;
     }
 }

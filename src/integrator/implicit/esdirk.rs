@@ -1,10 +1,21 @@
-use super::common::{adaptive_newton_options, end_derivative, fit, free_accelerations, write_end, StartPoint};
-use crate::integrator::adaptive::esdirk_tableau::{EsdirkTableau, ESDIRK3, MAX_STAGES, TR_BDF2};
-use crate::integrator::adaptive::{AdaptiveOptions, EmbeddedScheme};
-use crate::integrator::implicit::{NewtonOptions, NewtonProblem, NewtonSolver};
-use crate::integrator::{Integrator, StepError, StepStats};
+use std::marker::PhantomData;
+
+use super::common::{
+    end_derivative, fit, free_accelerations, velocity_stage, write_end, write_estimate, ImplicitSolver, StartPoint,
+};
+use super::esdirk_tableau::{EsdirkTableau, MAX_STAGES};
+use super::{NewtonOptions, NewtonSolver};
+use crate::integrator::adaptive::AdaptiveOptions;
+use crate::integrator::{Implicitness, Scheme, SchemeInfo, SchemeType, Stability, StepError, StepStats};
 use crate::model::Model;
 use crate::state::State;
+
+/// An ESDIRK method: its tableau as data. One marker type per method makes each a scheme type
+/// of its own ([`Esdirk`]`<M>`, e.g. [`super::TrBdf2`]); its facts follow from the tableau.
+pub trait EsdirkMethod {
+    /// The coefficients.
+    const TABLEAU: &'static EsdirkTableau;
+}
 
 /// An ESDIRK scheme on the second-order system, each implicit stage solved by the
 /// velocity-level Newton of [`crate::integrator::implicit`].
@@ -22,11 +33,10 @@ use crate::state::State;
 /// stage without another evaluation. The first stage is y₀ itself, with a₀ carried over from the
 /// previous step's last stage (stiffly accurate: y₁ is the last stage). Newton's guess for a
 /// stage extrapolates the previous stages' accelerations. The estimate is
-/// e = h·Σ(b_i − b̂_i)·(V_i, A_i), of the tableau's estimate order.
-pub struct Esdirk {
-    tableau: EsdirkTableau,
-    newton: NewtonSolver,
-    base: NewtonOptions,
+/// e = h·Σ(b_i − b̂_i)·(V_i, A_i), of the tableau's estimate order (not computed for a fixed
+/// step). All tableaux here are L-stable (Kennedy & Carpenter, NASA/TM-2016-219173).
+pub struct Esdirk<M> {
+    solver: ImplicitSolver,
     x0: Vec<f64>,
     v0: Vec<f64>,
     start: StartPoint,
@@ -39,19 +49,25 @@ pub struct Esdirk {
     e_x: Vec<f64>,
     e_v: Vec<f64>,
     full: Vec<f64>,
-    error: Vec<f64>,
     end: Vec<f64>,
     has_end: bool,
+    /// The last attempt succeeded with free DOFs.
+    attempted: bool,
+    method: PhantomData<M>,
 }
 
-impl Esdirk {
-    /// The scheme of `tableau` with `newton` as the base of its Newton options (fixed-step use
-    /// takes them as they are; error control adapts them, see [`super::adaptive_newton_options`]).
-    pub fn new(tableau: EsdirkTableau, newton: NewtonOptions) -> Self {
+impl<M: EsdirkMethod> Default for Esdirk<M> {
+    fn default() -> Self {
+        Self::new(NewtonOptions::default())
+    }
+}
+
+impl<M: EsdirkMethod> Esdirk<M> {
+    /// The scheme with `newton` as the base of its Newton options (fixed-step use takes them as
+    /// they are; error control adapts them, see [`super::adaptive_newton_options`]).
+    pub fn new(newton: NewtonOptions) -> Self {
         Self {
-            tableau,
-            newton: NewtonSolver::new(newton),
-            base: newton,
+            solver: ImplicitSolver::new(newton),
             x0: Vec::new(),
             v0: Vec::new(),
             start: StartPoint::default(),
@@ -63,33 +79,35 @@ impl Esdirk {
             e_x: Vec::new(),
             e_v: Vec::new(),
             full: Vec::new(),
-            error: Vec::new(),
             end: Vec::new(),
             has_end: false,
+            attempted: false,
+            method: PhantomData,
         }
     }
 
-    /// TR-BDF2 ([`TR_BDF2`]).
-    pub fn tr_bdf2(newton: NewtonOptions) -> Self {
-        Self::new(TR_BDF2, newton)
-    }
-
-    /// ESDIRK3(2)4L\[2\]SA ([`ESDIRK3`]).
-    pub fn esdirk3(newton: NewtonOptions) -> Self {
-        Self::new(ESDIRK3, newton)
-    }
-
     /// The tableau.
-    pub fn tableau(&self) -> &EsdirkTableau {
-        &self.tableau
+    pub fn tableau(&self) -> &'static EsdirkTableau {
+        M::TABLEAU
+    }
+
+    /// The Newton options.
+    pub fn options(&self) -> &NewtonOptions {
+        self.solver.newton.options()
+    }
+
+    /// Replaces the Newton options (drops the held factorization).
+    pub fn set_options(&mut self, options: NewtonOptions) {
+        self.solver.set_options(options);
     }
 
     /// The Newton solver.
     pub fn newton(&self) -> &NewtonSolver {
-        &self.newton
+        &self.solver.newton
     }
 
-    /// One step: the stages, the end values into `state`, the estimate into `error`.
+    /// One attempt: the stages, the end values into `state`, the estimate into `error` when
+    /// asked for.
     // Several parallel per-DOF arrays are combined: an index reads more clearly than zips.
     #[allow(clippy::needless_range_loop)]
     fn stages<const D: usize>(
@@ -97,23 +115,25 @@ impl Esdirk {
         model: &mut Model<D>,
         state: &mut State<D>,
         h: f64,
-        error: &mut [f64],
+        error: Option<&mut [f64]>,
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
         self.has_end = false;
+        self.attempted = false;
         let t = state.t;
-        let n = self.newton.prepare(model, state).len();
+        let newton = &mut self.solver.newton;
+        let n = newton.prepare(model, state).len();
         if n == 0 {
             return Ok(());
         }
-        let tab = self.tableau;
+        let tab = M::TABLEAU;
         let s = tab.stages;
         fit(
             n,
             [&mut self.x0, &mut self.v0, &mut self.x_hat, &mut self.v_base, &mut self.x1, &mut self.e_x, &mut self.e_v],
         );
         fit(n, self.stage_v[..s].iter_mut().chain(self.stage_a[..s].iter_mut()));
-        let dofs = self.newton.dofs();
+        let dofs = newton.dofs();
         dofs.gather(state.positions_flat(), &mut self.x0);
         dofs.gather(state.velocities_flat(), &mut self.v0);
         if !self.start.holds(t, &self.x0, &self.v0) {
@@ -134,18 +154,7 @@ impl Esdirk {
                 self.x_hat[k] = self.x0[k] + h * sx;
                 self.v_base[k] = self.v0[k] + h * sv;
             }
-            let problem = NewtonProblem {
-                t0: t,
-                t_end: t + h,
-                t_eval: t + tab.c[i] * h,
-                x_hat: &self.x_hat,
-                x_scale: gh,
-                v_hat: None,
-                v_scale: 1.0,
-                v_base: &self.v_base,
-                force_scale: gh,
-                single_iteration: false,
-            };
+            let problem = velocity_stage(t, h, t + tab.c[i] * h, &self.x_hat, gh, &self.v_base);
             // Newton starts from V_i = v̂_i + γh·Ã_i, Ã_i extrapolated linearly in c from the two
             // previous stage accelerations (the first implicit stage has only a₀): on the damped
             // chain this halves the Newton iterations per stage against starting from V_{i−1}.
@@ -156,9 +165,9 @@ impl Esdirk {
                 let (a1, a2) = (self.stage_a[i - 1][k], if extrapolate { self.stage_a[i - 2][k] } else { 0.0 });
                 guess[k] = self.v_base[k] + gh * (a1 + w * (a1 - a2));
             }
-            self.newton.solve(model, &problem, &self.stage_v[i], stats)?;
+            newton.solve(model, &problem, &self.stage_v[i], stats)?;
             let vi = &mut self.stage_v[i];
-            vi.copy_from_slice(self.newton.solution());
+            vi.copy_from_slice(newton.solution());
             for k in 0..n {
                 self.stage_a[i][k] = (vi[k] - self.v_base[k]) / gh;
             }
@@ -167,94 +176,85 @@ impl Esdirk {
         let last = s - 1;
         for k in 0..n {
             self.x1[k] = self.x_hat[k] + gh * self.stage_v[last][k];
-            let (mut ex, mut ev) = (0.0, 0.0);
-            for j in 0..s {
-                let d = tab.b[j] - tab.b_hat[j];
-                ex += d * self.stage_v[j][k];
-                ev += d * self.stage_a[j][k];
+        }
+        let dofs = newton.dofs();
+        write_end(state, dofs, &self.x1, &self.stage_v[last]);
+        if let Some(error) = error {
+            for k in 0..n {
+                let (mut ex, mut ev) = (0.0, 0.0);
+                for j in 0..s {
+                    let d = tab.b[j] - tab.b_hat[j];
+                    ex += d * self.stage_v[j][k];
+                    ev += d * self.stage_a[j][k];
+                }
+                self.e_x[k] = h * ex;
+                self.e_v[k] = h * ev;
             }
-            self.e_x[k] = h * ex;
-            self.e_v[k] = h * ev;
+            write_estimate(dofs, &self.e_x, &self.e_v, error);
+            end_derivative(model, state, t + h, dofs, &self.stage_a[last], &mut self.end);
+            self.has_end = true;
         }
-        let dofs = self.newton.dofs();
-        write_end(state, dofs, (&self.x1, &self.stage_v[last]), (&self.e_x, &self.e_v), error);
-        end_derivative(model, state, t + h, dofs, &self.stage_a[last], &mut self.end);
-        self.has_end = true;
+        self.attempted = true;
         Ok(())
-    }
-
-    /// The attempt ended at (t, state): its last stage's acceleration is the next first stage's.
-    fn commit<const D: usize>(&mut self, t: f64, state: &State<D>) {
-        let last = self.tableau.stages - 1;
-        if self.x1.is_empty() || self.stage_v[last].len() != self.x1.len() {
-            return;
-        }
-        self.start.set(t, &self.x1, &self.stage_v[last]);
-        self.stage_a.swap(0, last);
-        let _ = state;
     }
 }
 
-impl<const D: usize> EmbeddedScheme<D> for Esdirk {
-    fn name(&self) -> &'static str {
-        self.tableau.name
+impl<M: EsdirkMethod> SchemeType for Esdirk<M> {
+    const INFO: SchemeInfo = SchemeInfo {
+        name: M::TABLEAU.name,
+        order: M::TABLEAU.order,
+        estimate_order: Some(M::TABLEAU.estimate_order),
+        implicitness: Implicitness::Implicit,
+        stability: Stability::LStable,
+        linear_model: None,
+        made_for_error_control: true,
+    };
+    fn with_options(newton: NewtonOptions) -> Self {
+        Self::new(newton)
     }
-    fn order(&self) -> usize {
-        self.tableau.order
-    }
-    fn estimate_order(&self) -> usize {
-        self.tableau.estimate_order
+}
+
+impl<const D: usize, M: EsdirkMethod> Scheme<D> for Esdirk<M> {
+    fn info(&self) -> SchemeInfo {
+        Self::INFO
     }
     fn attempt(
         &mut self,
         model: &mut Model<D>,
         state: &mut State<D>,
         h: f64,
-        error: &mut [f64],
+        error: Option<&mut [f64]>,
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
         self.stages(model, state, h, error, stats)
     }
+    /// The last stage's acceleration is the next step's first.
     fn accept(&mut self, state: &State<D>) {
-        self.commit(state.t, state);
+        if !self.attempted {
+            return;
+        }
+        let last = M::TABLEAU.stages - 1;
+        self.start.set(state.t, &self.x1, &self.stage_v[last]);
+        self.stage_a.swap(0, last);
+        self.attempted = false;
     }
     fn reject(&mut self) {
         self.has_end = false;
+        self.attempted = false;
     }
     fn reset(&mut self) {
         self.start.clear();
         self.has_end = false;
-        self.newton.reset();
+        self.attempted = false;
+        self.solver.newton.reset();
     }
     fn end_derivative(&self) -> Option<&[f64]> {
         self.has_end.then_some(&self.end[..])
     }
     fn set_tolerances(&mut self, options: &AdaptiveOptions) {
-        self.newton.set_options(adaptive_newton_options(options, self.base));
+        self.solver.set_tolerances(options);
     }
-}
-
-/// A fixed step (the estimate is computed and ignored).
-impl<const D: usize> Integrator<D> for Esdirk {
-    fn name(&self) -> &'static str {
-        self.tableau.name
-    }
-
-    fn step(&mut self, model: &mut Model<D>, state: &mut State<D>, h: f64) -> Result<StepStats, StepError> {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(StepError::InvalidStepSize { h });
-        }
-        let mut stats = StepStats { steps: 1, ..StepStats::default() };
-        let mut error = std::mem::take(&mut self.error);
-        error.resize(state.y().len(), 0.0);
-        let result = self.stages(model, state, h, &mut error, &mut stats);
-        self.error = error;
-        result?;
-        self.commit(state.t + h, state);
-        Ok(stats)
-    }
-
-    fn reset(&mut self) {
-        EmbeddedScheme::<D>::reset(self);
+    fn halving(&self) -> Option<usize> {
+        self.solver.halving()
     }
 }

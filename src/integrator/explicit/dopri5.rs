@@ -1,6 +1,6 @@
 use super::fsal::Fsal;
-use crate::integrator::adaptive::EmbeddedScheme;
-use crate::integrator::{StepError, StepStats};
+use crate::integrator::implicit::NewtonOptions;
+use crate::integrator::{Scheme, SchemeInfo, SchemeType, StepError, StepStats};
 use crate::model::Model;
 use crate::ode::OdeSystem;
 use crate::state::State;
@@ -28,8 +28,26 @@ const E: [f64; 7] =
 /// Prince (J. Comput. Appl. Math. 6, 1980) as in Hairer's `dopri5.f` (Hairer, Nørsett & Wanner,
 /// *Solving ODEs I*, §II.5, Table 5.2). Explicit: stable only for h·|λ| up to about 3.3.
 ///
-/// As a fixed-step [`crate::integrator::Integrator`] it takes the fifth-order step and ignores
-/// the estimate.
+/// As a fixed step (see [`crate::integrator::fixed_step`]) it takes the fifth-order step and
+/// computes no estimate.
+///
+/// ```
+/// use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions};
+/// use stiff::integrator::IntegratorKind;
+/// use stiff::driver::AdaptiveStepper;
+/// use stiff::prelude::*;
+/// // x'' = −x from x = 1 to t = 1 under error control: the error follows the tolerance.
+/// let mut sys = ParticleSystem::<2>::new();
+/// let p = sys.add_particle([1.0, 0.0], [0.0; 2], 1.0).unwrap();
+/// let spring = AnchorSpring { particle: p, anchor: [0.0; 2], stiffness: 1.0 };
+/// sys.add_force(Box::new(AnchorSprings::from_springs(vec![spring]))).unwrap();
+/// let options = AdaptiveOptions::with_tolerances(1e-8, 1e-8);
+/// let scheme = embedded_scheme::<2>(IntegratorKind::Dopri5, &options);
+/// let mut stepper = AdaptiveStepper::new(scheme, options).unwrap();
+/// let stats = stepper.run_until(&mut sys, 1.0, |_, _| {}).unwrap();
+/// assert!((sys.positions()[0][0] - 1f64.cos()).abs() < 1e-7);
+/// assert!(stats.accepted < 40);
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct Dopri5 {
     /// k₁ … k₇.
@@ -109,26 +127,28 @@ impl Dopri5 {
     }
 }
 
-impl<const D: usize> EmbeddedScheme<D> for Dopri5 {
-    fn name(&self) -> &'static str {
-        "dopri5"
+impl SchemeType for Dopri5 {
+    const INFO: SchemeInfo =
+        SchemeInfo { estimate_order: Some(5), made_for_error_control: true, ..SchemeInfo::explicit("dopri5", 5, None) };
+    fn with_options(_: NewtonOptions) -> Self {
+        Self::default()
     }
-    fn order(&self) -> usize {
-        5
-    }
-    fn estimate_order(&self) -> usize {
-        5
+}
+
+impl<const D: usize> Scheme<D> for Dopri5 {
+    fn info(&self) -> SchemeInfo {
+        Self::INFO
     }
     fn attempt(
         &mut self,
         model: &mut Model<D>,
         state: &mut State<D>,
         h: f64,
-        error: &mut [f64],
+        error: Option<&mut [f64]>,
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
         let t = state.t;
-        stats.force_evaluations += self.attempt_ode(model, t, state.y_mut(), h, Some(error));
+        stats.force_evaluations += self.attempt_ode(model, t, state.y_mut(), h, error);
         Ok(())
     }
     fn accept(&mut self, state: &State<D>) {
@@ -141,5 +161,3 @@ impl<const D: usize> EmbeddedScheme<D> for Dopri5 {
         Dopri5::end_derivative(self)
     }
 }
-
-super::fixed_step_integrator!(Dopri5, "dopri5");

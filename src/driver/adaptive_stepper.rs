@@ -1,8 +1,8 @@
-use super::{
-    starting_step, AdaptiveError, AdaptiveOptions, AdaptiveStats, EmbeddedScheme, ErrorNorm, HermiteSegment,
-    PiController,
+use crate::integrator::adaptive::stepping::{classify, clip_to_end, close, min_step_at, reached, Failure};
+use crate::integrator::adaptive::{
+    starting_step, AdaptiveError, AdaptiveOptions, AdaptiveStats, ErrorNorm, HermiteSegment, PiController, StepDoubling,
 };
-use crate::integrator::{Integrator, StepError, StepStats};
+use crate::integrator::{Integrator, Scheme, StepError, StepStats};
 use crate::model::Model;
 use crate::ode::OdeSystem;
 use crate::state::{as_points, State};
@@ -19,7 +19,8 @@ pub struct Frame<'a, const D: usize> {
     pub velocities: &'a [[f64; D]],
 }
 
-/// Error-controlled time stepping of a [`ParticleSystem`] with any [`EmbeddedScheme`].
+/// Error-controlled time stepping of a [`ParticleSystem`] with any [`Scheme`] (one without an
+/// error estimate of its own is wrapped in [`StepDoubling`]).
 ///
 /// Every attempt goes through [`ParticleSystem::step`], so a rejected or failed attempt leaves
 /// the state, time and energy ledger exactly as they were, kinematic particles are snapped after
@@ -38,7 +39,7 @@ pub struct Frame<'a, const D: usize> {
 /// on the end time. Output at requested times comes from [`HermiteSegment`] interpolation and
 /// never shortens a step.
 pub struct AdaptiveStepper<const D: usize> {
-    scheme: Box<dyn EmbeddedScheme<D>>,
+    scheme: Box<dyn Scheme<D>>,
     options: AdaptiveOptions,
     controller: PiController,
     norm: ErrorNorm,
@@ -53,7 +54,7 @@ pub struct AdaptiveStepper<const D: usize> {
 /// One attempt as an [`Integrator`], so that [`ParticleSystem::step`] guards it: a rejection
 /// is returned as [`StepError::LocalErrorTooLarge`] and the state is restored.
 struct Trial<'a, const D: usize> {
-    scheme: &'a mut dyn EmbeddedScheme<D>,
+    scheme: &'a mut dyn Scheme<D>,
     options: &'a AdaptiveOptions,
     norm: &'a mut ErrorNorm,
     y0: &'a mut Vec<f64>,
@@ -66,7 +67,7 @@ struct Trial<'a, const D: usize> {
 
 impl<const D: usize> Integrator<D> for Trial<'_, D> {
     fn name(&self) -> &'static str {
-        self.scheme.name()
+        self.scheme.info().name
     }
 
     fn step(&mut self, model: &mut Model<D>, state: &mut State<D>, h: f64) -> Result<StepStats, StepError> {
@@ -81,7 +82,7 @@ impl<const D: usize> Integrator<D> for Trial<'_, D> {
         // Known before the attempt: a failure (e.g. a Newton iteration that cannot reach a
         // tolerance below round-off) is then not helped by a smaller step either.
         self.below_roundoff = self.norm.roundoff_floor(self.y0, self.y0) > 1.0;
-        self.scheme.attempt(model, state, h, self.error, self.work)?;
+        self.scheme.attempt(model, state, h, Some(self.error), self.work)?;
         self.work.steps += 1;
         let y1 = state.y();
         let estimate = self.scheme.error_norm(self.norm, self.error, self.y0, y1);
@@ -98,62 +99,20 @@ impl<const D: usize> Integrator<D> for Trial<'_, D> {
     }
 
     fn reset(&mut self) {
-        self.scheme.reset();
-    }
-}
-
-/// True once `t` is within rounding of `t_end` (4ε relative): where the stepper stops.
-pub fn reached(t: f64, t_end: f64) -> bool {
-    t_end - t <= 4.0 * f64::EPSILON * t_end.abs().max(t.abs())
-}
-
-/// True when `a` and `b` agree to rounding.
-fn close(a: f64, b: f64) -> bool {
-    reached(a, b) && reached(b, a)
-}
-
-/// The step to try from `t` towards `t_end`: `h`, or what is left when `h` would come within
-/// 1 % of it or pass it.
-pub(crate) fn clip_to_end(t: f64, t_end: f64, h: f64) -> f64 {
-    let left = t_end - t;
-    if 1.01 * h >= left {
-        left
-    } else {
-        h
-    }
-}
-
-/// The smallest step allowed at time t.
-pub(crate) fn min_step_at(options: &AdaptiveOptions, t: f64) -> f64 {
-    options.min_step.max(16.0 * f64::EPSILON * t.abs())
-}
-
-/// How an attempt's failure is handled: the counter it bumps, or `None` when retrying cannot
-/// help.
-pub(crate) enum Failure {
-    ErrorTest(f64),
-    Newton,
-    NonFinite,
-}
-
-pub(crate) fn classify(e: &StepError) -> Option<Failure> {
-    match e {
-        StepError::LocalErrorTooLarge { error_norm, .. } if error_norm.is_finite() => {
-            Some(Failure::ErrorTest(*error_norm))
-        }
-        StepError::LocalErrorTooLarge { .. } | StepError::NonFinite { .. } => Some(Failure::NonFinite),
-        StepError::NewtonNotConverged { .. } | StepError::HalvingLimit { .. } | StepError::LinearSolve(_) => {
-            Some(Failure::Newton)
-        }
-        StepError::InvalidStepSize { .. } | StepError::System(_) => None,
+        Scheme::reset(&mut *self.scheme);
     }
 }
 
 impl<const D: usize> AdaptiveStepper<D> {
-    /// A stepper for `scheme` with `options` (checked).
-    pub fn new(scheme: Box<dyn EmbeddedScheme<D>>, options: AdaptiveOptions) -> Result<Self, AdaptiveError> {
+    /// A stepper for `scheme` with `options` (checked). A scheme without an error estimate of
+    /// its own ([`crate::integrator::SchemeInfo::estimate_order`] `None`) gets one by
+    /// [`StepDoubling`].
+    pub fn new(scheme: Box<dyn Scheme<D>>, options: AdaptiveOptions) -> Result<Self, AdaptiveError> {
         options.validate()?;
         let mut scheme = scheme;
+        if scheme.info().estimate_order.is_none() {
+            scheme = Box::new(StepDoubling::new(scheme));
+        }
         scheme.set_tolerances(&options);
         Ok(Self {
             scheme,
@@ -175,7 +134,7 @@ impl<const D: usize> AdaptiveStepper<D> {
     }
 
     /// The scheme.
-    pub fn scheme(&self) -> &dyn EmbeddedScheme<D> {
+    pub fn scheme(&self) -> &dyn Scheme<D> {
         self.scheme.as_ref()
     }
 
@@ -194,8 +153,14 @@ impl<const D: usize> AdaptiveStepper<D> {
     pub fn reset(&mut self) {
         self.h_next = None;
         self.controller.reset();
-        self.scheme.reset();
+        Scheme::reset(self.scheme.as_mut());
         self.stats = AdaptiveStats::new();
+    }
+
+    /// The order k of the scheme's estimate (the controller's exponent 1/k).
+    fn estimate_order(&self) -> usize {
+        let info = self.scheme.info();
+        info.estimate_order.unwrap_or(info.order + 1)
     }
 
     /// Evaluates y' = F(t, y) at the system's current state into `out` (one force evaluation).
@@ -212,12 +177,12 @@ impl<const D: usize> AdaptiveStepper<D> {
             return h;
         }
         let o = self.options;
+        let k = self.estimate_order();
         self.norm.update_for_model(sys.model(), o.rtol, o.atol, o.velocity_atol());
         let seg = &mut self.segment;
         Self::derivative(sys, &mut seg.y0, &mut seg.f0);
         seg.resize(seg.y0.len());
         let t = sys.time();
-        let k = self.scheme.estimate_order();
         let model = sys.model_mut();
         let h = starting_step(&self.norm, k, t, &seg.y0, &seg.f0, (&mut seg.y1, &mut seg.f1), |t, y, f| {
             OdeSystem::rhs(model, t, y, f)
@@ -245,7 +210,7 @@ impl<const D: usize> AdaptiveStepper<D> {
                 h
             }
         };
-        let k = self.scheme.estimate_order();
+        let k = self.estimate_order();
         loop {
             let h_min = min_step_at(&self.options, t);
             h = clip_to_end(t, t_end, h.clamp(h_min, self.options.max_step));
