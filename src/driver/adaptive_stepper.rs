@@ -98,6 +98,10 @@ impl<const D: usize> Integrator<D> for Trial<'_, D> {
         }
     }
 
+    fn first_evaluation_at_start(&self) -> bool {
+        self.scheme.first_evaluation_at_start()
+    }
+
     fn reset(&mut self) {
         Scheme::reset(&mut *self.scheme);
     }

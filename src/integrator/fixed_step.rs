@@ -83,6 +83,10 @@ impl<const D: usize, S: Scheme<D>> Integrator<D> for S {
         fixed_step(self, model, state, h)
     }
 
+    fn first_evaluation_at_start(&self) -> bool {
+        Scheme::first_evaluation_at_start(self)
+    }
+
     fn reset(&mut self) {
         Scheme::reset(self);
     }

@@ -85,6 +85,15 @@ pub trait Scheme<const D: usize> {
         let _ = options;
     }
 
+    /// True when the first force evaluation of [`Scheme::attempt`] is a(t₀, x₀, v₀) on `state`
+    /// as handed in, read in place before any change (Runge–Kutta schemes, symplectic Euler,
+    /// velocity Verlet), so that a driver that already has that acceleration may hand it to the
+    /// model beforehand; see [`super::Integrator::first_evaluation_at_start`], which a fixed
+    /// step answers with this. Default `false`.
+    fn first_evaluation_at_start(&self) -> bool {
+        false
+    }
+
     /// How many times a failed fixed step may be retried as sub-steps of half the size
     /// (`None`: never; see [`super::fixed_step`]). Implicit schemes take it from
     /// [`NewtonOptions::adaptive_halving`] and [`NewtonOptions::max_halvings`]. A scheme that
@@ -149,6 +158,9 @@ impl<const D: usize, S: Scheme<D> + ?Sized> Scheme<D> for Box<S> {
     }
     fn set_tolerances(&mut self, options: &AdaptiveOptions) {
         (**self).set_tolerances(options)
+    }
+    fn first_evaluation_at_start(&self) -> bool {
+        (**self).first_evaluation_at_start()
     }
     fn halving(&self) -> Option<usize> {
         (**self).halving()

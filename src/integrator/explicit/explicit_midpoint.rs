@@ -57,6 +57,9 @@ impl<const D: usize> Scheme<D> for ExplicitMidpoint {
     fn info(&self) -> SchemeInfo {
         Self::INFO
     }
+    fn first_evaluation_at_start(&self) -> bool {
+        true
+    }
     fn attempt(
         &mut self,
         model: &mut Model<D>,

@@ -51,6 +51,9 @@ impl<const D: usize> Scheme<D> for ForwardEuler {
     fn info(&self) -> SchemeInfo {
         Self::INFO
     }
+    fn first_evaluation_at_start(&self) -> bool {
+        true
+    }
     fn attempt(
         &mut self,
         model: &mut Model<D>,

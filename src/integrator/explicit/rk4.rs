@@ -66,6 +66,9 @@ impl<const D: usize> Scheme<D> for Rk4 {
     fn info(&self) -> SchemeInfo {
         Self::INFO
     }
+    fn first_evaluation_at_start(&self) -> bool {
+        true
+    }
     fn attempt(
         &mut self,
         model: &mut Model<D>,

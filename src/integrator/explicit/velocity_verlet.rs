@@ -138,6 +138,10 @@ impl<const D: usize> Scheme<D> for VelocityVerlet {
     fn info(&self) -> SchemeInfo {
         Self::INFO
     }
+    // With velocity-dependent forces (or nothing to reuse) the first evaluation is a(t₀, x₀, v₀).
+    fn first_evaluation_at_start(&self) -> bool {
+        true
+    }
     fn attempt(
         &mut self,
         model: &mut Model<D>,
