@@ -10,6 +10,7 @@ use stiff::analysis::fit_power_law;
 use stiff::assembly::JacobianWriter;
 use stiff::bench::case_scene::damped_oscillator;
 use stiff::driver::AdaptiveStepper;
+use stiff::force::{ForceProperties, UserForce};
 use stiff::integrator::adaptive::{embedded_scheme, AdaptiveError, AdaptiveOptions};
 use stiff::integrator::implicit::{Esdirk, NewtonOptions};
 use stiff::integrator::Scheme;

@@ -43,14 +43,16 @@ use crate::state::State;
 /// particles and restores the state when an error is returned).
 ///
 /// ```
+/// use stiff::model::Model;
 /// use stiff::prelude::*;
+/// use stiff::state::State;
 /// // A user integrator: a drift with the current velocity (forces ignored).
 /// struct Drift;
 /// impl<const D: usize> Integrator<D> for Drift {
 ///     fn name(&self) -> &'static str {
 ///         "drift"
 ///     }
-///     fn step(&mut self, _: &mut stiff::model::Model<D>, state: &mut State<D>, h: f64) -> Result<StepStats, StepError> {
+///     fn step(&mut self, _: &mut Model<D>, state: &mut State<D>, h: f64) -> Result<StepStats, StepError> {
 ///         let (x, v) = state.split_mut();
 ///         x.iter_mut().zip(v.iter()).for_each(|(x, v)| *x += h * v);
 ///         Ok(StepStats { steps: 1, ..StepStats::default() })

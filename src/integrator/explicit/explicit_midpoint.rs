@@ -12,6 +12,7 @@ use crate::state::State;
 /// (Hairer & Wanner, *Solving ODEs II*, §IV.2).
 ///
 /// ```
+/// use stiff::integrator::explicit::ExplicitMidpoint;
 /// use stiff::prelude::*;
 /// // x'' = −x: the energy grows by exactly 1 + h⁴/4 per step.
 /// let mut sys = ParticleSystem::<2>::new();

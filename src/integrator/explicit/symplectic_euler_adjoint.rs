@@ -13,6 +13,7 @@ use crate::state::State;
 /// §VI.3).
 ///
 /// ```
+/// use stiff::integrator::explicit::SymplecticEulerAdjoint;
 /// use stiff::prelude::*;
 /// // x'' = −x: ½(v² + x² + h·x·v) is conserved exactly.
 /// let mut sys = ParticleSystem::<2>::new();

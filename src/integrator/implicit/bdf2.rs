@@ -51,7 +51,7 @@ struct Saved {
 /// backward-Euler step, and restarted that way whenever the state it starts from is not exactly
 /// where its last accepted step ended (after [`Scheme::reset`], a topology change, a failed
 /// step, or a state edited between steps). Dissipative: on x'' = −ω²x the energy ratio per step
-/// tends to the dominant |ξ|² of (3/2 − z)ξ² − 2ξ + 1/2 = 0, z = ±ihω (ORACLES.md).
+/// tends to the dominant |ξ|² of (3/2 − z)ξ² − 2ξ + 1/2 = 0, z = ±ihω (docs/oracles.md).
 ///
 /// Newton starts from the predictor: the quadratic through y_{n−1}, y_n with slope F_n at t_n,
 /// p = y_n + h·F_n + ω²·(y_{n−1} − y_n + h_{n−1}·F_n), with F_n = (v_n, a_n) and
@@ -66,7 +66,7 @@ struct Saved {
 /// ```
 /// use stiff::prelude::*;
 /// // x'' = −x at hω = 0.5: after the start, the energy ratio per step approaches the
-/// // dominant root's |ξ|² = 0.980895 (ORACLES.md, 6 digits; the parasitic root has died out).
+/// // dominant root's |ξ|² = 0.980895 (docs/oracles.md, 6 digits; the parasitic root has died out).
 /// let mut sys = ParticleSystem::<2>::new();
 /// let p = sys.add_particle([1.0, 0.0], [0.0; 2], 1.0).unwrap();
 /// let spring = AnchorSpring { particle: p, anchor: [0.0; 2], stiffness: 1.0 };

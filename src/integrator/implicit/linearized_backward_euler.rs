@@ -74,7 +74,7 @@ impl SchemeType for LinearizedBackwardEuler {
         estimate_order: None,
         implicitness: Implicitness::LinearlyImplicit,
         stability: Stability::LStable,
-        // A linearized backward-Euler step solves a linear problem exactly (ORACLES).
+        // A linearized backward-Euler step solves a linear problem exactly (docs/oracles.md).
         linear_model: Some(StabilityModel::Rational { numerator: &[1.0], denominator: &[1.0, -1.0] }),
         made_for_error_control: false,
     };
