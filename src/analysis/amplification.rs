@@ -12,14 +12,12 @@
 //! asymptotically for multistep ones (BDF2: the dominant root).
 //!
 //! The models are data on the scheme types ([`crate::integrator::SchemeInfo::linear_model`]);
-//! this module evaluates them, and the stability functions of ESDIRK tableaux
-//! ([`esdirk_stability`]). Not covered: schemes without a model
+//! this module evaluates them. Not covered: schemes without a model
 //! ([`StabilityModel::for_kind`] returns `None`), and multistep schemes of more than two steps.
 
-use super::complex::Complex;
-use crate::integrator::implicit::EsdirkTableau;
 use crate::integrator::IntegratorKind;
 pub use crate::integrator::{StabilityModel, StepMatrixFn};
+use num_complex::Complex64 as Complex;
 
 impl StabilityModel {
     /// The model of a registered scheme ([`crate::integrator::SchemeInfo::linear_model`]);
@@ -32,23 +30,23 @@ impl StabilityModel {
     pub fn spectral_radius(&self, z: Complex) -> f64 {
         match *self {
             Self::Rational { numerator, denominator } => {
-                let q = z.poly(denominator);
+                let q = horner(z, denominator);
                 if q.norm_sqr() == 0.0 {
                     f64::INFINITY
                 } else {
-                    (z.poly(numerator) / q).abs()
+                    (horner(z, numerator) / q).norm()
                 }
             }
             Self::TwoStep { alpha, beta } => {
-                let c: [Complex; 3] = std::array::from_fn(|j| Complex::real(alpha[j]) - z * beta[j]);
-                quadratic_roots(c[2], c[1], c[0]).map_or(f64::INFINITY, |(a, b)| a.abs().max(b.abs()))
+                let c: [Complex; 3] = std::array::from_fn(|j| Complex::new(alpha[j], 0.0) - z * beta[j]);
+                quadratic_roots(c[2], c[1], c[0]).map_or(f64::INFINITY, |(a, b)| a.norm().max(b.norm()))
             }
             Self::Partitioned(matrix) => {
                 let m = matrix(z.norm_sqr(), -2.0 * z.re);
                 let (tr, det) = (m[0][0] + m[1][1], m[0][0] * m[1][1] - m[0][1] * m[1][0]);
-                let (a, b) = quadratic_roots(Complex::real(1.0), Complex::real(-tr), Complex::real(det))
+                let (a, b) = quadratic_roots(Complex::new(1.0, 0.0), Complex::new(-tr, 0.0), Complex::new(det, 0.0))
                     .expect("leading coefficient is 1");
-                a.abs().max(b.abs())
+                a.norm().max(b.norm())
             }
         }
     }
@@ -94,26 +92,9 @@ impl StabilityModel {
     }
 }
 
-/// R(z) of the propagated (`embedded` false) or embedded formula of an ESDIRK tableau on
-/// y' = λy, z = hλ: R(z) = 1 + z·bᵀY with the stage values Y_i = (1 + z·Σ_{j<i} a_ij·Y_j)/(1 − z·a_ii)
-/// (Hairer & Wanner, *Solving ODEs II*, §IV.3).
-pub fn esdirk_stability(tableau: &EsdirkTableau, z: Complex, embedded: bool) -> Complex {
-    let one = Complex::new(1.0, 0.0);
-    let mut y = [Complex::new(0.0, 0.0); crate::integrator::implicit::MAX_STAGES];
-    y[0] = one;
-    for i in 1..tableau.stages {
-        let mut rhs = one;
-        for (j, yj) in y.iter().enumerate().take(i) {
-            rhs = rhs + z * *yj * tableau.a[i][j];
-        }
-        y[i] = rhs / (one - z * tableau.a[i][i]);
-    }
-    let w = if embedded { &tableau.b_hat } else { &tableau.b };
-    let mut r = one;
-    for i in 0..tableau.stages {
-        r = r + z * y[i] * w[i];
-    }
-    r
+/// Σ cᵢ zⁱ (coefficients lowest degree first) by Horner's rule.
+fn horner(z: Complex, coefficients: &[f64]) -> Complex {
+    coefficients.iter().rev().fold(Complex::new(0.0, 0.0), |acc, &c| acc * z + c)
 }
 
 /// Roots of a·ξ² + b·ξ + c (the linear root when a = 0; `None` when a = b = 0).
@@ -181,22 +162,6 @@ mod tests {
             let im = (q - re * re).max(0.0).sqrt();
             let rho = m.spectral_radius(Complex::new(re, im));
             assert_eq!(rho <= 1.0, stable, "q={q} s={s} rho={rho}");
-        }
-    }
-
-    #[test]
-    fn esdirk_tableaux_are_l_stable() {
-        use crate::integrator::implicit::{ESDIRK3, TR_BDF2};
-        for t in [TR_BDF2, ESDIRK3] {
-            // L-stable: R(−∞) = 0 (stiffly accurate with invertible implicit part); A-stable:
-            // |R(iθ)| ≤ 1 on the imaginary axis.
-            let r_inf = esdirk_stability(&t, Complex::new(-1e9, 0.0), false).abs();
-            assert!(r_inf < 1e-8, "{}: |R(-1e9)| = {r_inf}", t.name);
-            for k in 1..200 {
-                let theta = 0.1 * k as f64;
-                let r = esdirk_stability(&t, Complex::new(0.0, theta), false).abs();
-                assert!(r <= 1.0 + 1e-12, "{}: |R({theta}i)| = {r}", t.name);
-            }
         }
     }
 

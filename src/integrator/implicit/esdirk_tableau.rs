@@ -1,8 +1,9 @@
 //! The Butcher tableau of an ESDIRK scheme, as data: an explicit first stage, then implicit
 //! stages that all share the diagonal coefficient γ, stiffly accurate (b = last row of A). The
 //! tableaux themselves are in the schemes' files ([`super::TR_BDF2`], [`super::ESDIRK3`]); their
-//! order conditions are checked here, their stability functions in
-//! [`crate::analysis::esdirk_stability`].
+//! order conditions and L-stability are checked here.
+
+use num_complex::Complex64;
 
 /// Most stages of a tableau here.
 pub const MAX_STAGES: usize = 4;
@@ -32,6 +33,30 @@ pub struct EsdirkTableau {
     pub estimate_order: usize,
 }
 
+impl EsdirkTableau {
+    /// R(z) of the propagated (`embedded` false) or embedded formula on y' = λy, z = hλ:
+    /// R(z) = 1 + z·Σ w_i·Y_i with the stage values Y_i = (1 + z·Σ_{j<i} a_ij·Y_j)/(1 − z·a_ii)
+    /// (Hairer & Wanner, *Solving ODEs II*, §IV.3).
+    pub fn stability(&self, z: Complex64, embedded: bool) -> Complex64 {
+        let one = Complex64::new(1.0, 0.0);
+        let mut y = [Complex64::new(0.0, 0.0); MAX_STAGES];
+        y[0] = one;
+        for i in 1..self.stages {
+            let mut rhs = one;
+            for (j, yj) in y.iter().enumerate().take(i) {
+                rhs += z * *yj * self.a[i][j];
+            }
+            y[i] = rhs / (one - z * self.a[i][i]);
+        }
+        let w = if embedded { &self.b_hat } else { &self.b };
+        let mut r = one;
+        for i in 0..self.stages {
+            r += z * y[i] * w[i];
+        }
+        r
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -53,7 +78,7 @@ mod tests {
     }
 
     #[test]
-    fn order_conditions_and_structure() {
+    fn order_conditions_structure_and_l_stability() {
         for t in [TR_BDF2, ESDIRK3] {
             // Rational coefficients with 13-digit numerators: defects at round-off (≤ 1e-12
             // leaves room for the ~1e-13 the published fractions carry).
@@ -70,6 +95,15 @@ mod tests {
                     assert_eq!(t.a[i][i], t.gamma, "{}: diagonal", t.name);
                 }
                 assert_eq!(t.a[t.stages - 1][i], t.b[i], "{}: stiffly accurate", t.name);
+            }
+            // L-stable: R(−∞) = 0 (stiffly accurate with invertible implicit part); A-stable:
+            // |R(iθ)| ≤ 1 on the imaginary axis.
+            let r_inf = t.stability(Complex64::new(-1e9, 0.0), false).norm();
+            assert!(r_inf < 1e-8, "{}: |R(-1e9)| = {r_inf}", t.name);
+            for k in 1..200 {
+                let theta = 0.1 * k as f64;
+                let r = t.stability(Complex64::new(0.0, theta), false).norm();
+                assert!(r <= 1.0 + 1e-12, "{}: |R({theta}i)| = {r}", t.name);
             }
         }
     }
