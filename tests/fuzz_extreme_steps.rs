@@ -13,7 +13,8 @@ use std::sync::Mutex;
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
-use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions, AdaptiveStepper};
+use stiff::driver::AdaptiveStepper;
+use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions};
 use stiff::prelude::*;
 
 /// A random scene: up to 8 particles on a chain plus chords, some pinned.

@@ -18,7 +18,8 @@ use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
-use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions, AdaptiveStepper};
+use stiff::driver::AdaptiveStepper;
+use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions};
 use stiff::prelude::*;
 use stiff::scene::library::{
     hanging_cloth, jelly_cube, oscillator_bank, stiff_chain, BankOptions, ChainOptions, ClothOptions, JellyOptions,
