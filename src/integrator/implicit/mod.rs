@@ -26,12 +26,10 @@ mod esdirk3;
 mod esdirk_tableau;
 mod free_dofs;
 mod implicit_midpoint;
-mod line_search;
 mod linearized_backward_euler;
 mod newton;
 mod options;
 mod problem;
-mod system_matrix;
 mod tr_bdf2;
 
 pub use backward_euler::BackwardEuler;
