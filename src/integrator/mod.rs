@@ -12,9 +12,12 @@
 //! - [`explicit`]: forward Euler, symplectic Euler, explicit midpoint, RK4, velocity Verlet,
 //!   Dormand–Prince 5(4) and 8(5,3);
 //! - [`implicit`]: backward Euler (and its one-iteration linearization), implicit midpoint,
-//!   BDF2, TR-BDF2, ESDIRK3, solved by Newton on the end-of-step velocities.
+//!   BDF2, TR-BDF2, ESDIRK3, the variable-order NDF/BDF 1–5, solved by Newton on the
+//!   end-of-step velocities, and the Rosenbrock methods Rodas5P and ROS34PW2 (no Newton);
+//! - [`Auto`]: the automatic choice between an explicit pair and the implicit schemes.
 
 pub mod adaptive;
+mod auto;
 mod error;
 pub mod explicit;
 mod fixed_step;
@@ -24,6 +27,7 @@ mod registry;
 mod scheme;
 mod stats;
 
+pub use auto::{Auto, AutoMode};
 pub use error::StepError;
 pub use fixed_step::fixed_step;
 pub use info::{Implicitness, SchemeInfo, Stability, StabilityModel, StepMatrixFn};

@@ -1,7 +1,11 @@
 use super::explicit::{
     Dop853, Dopri5, ExplicitMidpoint, ForwardEuler, Rk4, SymplecticEuler, SymplecticEulerAdjoint, VelocityVerlet,
 };
-use super::implicit::{BackwardEuler, Bdf2, Esdirk3, ImplicitMidpoint, LinearizedBackwardEuler, NewtonOptions, TrBdf2};
+use super::implicit::{
+    BackwardEuler, Bdf2, Esdirk3, ImplicitMidpoint, LinearizedBackwardEuler, NewtonOptions, Rodas5p, Ros34pw2, TrBdf2,
+    VariableBdf,
+};
+use super::Auto;
 use super::{Integrator, Scheme, SchemeInfo, SchemeType};
 
 /// Declares [`IntegratorKind`] from `Variant => Type` lines: the variant list, and `info` and
@@ -63,6 +67,10 @@ registry! {
     LinearizedBackwardEuler => LinearizedBackwardEuler,
     TrBdf2 => TrBdf2,
     Esdirk3 => Esdirk3,
+    Rodas5p => Rodas5p,
+    Ros34pw2 => Ros34pw2,
+    Vbdf => VariableBdf,
+    Auto => Auto,
 }
 
 impl IntegratorKind {

@@ -69,6 +69,22 @@ pub trait Scheme<const D: usize> {
     /// [`crate::model::Model::jacobian_topology_version`]).
     fn reset(&mut self) {}
 
+    /// The scheme taking the steps now: [`SchemeInfo::name`] except for a composite such as
+    /// [`super::Auto`], which names its current partner.
+    fn active_scheme(&self) -> &'static str {
+        self.info().name
+    }
+
+    /// The scheme's own choice of the next step size after an attempt of size `h` with error
+    /// norm `error_norm` was accepted (`accepted`) or rejected by the error test, given the
+    /// driver controller's proposal `proposal`; the default keeps it. Variable-order schemes
+    /// choose their order and step together here. The driver still caps the result at
+    /// [`Scheme::max_step_ratio`] and at the options' step bounds.
+    fn propose_step(&mut self, h: f64, error_norm: f64, accepted: bool, proposal: f64) -> f64 {
+        let _ = (h, error_norm, accepted);
+        proposal
+    }
+
     /// Largest ratio h_{n+1}/h_n the scheme tolerates (multistep zero-stability; default ∞).
     fn max_step_ratio(&self) -> f64 {
         f64::INFINITY
@@ -149,6 +165,12 @@ impl<const D: usize, S: Scheme<D> + ?Sized> Scheme<D> for Box<S> {
     }
     fn reset(&mut self) {
         Scheme::reset(&mut **self)
+    }
+    fn active_scheme(&self) -> &'static str {
+        (**self).active_scheme()
+    }
+    fn propose_step(&mut self, h: f64, error_norm: f64, accepted: bool, proposal: f64) -> f64 {
+        (**self).propose_step(h, error_norm, accepted, proposal)
     }
     fn max_step_ratio(&self) -> f64 {
         (**self).max_step_ratio()

@@ -13,6 +13,9 @@
 //! | [`Bdf2`] (constant step) | 2/3 | 4/9 | 2 | 3 | L-stable |
 //! | [`TrBdf2`] (both stages) | γ = 1 − √2/2 | γ² | 2 | 3 | L-stable |
 //! | [`Esdirk3`] (all stages) | γ ≈ 0.43587 | γ² | 3 | 3 | L-stable |
+//! | [`VariableBdf`] (NDF or BDF) | c = h/α_q | c² | 1–5, chosen per step | q + 1 | L-stable at q ≤ 2 |
+//! | [`Rodas5p`] (no Newton) | γ | γ² | 5 | 4 | L-stable |
+//! | [`Ros34pw2`] (W-method, no Newton) | γ | γ² | 3 | 2 | L-stable |
 //!
 //! Under error control ([`crate::driver::AdaptiveStepper`]) the schemes with an estimate use it
 //! and tie Newton's tolerances to the run's ([`adaptive_newton_options`]). Forces without a
@@ -20,17 +23,23 @@
 
 mod backward_euler;
 mod bdf2;
+pub mod bdf_history;
 mod common;
 mod esdirk;
 mod esdirk3;
 mod esdirk_tableau;
 mod free_dofs;
 mod implicit_midpoint;
+mod jacobian;
 mod linearized_backward_euler;
 mod newton;
 mod options;
 mod problem;
+mod rosenbrock;
+pub mod rosenbrock_tableau;
+mod stiffness;
 mod tr_bdf2;
+mod vbdf;
 
 pub use backward_euler::BackwardEuler;
 pub use bdf2::{Bdf2, MAX_RATIO as BDF2_MAX_RATIO};
@@ -44,4 +53,7 @@ pub use linearized_backward_euler::LinearizedBackwardEuler;
 pub use newton::NewtonSolver;
 pub use options::{LinearSolverChoice, NewtonOptions, PcgOptions};
 pub use problem::NewtonProblem;
+pub use rosenbrock::{Rodas5p, Rodas5pMethod, Ros34pw2, Ros34pw2Method, Rosenbrock, RosenbrockMethod, RuntimeTableau};
+pub use stiffness::StiffnessEstimate;
 pub use tr_bdf2::{TrBdf2, TrBdf2Method, TR_BDF2};
+pub use vbdf::{BdfFamily, VariableBdf};
