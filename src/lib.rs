@@ -12,6 +12,7 @@ pub mod analysis;
 pub mod assembly;
 pub mod bench;
 pub mod force;
+pub mod frames;
 pub mod integrator;
 pub mod lifecycle;
 pub mod linsolve;

@@ -4,7 +4,8 @@ use std::io::Write;
 
 use clap::{Args, Subcommand};
 use stiff::scene::library::{
-    hanging_cloth, jelly_cube, oscillator_bank, stiff_chain, BankOptions, ChainOptions, ClothOptions, JellyOptions,
+    cloth_drape, hanging_cloth, jelly_cube, oscillator_bank, stiff_chain, BankOptions, ChainOptions, ClothOptions,
+    DrapeOptions, JellyOptions,
 };
 use stiff::scene::SceneFile;
 
@@ -59,6 +60,29 @@ enum SceneKind {
     Jelly(JellyArgs),
     /// Linear oscillator bank: anchored oscillators with log-spaced frequencies (exact solution known).
     Bank(BankArgs),
+    /// Cloth drape: a free n×n cloth dropped onto a sphere lying on the ground (smooth contact).
+    Drape(DrapeArgs),
+}
+
+#[derive(Args)]
+struct DrapeArgs {
+    /// Particles per side.
+    #[arg(long, default_value_t = DrapeOptions::default().n, value_parser = at_least(2))]
+    n: usize,
+    /// Structural and shear stiffness in N/m (bend springs get a tenth).
+    #[arg(long, default_value_t = DrapeOptions::default().stiffness, value_parser = non_negative)]
+    stiffness: f64,
+    /// Radius of the sphere in m (0: the ground only).
+    #[arg(long = "sphere-radius", default_value_t = DrapeOptions::default().sphere_radius, value_parser = non_negative)]
+    sphere_radius: f64,
+    /// Height of the cloth above the ground at t = 0 in m.
+    #[arg(long, default_value_t = DrapeOptions::default().height, value_parser = positive)]
+    height: f64,
+    /// Contact penalty stiffness in N/m.
+    #[arg(long = "contact-stiffness", default_value_t = DrapeOptions::default().contact_stiffness, value_parser = non_negative)]
+    contact_stiffness: f64,
+    #[command(flatten)]
+    run: RunOverrides,
 }
 
 #[derive(Args)]
@@ -183,6 +207,17 @@ fn generate(kind: &SceneKind) -> SceneFile {
                 ..BankOptions::default()
             };
             (oscillator_bank(&opts), &a.run)
+        }
+        SceneKind::Drape(a) => {
+            let opts = DrapeOptions {
+                n: a.n,
+                stiffness: a.stiffness,
+                sphere_radius: a.sphere_radius,
+                height: a.height,
+                contact_stiffness: a.contact_stiffness,
+                ..DrapeOptions::default()
+            };
+            (cloth_drape(&opts), &a.run)
         }
     };
     run.apply(&mut scene.run);

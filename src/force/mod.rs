@@ -6,6 +6,7 @@
 
 mod all_pairs;
 mod anchor_spring;
+mod contact;
 mod drag;
 mod error;
 mod gravity;
@@ -20,6 +21,7 @@ mod zero_length_spring;
 
 pub use all_pairs::Parallelism;
 pub use anchor_spring::{AnchorSpring, AnchorSprings};
+pub use contact::{Contact, ContactPenalty, Obstacle, Proximity};
 pub use drag::Drag;
 pub use error::ForceError;
 pub use gravity::Gravity;

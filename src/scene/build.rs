@@ -2,13 +2,14 @@
 
 use std::sync::Arc;
 
+use super::contact::{ContactSpec, ObstacleSpec};
 use super::error::{SceneError, SceneErrorKind};
 use super::file::{ParticleSpec, PathSpec, RunSpec, SceneFile};
 use super::forces::{AnchorsSpec, DragSpec, ForceSpec, SpringsSpec, ZeroLengthSpringsSpec};
 use super::path::JsonPath;
 use crate::force::{
-    AnchorSpring, AnchorSprings, Drag, Force, Gravity, HookeanSpring, HookeanSprings, ZeroLengthSpring,
-    ZeroLengthSprings,
+    AnchorSpring, AnchorSprings, Contact, ContactPenalty, Drag, Force, Gravity, HookeanSpring, HookeanSprings,
+    Obstacle, ZeroLengthSpring, ZeroLengthSprings,
 };
 use crate::integrator::IntegratorKind;
 use crate::state::{LinearPath, OscillatingPath, Trajectory};
@@ -224,6 +225,7 @@ fn build_force<const D: usize>(
         ForceSpec::Springs(s) => Box::new(springs(sys, s, path)?),
         ForceSpec::ZeroLengthSprings(s) => Box::new(zero_length_springs(sys.len(), s, path)?),
         ForceSpec::Anchors(a) => Box::new(anchors(sys.len(), a, path)?),
+        ForceSpec::Contact(c) => Box::new(contact(c, path)?),
     })
 }
 
@@ -287,4 +289,28 @@ fn anchors<const D: usize>(n: usize, spec: &AnchorsSpec, path: &JsonPath) -> Res
         out.push(AnchorSpring { particle: a.particle, anchor, stiffness });
     }
     Ok(AnchorSprings::from_springs(out))
+}
+
+fn contact<const D: usize>(spec: &ContactSpec, path: &JsonPath) -> Result<Contact<D>> {
+    let stiffness = non_negative(spec.stiffness, "the contact stiffness", &path.key("stiffness"))?;
+    let thickness = positive(spec.thickness, "the contact thickness", &path.key("thickness"))?;
+    let mut contact = Contact::new(ContactPenalty::new(stiffness, thickness));
+    let list = path.key("obstacles");
+    for (e, o) in spec.obstacles.iter().enumerate() {
+        let at = list.index(e);
+        contact.add(match o {
+            ObstacleSpec::Plane(p) => {
+                let normal = vector::<D>(&p.normal, &at.key("normal"))?;
+                let point = p.point.as_deref().map(|x| vector::<D>(x, &at.key("point"))).transpose()?;
+                let length = normal.iter().map(|c| c * c).sum::<f64>().sqrt();
+                positive(length, "the length of the plane's normal", &at.key("normal"))?;
+                Obstacle::plane(normal, point.unwrap_or([0.0; D]))
+            }
+            ObstacleSpec::Sphere(s) => Obstacle::sphere(
+                vector::<D>(&s.center, &at.key("center"))?,
+                positive(s.radius, "the sphere's radius", &at.key("radius"))?,
+            ),
+        });
+    }
+    Ok(contact)
 }

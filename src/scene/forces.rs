@@ -19,6 +19,8 @@ pub enum ForceSpec {
     ZeroLengthSprings(ZeroLengthSpringsSpec),
     /// Zero-rest-length springs to fixed points ([`crate::force::AnchorSprings`]).
     Anchors(AnchorsSpec),
+    /// Smooth contact with planes and spheres ([`crate::force::Contact`], [`super::contact`]).
+    Contact(super::contact::ContactSpec),
 }
 
 /// `{"type": "gravity", "g": [0, 0, -9.81]}`.
@@ -110,7 +112,7 @@ fn is_zero(x: &f64) -> bool {
     *x == 0.0
 }
 
-const TYPES: &[&str] = &["gravity", "drag", "springs", "zero-length-springs", "anchors"];
+const TYPES: &[&str] = &["gravity", "drag", "springs", "zero-length-springs", "anchors", "contact"];
 
 impl ForceSpec {
     /// The `"type"` tag of this force.
@@ -121,6 +123,7 @@ impl ForceSpec {
             Self::Springs(_) => TYPES[2],
             Self::ZeroLengthSprings(_) => TYPES[3],
             Self::Anchors(_) => TYPES[4],
+            Self::Contact(_) => TYPES[5],
         }
     }
 }
@@ -136,6 +139,7 @@ impl Tagged for ForceSpec {
             "springs" => Self::Springs(SpringsSpec::deserialize(fields)?),
             "zero-length-springs" => Self::ZeroLengthSprings(ZeroLengthSpringsSpec::deserialize(fields)?),
             "anchors" => Self::Anchors(AnchorsSpec::deserialize(fields)?),
+            "contact" => Self::Contact(super::contact::ContactSpec::deserialize(fields)?),
             other => return Err(unknown_type::<Self, _>(other)),
         })
     }

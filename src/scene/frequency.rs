@@ -6,7 +6,8 @@ use super::forces::ForceSpec;
 impl SceneFile {
     /// Upper bound ω̄ on the highest angular frequency (rad/s) of the springs, from the block
     /// Gershgorin theorem on M⁻¹K (Feingold & Varga 1962): ω_max² ≤ max over free i of
-    /// (Σ_{springs at i} k + Σ_{anchors at i} k + Σ_{springs from i to a free j} k) / m_i.
+    /// (Σ_{springs at i} k + Σ_{anchors at i} k + Σ_{springs from i to a free j} k) / m_i, with
+    /// contact counted as an anchor of stiffness k per obstacle (its normal stiffness ψ″ ≤ k).
     ///
     /// Exact for spring blocks of spectral norm ≤ k: Hookean springs between rest length and
     /// twice it (‖∂f/∂x‖ = k·max(1, |1 − L/ℓ|)), zero-length and anchor springs always. Damping,
@@ -35,6 +36,11 @@ impl SceneFile {
                     add(s.j, Some(s.i), s.stiffness);
                 }),
                 ForceSpec::Anchors(a) => a.anchors.iter().for_each(|a| add(a.particle, None, a.stiffness)),
+                // A particle may press on every obstacle at once, each with normal stiffness ≤ k.
+                ForceSpec::Contact(c) => {
+                    let k = c.stiffness * c.obstacles.len() as f64;
+                    (0..n).for_each(|i| add(i, None, k));
+                }
                 ForceSpec::Gravity(_) | ForceSpec::Drag(_) => {}
             }
         }

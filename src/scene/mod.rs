@@ -17,7 +17,9 @@
 //!     {"type": "zero-length-springs", "springs": [{"i": 1, "j": 2, "stiffness": 10.0}]},
 //!     {"type": "anchors", "anchors": [{"particle": 1, "anchor": [0.0, 0.0, -1.0], "stiffness": 5.0}]},
 //!     {"type": "gravity", "g": [0.0, 0.0, -9.81]},
-//!     {"type": "drag", "coefficient": 0.01, "wind": [1.0, 0.0, 0.0]}
+//!     {"type": "drag", "coefficient": 0.01, "wind": [1.0, 0.0, 0.0]},
+//!     {"type": "contact", "stiffness": 1e4, "thickness": 0.005,
+//!      "obstacles": [{"type": "plane", "normal": [0.0, 0.0, 1.0], "point": [0.0, 0.0, -2.0]}]}
 //!   ],
 //!   "run": {"integrator": "symplectic-euler", "dt": 1e-4, "t_end": 1.0, "output_interval": 0.1}
 //! }
@@ -43,6 +45,7 @@
 //! ```
 
 mod build;
+pub mod contact;
 mod error;
 mod file;
 mod forces;

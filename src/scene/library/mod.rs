@@ -5,18 +5,21 @@
 //! - [`stiff_chain`]: a pinned chain with a known spectrum ([`chain_highest_frequency`]);
 //! - [`jelly_cube`]: a spinning, falling 3D lattice (free body: momentum is an invariant);
 //! - [`oscillator_bank`]: independent anchored oscillators with an exact solution
-//!   ([`OscillatorBank::exact`]).
+//!   ([`OscillatorBank::exact`]);
+//! - [`cloth_drape`]: a free cloth dropped onto a sphere on the ground (smooth contact).
 //!
 //! Tests, examples, the CLI and benchmarks take their scenes from here ([`StandardScene`]).
 
 mod chain;
 mod cloth;
+mod drape;
 mod jelly;
 mod oscillator_bank;
 mod run_options;
 
 pub use chain::{chain_highest_frequency, stiff_chain, ChainOptions};
 pub use cloth::{hanging_cloth, ClothOptions};
+pub use drape::{cloth_drape, DrapeOptions};
 pub use jelly::{jelly_cube, JellyOptions};
 pub use oscillator_bank::{oscillator_bank, BankOptions, OscillatorBank};
 pub use run_options::RunOptions;
@@ -34,12 +37,14 @@ pub enum StandardScene {
     JellyCube,
     /// [`oscillator_bank`], named `"bank"`.
     OscillatorBank,
+    /// [`cloth_drape`], named `"drape"`.
+    ClothDrape,
 }
 
 impl StandardScene {
     /// Every standard scene.
     pub const ALL: &'static [StandardScene] =
-        &[Self::HangingCloth, Self::StiffChain, Self::JellyCube, Self::OscillatorBank];
+        &[Self::HangingCloth, Self::StiffChain, Self::JellyCube, Self::OscillatorBank, Self::ClothDrape];
 
     /// The short name.
     pub fn name(self) -> &'static str {
@@ -48,6 +53,7 @@ impl StandardScene {
             Self::StiffChain => "chain",
             Self::JellyCube => "jelly",
             Self::OscillatorBank => "bank",
+            Self::ClothDrape => "drape",
         }
     }
 
@@ -75,6 +81,10 @@ impl StandardScene {
             Self::OscillatorBank => {
                 let d = BankOptions::default();
                 oscillator_bank(&BankOptions { n: size.unwrap_or(d.n), ..d })
+            }
+            Self::ClothDrape => {
+                let d = DrapeOptions::default();
+                cloth_drape(&DrapeOptions { n: size.unwrap_or(d.n), ..d })
             }
         }
     }

@@ -1,0 +1,100 @@
+use super::{hanging_cloth, ClothOptions, RunOptions};
+use crate::integrator::IntegratorKind;
+use crate::scene::contact::{ContactSpec, ObstacleSpec, PlaneSpec, SphereSpec};
+use crate::scene::file::SceneFile;
+use crate::scene::forces::ForceSpec;
+
+/// Options of [`cloth_drape`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DrapeOptions {
+    /// Particles per side n (default 32).
+    pub n: usize,
+    /// Stiffness k of structural and shear springs in N/m (default 1e4); bend springs get 0.1·k.
+    pub stiffness: f64,
+    /// Along-spring damping k_d in N·s/m (default 0).
+    pub damping: f64,
+    /// Total drag coefficient in kg/s (default 0.1).
+    pub drag: f64,
+    /// Total mass in kg (default 1).
+    pub mass: f64,
+    /// Height of the flat cloth above the ground at t = 0 in m (default 0.7).
+    pub height: f64,
+    /// Radius of the sphere resting on the ground under the cloth's centre in m (default 0.25;
+    /// 0: ground only).
+    pub sphere_radius: f64,
+    /// Contact penalty stiffness k_c in N/m (default 1e4).
+    pub contact_stiffness: f64,
+    /// Contact layer thickness δ in m (default 0.005).
+    pub contact_thickness: f64,
+    /// Run section (default backward Euler, h = 1/30 s, 4 s, energy every 1/30 s).
+    pub run: RunOptions,
+}
+
+impl Default for DrapeOptions {
+    fn default() -> Self {
+        Self {
+            n: 32,
+            stiffness: 1e4,
+            damping: 0.0,
+            drag: 0.1,
+            mass: 1.0,
+            height: 0.7,
+            sphere_radius: 0.25,
+            contact_stiffness: 1e4,
+            contact_thickness: 0.005,
+            run: RunOptions {
+                integrator: IntegratorKind::BackwardEuler,
+                dt: Some(1.0 / 30.0),
+                t_end: 4.0,
+                output_interval: Some(1.0 / 30.0),
+            },
+        }
+    }
+}
+
+/// A square cloth, 1 m on a side, dropped flat onto a sphere lying on the ground.
+///
+/// The cloth of [`hanging_cloth`] (same particles, springs, gravity along −z and drag) with no
+/// pinned corner, lifted to z = `height`; a `contact` force ([`crate::force::Contact`]) with
+/// the ground z = 0 and, when `sphere_radius` R > 0, the sphere of radius R centred at
+/// (½, ½, R) under the cloth's centre. The cloth falls, drapes over the sphere and its edges
+/// settle on the ground.
+pub fn cloth_drape(opts: &DrapeOptions) -> SceneFile {
+    let cloth = ClothOptions {
+        n: opts.n,
+        stiffness: opts.stiffness,
+        damping: opts.damping,
+        drag: opts.drag,
+        mass: opts.mass,
+        gravity: 9.81,
+        run: opts.run,
+    };
+    let mut scene = hanging_cloth(&cloth);
+    for p in &mut scene.particles {
+        p.pinned = false;
+        p.position[2] = opts.height;
+    }
+    let mut obstacles =
+        vec![ObstacleSpec::Plane(PlaneSpec { normal: vec![0.0, 0.0, 1.0], point: Some(vec![0.0, 0.0, 0.0]) })];
+    let r = opts.sphere_radius;
+    if r > 0.0 {
+        obstacles.push(ObstacleSpec::Sphere(SphereSpec { center: vec![0.5, 0.5, r], radius: r }));
+    }
+    scene.forces.push(ForceSpec::Contact(ContactSpec {
+        stiffness: opts.contact_stiffness,
+        thickness: opts.contact_thickness,
+        obstacles,
+    }));
+    let n = opts.n.max(2);
+    scene.description = Some(format!(
+        "cloth drape: {n}x{n} cloth, 1 m square, {} kg, k = {} N/m, dropped from z = {} m onto {}the ground; contact k = {} N/m within {} m",
+        opts.mass,
+        opts.stiffness,
+        opts.height,
+        if r > 0.0 { format!("a sphere of radius {r} m on ") } else { String::new() },
+        opts.contact_stiffness,
+        opts.contact_thickness
+    ));
+    scene.run = opts.run.spec_for(&scene);
+    scene
+}
