@@ -5,7 +5,7 @@
 //! run keeps the balance K + U (contact potential included); the scene-file entry and the
 //! drape builder.
 
-use stiff::force::{Contact, ContactPenalty, Obstacle};
+use stiff::force::{Contact, ContactFriction, ContactPenalty, DampingJacobian, Obstacle};
 use stiff::prelude::*;
 use stiff::scene::library::{cloth_drape, hanging_cloth, ClothOptions, DrapeOptions};
 
@@ -33,6 +33,12 @@ fn direction<const D: usize>(a: f64, b: f64) -> [f64; D] {
 /// and as many at the same heights above the ground far from the sphere; one pinned particle
 /// in contact (its blocks must be skipped).
 fn system_at<const D: usize>(gaps: &[f64]) -> (ParticleSystem<D>, [f64; D], f64) {
+    system_with::<D>(gaps, None)
+}
+
+/// As [`system_at`], with friction (exact Jacobian) and velocities of 0.3 m/s in varied
+/// directions (slip both above and below the slip speed).
+fn system_with<const D: usize>(gaps: &[f64], friction: Option<ContactFriction>) -> (ParticleSystem<D>, [f64; D], f64) {
     let mut center = [0.0; D];
     center[D - 1] = 1.0;
     let radius = 0.3;
@@ -41,15 +47,21 @@ fn system_at<const D: usize>(gaps: &[f64]) -> (ParticleSystem<D>, [f64; D], f64)
         let mut dir = direction::<D>(0.7 + 1.3 * k as f64, 0.4 + 0.1 * k as f64);
         dir[D - 1] = dir[D - 1].abs();
         let x: [f64; D] = std::array::from_fn(|r| center[r] + (radius + g) * dir[r]);
-        sys.add_particle(x, [0.0; D], 0.01).unwrap();
+        let speed = if friction.is_some() { 0.3 * (k % 3) as f64 / 2.0 + 1e-3 } else { 0.0 };
+        let v = direction::<D>(2.1 * k as f64, 1.0 + 0.3 * k as f64).map(|c| speed * c);
+        sys.add_particle(x, v, 0.01).unwrap();
         let mut far = [5.0 + k as f64; D];
         far[D - 1] = g;
-        sys.add_particle(far, [0.0; D], 0.01).unwrap();
+        sys.add_particle(far, v.map(|c| -0.5 * c), 0.01).unwrap();
     }
     let mut pinned = [-3.0; D];
     pinned[D - 1] = 0.5 * DELTA;
     sys.add_pinned(pinned).unwrap();
-    sys.add_force(Box::new(contact::<D>(center, radius))).unwrap();
+    let mut force = contact::<D>(center, radius);
+    if let Some(fr) = friction {
+        force = force.with_friction(fr).with_friction_jacobian(DampingJacobian::Full);
+    }
+    sys.add_force(Box::new(force)).unwrap();
     (sys, center, radius)
 }
 
@@ -71,20 +83,28 @@ fn assembled_k<const D: usize>(sys: &mut ParticleSystem<D>, project: bool) -> Ve
 /// Central differences of the forces on the free particles (all particles but the last,
 /// pinned one, so free DOF order is flat order).
 fn fd_k<const D: usize>(sys: &mut ParticleSystem<D>, h: f64) -> Vec<Vec<f64>> {
+    fd_jacobian(sys, h, false)
+}
+
+/// Central differences in x (K) or in v (D).
+fn fd_jacobian<const D: usize>(sys: &mut ParticleSystem<D>, h: f64, wrt_v: bool) -> Vec<Vec<f64>> {
     let t = sys.time();
     let mut x = sys.state().positions_flat().to_vec();
-    let v = sys.state().velocities_flat().to_vec();
+    let mut v = sys.state().velocities_flat().to_vec();
     let n_free = D * (sys.len() - 1);
     let model = sys.model_mut();
     let mut k = vec![vec![0.0; n_free]; n_free];
     let (mut fp, mut fm) = (vec![0.0; x.len()], vec![0.0; x.len()]);
     for c in 0..n_free {
-        let x0 = x[c];
-        x[c] = x0 + h;
+        let y = if wrt_v { &mut v } else { &mut x };
+        let y0 = y[c];
+        y[c] = y0 + h;
         model.eval_forces(t, &x, &v, &mut fp);
-        x[c] = x0 - h;
+        let y = if wrt_v { &mut v } else { &mut x };
+        y[c] = y0 - h;
         model.eval_forces(t, &x, &v, &mut fm);
-        x[c] = x0;
+        let y = if wrt_v { &mut v } else { &mut x };
+        y[c] = y0;
         for (r, row) in k.iter_mut().enumerate() {
             row[c] = (fp[r] - fm[r]) / (2.0 * h);
         }
@@ -131,6 +151,50 @@ fn check<const D: usize>() {
 fn jacobians_match_finite_differences_near_and_at_the_contact_distance() {
     check::<2>();
     check::<3>();
+}
+
+/// Dense D over the free DOFs.
+fn assembled_d<const D: usize>(sys: &mut ParticleSystem<D>) -> Vec<Vec<f64>> {
+    let (_, d) = sys.jacobians();
+    let n = d.nrows();
+    let mut dense = vec![vec![0.0; n]; n];
+    for (i, j, v) in d.triplet_iter() {
+        dense[i][j] += v;
+    }
+    dense
+}
+
+/// Friction (μ = 0.5, v_ε = 0.05 m/s) with the exact K: K and D against central differences.
+/// Friction forces are ≤ μ·F_n ≈ 0.5·k·δ and vary on the scales δ (through F_n) and v_ε (through
+/// u/s): with step 1e-8 in x the error budget of the penalty test holds (the friction's
+/// ψ‴-like jumps are μ times the penalty's); in v a step of 1e-7 m/s = 2e-6·v_ε gives a
+/// truncation of (h/v_ε)²·μF_n/v_ε ≈ 4e-12·k·δ/v_ε, held to 1e-6 of the largest entry.
+fn check_friction<const D: usize>() {
+    let gaps = [2.0 * DELTA, DELTA, DELTA - 1e-6, 0.6 * DELTA, 0.1 * DELTA, 0.0, -0.5 * DELTA];
+    let (mut sys, ..) = system_with::<D>(&gaps, Some(ContactFriction::new(0.5, 0.05)));
+    let k = assembled_k(&mut sys, false);
+    let fd = fd_jacobian(&mut sys, FD_STEP, false);
+    for (r, (a, b)) in k.iter().zip(&fd).enumerate() {
+        for (c, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!((x - y).abs() <= FD_TOL, "D = {D}: friction K[{r}][{c}] = {x:e}, finite differences {y:e}");
+        }
+    }
+    let d = assembled_d(&mut sys);
+    let fd = fd_jacobian(&mut sys, 1e-7, true);
+    let largest = d.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(largest > 1.0, "D is not vacuous: {largest}");
+    for (r, (a, b)) in d.iter().zip(&fd).enumerate() {
+        for (c, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!((x - y).abs() <= 1e-6 * largest, "D = {D}: friction D[{r}][{c}] = {x:e}, finite differences {y:e}");
+            assert!((x - d[c][r]).abs() <= 1e-12 * largest, "D is symmetric");
+        }
+    }
+}
+
+#[test]
+fn friction_jacobians_match_finite_differences() {
+    check_friction::<2>();
+    check_friction::<3>();
 }
 
 #[test]

@@ -1,11 +1,13 @@
 //! `stiff bench` and `stiff stability`: the CLI glue around `stiff::bench`.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Mutex;
+use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use stiff::analysis::{SpectralBound, StabilityModel};
-use stiff::bench::{self, BenchError, Progress, StabilityOptions, StableStep, Suite, SuiteOptions};
+use stiff::bench::{self, BenchError, CaseTag, Progress, StabilityOptions, StableStep, Suite, SuiteOptions};
 use stiff::integrator::IntegratorKind;
 use stiff::scene::SceneFile;
 
@@ -28,7 +30,7 @@ pub enum Format {
 pub enum SuiteArg {
     /// A subset that finishes in under two minutes on two cores (release build).
     Quick,
-    /// Every case.
+    /// Every case, with wall-time caps per run and per case (≤ 20 minutes on two cores).
     Full,
 }
 
@@ -65,9 +67,13 @@ pub struct BenchArgs {
     /// Do not read or write the reference cache.
     #[arg(long)]
     pub no_cache: bool,
-    /// No progress bar on stderr.
+    /// No progress on stderr.
     #[arg(long)]
     pub quiet: bool,
+    /// Threads for the parallel phases (stability searches, references, energy series);
+    /// default: one per core. Timed runs always go one at a time.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub jobs: usize,
     /// Also copy the README's files (the table and two plots) into this directory.
     #[arg(long, value_name = "DIR")]
     pub docs: Option<PathBuf>,
@@ -84,32 +90,60 @@ impl Default for BenchArgs {
             list: false,
             no_cache: false,
             quiet: false,
+            jobs: 0,
             docs: None,
         }
     }
 }
 
-/// A progress bar on stderr, one per phase.
+/// Progress on stderr: a bar per phase on a terminal, plain lines otherwise (one when a phase
+/// of a case starts and one when it ends, with its time and capped runs).
 struct Bar {
     bar: Mutex<Option<ProgressBar>>,
     quiet: bool,
+    terminal: bool,
+    start: Instant,
+}
+
+impl Bar {
+    fn new(quiet: bool) -> Self {
+        Self { bar: Mutex::new(None), quiet, terminal: std::io::stderr().is_terminal(), start: Instant::now() }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = self.bar.lock().expect("not poisoned").take() {
+            bar.finish();
+        }
+    }
+}
+
+fn label(case: Option<CaseTag<'_>>, name: &str) -> String {
+    match case {
+        Some(c) => format!("[{}/{}] {} · {name}", c.index + 1, c.count, c.name),
+        None => name.to_string(),
+    }
 }
 
 impl Progress for Bar {
-    fn phase(&self, name: &str, total: usize) {
+    fn phase(&self, case: Option<CaseTag<'_>>, name: &str, total: usize) {
         if self.quiet {
             return;
         }
+        let text = label(case, name);
         let mut guard = self.bar.lock().expect("not poisoned");
         if let Some(old) = guard.take() {
             old.finish();
         }
+        if !self.terminal {
+            eprintln!("{:>7.1}s  {text} ({total} runs)", self.start.elapsed().as_secs_f64());
+            return;
+        }
         let bar = ProgressBar::new(total as u64);
-        let style = ProgressStyle::with_template("{prefix:>20} [{bar:30}] {pos}/{len} {elapsed:>4} {wide_msg}")
+        let style = ProgressStyle::with_template("{prefix:<44} [{bar:24}] {pos}/{len} {elapsed:>4} {wide_msg}")
             .expect("valid template")
             .progress_chars("=> ");
         bar.set_style(style);
-        bar.set_prefix(name.to_string());
+        bar.set_prefix(text);
         *guard = Some(bar);
     }
 
@@ -119,13 +153,13 @@ impl Progress for Bar {
             bar.inc(1);
         }
     }
-}
 
-impl Bar {
-    fn finish(&self) {
-        if let Some(bar) = self.bar.lock().expect("not poisoned").take() {
-            bar.finish();
+    fn phase_done(&self, elapsed: f64, capped: usize) {
+        if self.quiet || self.terminal {
+            return;
         }
+        let capped = if capped > 0 { format!(", {capped} capped") } else { String::new() };
+        eprintln!("{:>7.1}s    done in {elapsed:.1} s{capped}", self.start.elapsed().as_secs_f64());
     }
 }
 
@@ -155,7 +189,8 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     opts.integrators = (!args.integrator.is_empty()).then(|| args.integrator.clone());
     opts.out_dir = args.out.clone();
     opts.use_cache = !args.no_cache;
-    let bar = Bar { bar: Mutex::new(None), quiet: args.quiet };
+    opts.jobs = args.jobs;
+    let bar = Bar::new(args.quiet);
     let report = bench::run_suite(&opts, &bar)?;
     bar.finish();
     let mut files = bench::output::write_all(&report, &opts.out_dir)?;

@@ -57,6 +57,19 @@ pub enum CliError {
     /// The benchmark suite or the stability search failed.
     #[error(transparent)]
     Bench(#[from] stiff::bench::BenchError),
+    /// Writing or reading frames failed.
+    #[error(transparent)]
+    Frames {
+        /// What failed.
+        #[from]
+        source: stiff::frames::FrameError,
+    },
+    /// Drawing a plot or a picture failed.
+    #[error("cannot draw: {message}")]
+    Plot {
+        /// What failed, with the file.
+        message: String,
+    },
     /// stdout was closed by its reader (e.g. `stiff scene cloth | head`): not an error.
     #[error("broken pipe")]
     BrokenPipe,

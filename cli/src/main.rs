@@ -7,15 +7,20 @@
 //! stiff bench [--suite quick|full] [--case NAME] [--integrator NAME] [--out DIR] [--format table|json|csv]
 //! stiff bench --list
 //! stiff stability SCENE.json --integrator NAME [--t-end T] [--h-max H]
+//! stiff run SCENE.json --frames DIR [--fps 30] --plot energy.svg
+//! stiff render DIR|SCENE.json [--out PNG_DIR] [--gif anim.gif] [--compare NAME] [--plot energy.svg]
 //! stiff
 //! ```
 //! Errors go to stderr with a non-zero exit status.
 
 mod bench;
+mod energy_plot;
 mod error;
 mod output;
 mod plots;
 mod progress;
+mod record;
+mod render;
 mod run;
 mod scene_cmd;
 mod summary;
@@ -44,6 +49,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Largest stable step of an integrator on a scene file.
     Stability(bench::StabilityArgs),
+    /// Draw frames (a directory from `run --frames`, or a scene file) to PNG and GIF.
+    Render(render::RenderArgs),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +60,7 @@ fn main() -> ExitCode {
         Some(Command::Scene(args)) => scene_cmd::scene(&args),
         Some(Command::Bench(args)) => bench::run(&args),
         Some(Command::Stability(args)) => bench::stability(&args),
+        Some(Command::Render(args)) => render::render(&args),
         None => bench::run(&bench::BenchArgs::default()),
     };
     match result {

@@ -30,16 +30,6 @@ fn log_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     (lo <= hi).then(|| (10f64.powf(lo.log10().floor()), 10f64.powf(hi.log10().ceil().max(lo.log10().floor() + 1.0))))
 }
 
-fn lin_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
-    let (lo, hi) =
-        values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
-    if lo > hi {
-        return None;
-    }
-    let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 * lo.abs().max(1.0) };
-    Some((lo - pad, hi + pad))
-}
-
 /// Work-precision diagram of one case: max position error at T against median wall time.
 fn work_precision(case: &CaseReport, path: &Path) -> Result<bool, BenchError> {
     let pts = |r: &stiff::bench::report::IntegratorReport| -> Vec<(f64, f64, bool)> {
@@ -194,45 +184,26 @@ fn stable_vs_stiffness(report: &SuiteReport, family: SweepFamily, path: &Path) -
     Ok(true)
 }
 
-/// Mechanical energy against time per integrator.
+/// Mechanical energy against time per integrator; blown-up runs do not set the y-range
+/// ([`crate::energy_plot::scale_setting`]).
 fn energy_vs_time(case: &CaseReport, path: &Path) -> Result<bool, BenchError> {
-    let series: Vec<_> = case.results.iter().filter_map(|r| r.energy.as_ref()).collect();
-    if series.is_empty() {
+    let curves: Vec<crate::energy_plot::Curve> = case
+        .results
+        .iter()
+        .filter_map(|r| r.energy.as_ref())
+        .map(|s| crate::energy_plot::Curve {
+            label: s.integrator.clone(),
+            points: s.times.iter().copied().zip(s.energy.iter().copied()).collect(),
+            color: color_of(&s.integrator),
+            ended_at: s.failure.as_ref().and_then(|_| s.times.last().copied()),
+        })
+        .collect();
+    if curves.is_empty() {
         return Ok(false);
     }
-    // Clip blow-ups so the stable schemes stay readable: 3× the spread of the first values.
-    let e0: Vec<f64> = series.iter().filter_map(|s| s.energy.first().copied()).collect();
-    let finite_all = series.iter().flat_map(|s| s.energy.iter().copied()).filter(|v| v.is_finite());
-    let (lo, hi) = lin_range(finite_all).expect("values");
-    let scale = e0.iter().map(|v| v.abs()).fold(0.0, f64::max).max(hi.abs().min(lo.abs())).max(1e-12);
-    let (lo, hi) = (lo.max(e0[0] - 3.0 * scale), hi.min(e0[0] + 3.0 * scale));
-    let e = plot_err(path);
-    let root = SVGBackend::new(path, (900, 640)).into_drawing_area();
-    root.fill(&WHITE).map_err(&e)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(format!("energy K + U vs time: {} (h = {} s)", case.name, case.default_h), ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(0.0..case.horizon, lo..hi)
-        .map_err(&e)?;
-    chart.configure_mesh().x_desc("t (s)").y_desc("K + U (J)").draw().map_err(&e)?;
-    for s in series {
-        let color = color_of(&s.integrator);
-        let pts = s
-            .times
-            .iter()
-            .zip(&s.energy)
-            .filter(|(_, v)| v.is_finite() && **v >= lo && **v <= hi)
-            .map(|(t, v)| (*t, *v));
-        chart
-            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-            .map_err(&e)?
-            .label(s.integrator.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
-    }
-    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(&e)?;
-    root.present().map_err(&e)?;
+    let title = format!("energy K + U vs time: {} (h = {} s)", case.name, case.default_h);
+    crate::energy_plot::draw(path, &title, "K + U (J)", case.horizon, &curves)
+        .map_err(|message| BenchError::Plot { path: path.to_path_buf(), message })?;
     Ok(true)
 }
 

@@ -13,6 +13,7 @@ use stiff::system::ParticleSystem;
 use crate::error::CliError;
 use crate::output::{points, AdaptiveSummary, Counts, RunReport, Sample, Stats};
 use crate::progress::Progress;
+use crate::record::{RecordArgs, Recorder};
 use crate::summary;
 
 /// Arguments of `stiff run`.
@@ -27,6 +28,8 @@ pub struct RunArgs {
     pub output: Option<PathBuf>,
     #[command(flatten)]
     pub tolerances: Tolerances,
+    #[command(flatten)]
+    pub record: RecordArgs,
 }
 
 /// Error control: either option selects adaptive stepping for any scheme (its own error
@@ -119,18 +122,27 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     let mut scene = SceneFile::from_json_str(&text).map_err(scene_error)?;
     args.overrides.apply(&mut scene.run);
     let built = scene.build_dyn().map_err(|e| scene_error(e.locate_in(&text)))?;
-    execute(built, file.display().to_string(), args.output.as_deref(), &args.tolerances)
+    // Adaptive runs land on every energy sample, so they keep each one.
+    let steps = if args.tolerances.options().is_some() { 0 } else { (scene.run.t_end / scene.run.dt).ceil() as u64 };
+    let rec = Recorder::new(&args.record, stiff::frames::FrameTopology::of_scene(&scene), steps)?;
+    execute(built, file.display().to_string(), args.output.as_deref(), &args.tolerances, rec)
 }
 
-fn execute(built: DynScene, label: String, output: Option<&Path>, tol: &Tolerances) -> Result<(), CliError> {
+fn execute(
+    built: DynScene,
+    label: String,
+    output: Option<&Path>,
+    tol: &Tolerances,
+    rec: Recorder,
+) -> Result<(), CliError> {
     let report = match built {
         DynScene::Two(sys, run) => match tol.options() {
-            Some(o) => simulate_adaptive(sys, run, label, o)?,
-            None => simulate(sys, run, label)?,
+            Some(o) => simulate_adaptive(sys, run, label, o, rec)?,
+            None => simulate(sys, run, label, rec)?,
         },
         DynScene::Three(sys, run) => match tol.options() {
-            Some(o) => simulate_adaptive(sys, run, label, o)?,
-            None => simulate(sys, run, label)?,
+            Some(o) => simulate_adaptive(sys, run, label, o, rec)?,
+            None => simulate(sys, run, label, rec)?,
         },
     };
     let stdout = std::io::stdout();
@@ -161,6 +173,7 @@ fn simulate<const D: usize>(
     mut sys: ParticleSystem<D>,
     run: RunSettings,
     scene: String,
+    mut rec: Recorder,
 ) -> Result<RunReport, CliError> {
     let counts = Counts::of(&sys);
     let mut integrator = run.integrator.build::<D>();
@@ -172,6 +185,8 @@ fn simulate<const D: usize>(
     let interval = run.output_interval.unwrap_or(run.t_end);
     let mut progress = Progress::new((run.t_end / run.dt).ceil() as u64);
     let mut stats = StepStats::default();
+    let title = format!("{scene}: {} at h = {} s", run.integrator.name(), run.dt);
+    rec.observe(&mut sys)?;
     let clock = Instant::now();
     for k in 1.. {
         let target = (k as f64 * interval).min(run.t_end);
@@ -180,9 +195,12 @@ fn simulate<const D: usize>(
                 Ok(step) => stats.accumulate(&step),
                 Err(source) => {
                     progress.finish();
-                    return Err(CliError::Step { t: sys.time(), steps: stats.steps, source });
+                    let t = sys.time();
+                    rec.finish(&mut sys, &title, run.t_end, Some(t))?;
+                    return Err(CliError::Step { t, steps: stats.steps, source });
                 }
             }
+            rec.observe(&mut sys)?;
             progress.step(sys.time());
         }
         if run.output_interval.is_some() {
@@ -194,6 +212,7 @@ fn simulate<const D: usize>(
     }
     let wall = clock.elapsed().as_secs_f64();
     progress.finish();
+    rec.finish(&mut sys, &title, run.t_end, None)?;
     let end = Sample::of(&mut sys);
     Ok(RunReport {
         scene,
@@ -220,6 +239,7 @@ fn simulate_adaptive<const D: usize>(
     run: RunSettings,
     scene: String,
     options: AdaptiveOptions,
+    mut rec: Recorder,
 ) -> Result<RunReport, CliError> {
     let counts = Counts::of(&sys);
     let mut stepper = AdaptiveStepper::new(embedded_scheme::<D>(run.integrator, &options), options)
@@ -232,12 +252,17 @@ fn simulate_adaptive<const D: usize>(
     let interval = run.output_interval.unwrap_or(run.t_end);
     // The number of steps is not known in advance: the bar counts per mille of t_end.
     let mut progress = Progress::new(1000);
+    let title = format!("{scene}: {} with rtol = {:e}, atol = {:e}", run.integrator.name(), options.rtol, options.atol);
+    rec.observe(&mut sys)?;
     let clock = Instant::now();
     for k in 1.. {
         let target = (k as f64 * interval).min(run.t_end);
-        if target > sys.time() {
+        // Land on the recorder's times too (frames, energy samples) when it records.
+        while target > sys.time() {
+            let next = rec.next_time(run.t_end);
+            let stop = if rec.is_idle() || next <= sys.time() { target } else { next.min(target) };
             let mut done = (1000.0 * sys.time() / run.t_end) as u64;
-            let result = stepper.run_until(&mut sys, target, |s, _| {
+            let result = stepper.run_until(&mut sys, stop, |s, _| {
                 while done < (1000.0 * s.time() / run.t_end) as u64 {
                     progress.step(s.time());
                     done += 1;
@@ -245,7 +270,13 @@ fn simulate_adaptive<const D: usize>(
             });
             if let Err(source) = result {
                 progress.finish();
+                let t = sys.time();
+                rec.finish(&mut sys, &title, run.t_end, Some(t))?;
                 return Err(CliError::Adaptive { steps: stepper.stats().accepted, source });
+            }
+            rec.observe(&mut sys)?;
+            if rec.is_idle() {
+                break;
             }
         }
         if run.output_interval.is_some() {
@@ -257,6 +288,7 @@ fn simulate_adaptive<const D: usize>(
     }
     let wall = clock.elapsed().as_secs_f64();
     progress.finish();
+    rec.finish(&mut sys, &title, run.t_end, None)?;
     let end = Sample::of(&mut sys);
     let a = *stepper.stats();
     let mut work = a.work;

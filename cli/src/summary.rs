@@ -8,6 +8,27 @@ fn energy_row(w: &mut impl Write, label: &str, e: &Energy) -> io::Result<()> {
     writeln!(w, "  {label:<12}{:>14.6e}{:>14.6e}{:>14.6e}{:>14.6e}", e.kinetic, e.potential, e.dissipated, e.balance)
 }
 
+/// Names what the balance change is: energy the scheme removed (numerical dissipation) or
+/// added, beyond what the forces dissipated, in J and as a fraction of the energy scale and
+/// of the mechanical energy lost.
+fn numerical_dissipation(w: &mut impl Write, r: &RunReport, change: f64, scale: f64) -> io::Result<()> {
+    let (start, end) = (&r.energy_start, &r.energy);
+    let by_forces = end.dissipated - start.dissipated;
+    let mechanical_loss = (start.kinetic + start.potential) - (end.kinetic + end.potential);
+    let percent = |x: f64, of: f64| if of > 0.0 { format!("{:.1} %", 100.0 * x / of) } else { "-".into() };
+    let verb = if change <= 0.0 { "removed" } else { "added" };
+    write!(
+        w,
+        "  numerical    the scheme {verb} {:.3e} J ({} of |kinetic| + |potential|); the forces dissipated {by_forces:.3e} J",
+        change.abs(),
+        percent(change.abs(), scale)
+    )?;
+    if change < 0.0 && mechanical_loss > 0.0 {
+        write!(w, "; the scheme's share of the mechanical energy lost: {}", percent(-change, mechanical_loss))?;
+    }
+    writeln!(w)
+}
+
 /// Prints scene, integrator, work done, energy at start and end, extent and solver counters.
 pub fn print(r: &RunReport, w: &mut impl Write) -> io::Result<()> {
     let c = &r.counts;
@@ -53,6 +74,7 @@ pub fn print(r: &RunReport, w: &mut impl Write) -> io::Result<()> {
     let scale = [r.energy_start, r.energy].iter().map(|e| e.kinetic.abs() + e.potential.abs()).fold(0.0, f64::max);
     let relative = if scale > 0.0 { change / scale } else { 0.0 };
     writeln!(w, "  balance change {change:+.3e} J ({relative:+.2e} of |kinetic| + |potential|)")?;
+    numerical_dissipation(w, r, change, scale)?;
     if r.energy.external_work != 0.0 || r.energy_start.external_work != 0.0 {
         writeln!(w, "  external work {:.6e} J", r.energy.external_work)?;
     }

@@ -21,6 +21,9 @@ pub struct CostPoint {
     pub newton_per_step: f64,
     /// Why the size could not be measured.
     pub failure: Option<String>,
+    /// Not measured: a smaller size already took longer than the time cap.
+    #[serde(default)]
+    pub capped: bool,
 }
 
 /// The cost growth of one integrator.
@@ -37,16 +40,32 @@ pub struct CostGrowth {
 }
 
 /// Times `steps` steps of size `h` (after `warmup` untimed ones, which include the symbolic
-/// analysis) on the damped cloth n×n for every n in `sizes`.
+/// analysis) on the damped cloth n×n for every n in `sizes`. Once one size has taken more than
+/// `limit` s in all, the larger ones are skipped (marked [`CostPoint::capped`]).
 pub fn cost_growth(
     kind: IntegratorKind,
     sizes: &[usize],
     h: f64,
     warmup: usize,
     steps: usize,
+    limit: f64,
 ) -> Result<CostGrowth, BenchError> {
     let mut points = Vec::new();
+    let mut over = false;
     for &n in sizes {
+        if over {
+            let capped = CostPoint {
+                n,
+                particles: n * n,
+                time_per_step: f64::NAN,
+                newton_per_step: f64::NAN,
+                failure: None,
+                capped: true,
+            };
+            points.push(capped);
+            continue;
+        }
+        let size_start = Instant::now();
         let scene = cloth_scene(n, 1e4, true);
         let mut sys =
             scene.build().map_err(|source| BenchError::Scene { case: format!("cloth-{n}-damped"), source })?;
@@ -73,9 +92,13 @@ pub fn cost_growth(
         times.sort_by(f64::total_cmp);
         let time_per_step = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
         let newton_per_step = if times.is_empty() { f64::NAN } else { newton as f64 / times.len() as f64 };
-        points.push(CostPoint { n, particles: n * n, time_per_step, newton_per_step, failure });
+        points.push(CostPoint { n, particles: n * n, time_per_step, newton_per_step, failure, capped: false });
+        over = size_start.elapsed().as_secs_f64() > limit;
     }
-    let data: Vec<(f64, f64)> =
-        points.iter().filter(|p| p.failure.is_none()).map(|p| (p.particles as f64, p.time_per_step)).collect();
+    let data: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.failure.is_none() && !p.capped)
+        .map(|p| (p.particles as f64, p.time_per_step))
+        .collect();
     Ok(CostGrowth { integrator: kind.name().into(), h, points, fit: fit_power_law(&data) })
 }

@@ -14,7 +14,7 @@ pub fn render(report: &SuiteReport) -> String {
     let mut out = String::from(
         "case,integrator,implicit,order,point,h,steps,force_evaluations,newton_iterations,factorizations,time_s,repeats,\
          error_max_m,error_rms_m,pareto,failure,h_stable,h_unstable,stability_kind,ratio_to_fe,ratio_bound,analytic_limit_s,\
-         rtol,rejected\n",
+         rtol,rejected,capped\n",
     );
     for c in &report.cases {
         for r in &c.results {
@@ -31,7 +31,7 @@ pub fn render(report: &SuiteReport) -> String {
             {
                 let _ = writeln!(
                     out,
-                    "{},{},{},{},{},{:e},{},{},{},{},{:e},{},{},{},{},\"{}\",{},{},{},{},{},{},,",
+                    "{},{},{},{},{},{:e},{},{},{},{},{:e},{},{},{},{},\"{}\",{},{},{},{},{},{},,,{}",
                     c.name,
                     r.integrator,
                     r.implicit,
@@ -54,6 +54,7 @@ pub fn render(report: &SuiteReport) -> String {
                     opt(r.ratio_to_forward_euler.map(|x| x.value)),
                     r.ratio_to_forward_euler.map_or(String::new(), |x| format!("{:?}", x.bound).to_lowercase()),
                     opt(analytic),
+                    p.capped,
                 );
             }
         }
@@ -61,7 +62,7 @@ pub fn render(report: &SuiteReport) -> String {
             for p in &a.points {
                 let _ = writeln!(
                     out,
-                    "{},{},{},{},rtol,{:e},{},{},{},{},{:e},{},{},{},{},\"{}\",,,,,,,{},{}",
+                    "{},{},{},{},rtol,{:e},{},{},{},{},{:e},{},{},{},{},\"{}\",,,,,,,{},{},{}",
                     c.name,
                     a.integrator,
                     a.implicit,
@@ -79,6 +80,7 @@ pub fn render(report: &SuiteReport) -> String {
                     p.failure.clone().unwrap_or_default().replace('"', "'"),
                     opt(p.rtol),
                     p.rejected.map_or(String::new(), |r| r.to_string()),
+                    p.capped,
                 );
             }
         }

@@ -58,4 +58,14 @@ pub enum BenchError {
         /// The drawing backend's message.
         message: String,
     },
+    /// A line of a `results.jsonl` file that is not valid JSON.
+    #[error("{}: line {line}: {message}", path.display())]
+    ResultLine {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// serde_json's message.
+        message: String,
+    },
 }

@@ -1,12 +1,29 @@
-//! Runs a suite: references, stability searches, work-precision sweeps, energy series and cost
-//! growth, then the checks. Stability searches, references and energy runs go in parallel
-//! (rayon); timed runs go one at a time.
+//! Runs a suite: the references (in parallel), then case by case the stability searches (in
+//! parallel), the work-precision sweeps and tolerance sweeps (timed, one at a time) and the
+//! energy series (in parallel); then cost growth and the checks.
+//!
+//! **Reporting as it goes.** Every phase of every case is announced to a [`Progress`] (the
+//! command line draws a bar on a terminal and prints plain lines otherwise) and every result is
+//! appended to `results.jsonl` in the output directory as soon as it exists
+//! ([`super::stream`]), so an interrupted suite keeps what it measured.
+//!
+//! **Caps.** Wall-time caps keep the full suite within its budget ([`SuiteOptions::new`] has
+//! the numbers): each timed run ([`SuiteOptions::run_time_limit`],
+//! [`SuiteOptions::adaptive_time_limit`]), each stability search
+//! ([`StabilityOptions::time_limit`]), each case ([`SuiteOptions::case_time_limit`]: once a
+//! case has used it, its remaining runs are skipped) and each cost-growth size. A run stopped
+//! by a cap is marked `capped` (`WorkPoint::capped`, `StabilityResult::capped`) and reported
+//! as such, never as failed: it says nothing about the scheme.
+//!
+//! **Parallelism.** [`SuiteOptions::jobs`] threads (rayon) run the untimed searches and
+//! series; timed runs always go one at a time, so that they do not compete for the cores.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use super::case::{all_cases, suite_cases, BenchCase, Suite};
 use super::checks;
+use super::stream::ResultStream;
 use super::cost_growth::{cost_growth, CostGrowth};
 use super::energy_decay::{energy_decay, EnergyDecay};
 use super::error::BenchError;
@@ -49,12 +66,26 @@ pub struct SuiteOptions {
     pub use_cache: bool,
     /// Tolerances (rtol = atol) of the error-controlled sweeps (empty: skip them).
     pub tolerances: Vec<f64>,
-    /// Wall-time limit of one error-controlled run (s); a slower run is reported as failed.
+    /// Wall-time cap of one error-controlled run (s); a slower run is stopped and marked capped.
     pub adaptive_time_limit: f64,
+    /// Wall-time cap of one fixed-step timed run (s); a slower run is stopped and marked capped.
+    pub run_time_limit: f64,
+    /// Wall-time cap of one case (s), every phase but its reference counted: once spent, the
+    /// case's remaining runs are skipped and marked capped.
+    pub case_time_limit: f64,
+    /// Wall-time cap of one cost-growth size (s): larger sizes of that integrator are skipped.
+    pub cost_time_limit: f64,
+    /// Threads for the parallel phases (0: rayon's default, one per core).
+    pub jobs: usize,
 }
 
 impl SuiteOptions {
     /// The settings of the quick or the full suite, writing to `bench-out/`.
+    ///
+    /// Caps: quick — 0.5 s per error-controlled run, 30 s per fixed-step run and per stability
+    /// search, no case cap; full — 5 s per timed run, 20 s per stability search, 60 s per case,
+    /// 30 s per cost-growth size (so its 26 cases stay within the 20 minutes of the issue on
+    /// two cores: at most 26 × 60 s plus references and cost growth, far less in practice).
     pub fn new(suite: Suite) -> Self {
         let quick = suite == Suite::Quick;
         Self {
@@ -62,7 +93,7 @@ impl SuiteOptions {
             case: None,
             integrators: None,
             out_dir: PathBuf::from("bench-out"),
-            stability: StabilityOptions::default(),
+            stability: StabilityOptions { time_limit: Some(if quick { 30.0 } else { 20.0 }), ..StabilityOptions::default() },
             timing: TimingOptions { repeats: if quick { 3 } else { 5 }, time_budget: if quick { 0.2 } else { 2.0 } },
             sweep_points: if quick { 3 } else { 7 },
             sweep_max_steps: if quick { 20_000 } else { 200_000 },
@@ -70,7 +101,11 @@ impl SuiteOptions {
             cost_steps: if quick { 3 } else { 5 },
             use_cache: true,
             tolerances: if quick { QUICK_TOLERANCES.to_vec() } else { FULL_TOLERANCES.to_vec() },
-            adaptive_time_limit: if quick { 0.5 } else { 20.0 },
+            adaptive_time_limit: if quick { 0.5 } else { 5.0 },
+            run_time_limit: if quick { 30.0 } else { 5.0 },
+            case_time_limit: if quick { f64::INFINITY } else { 60.0 },
+            cost_time_limit: if quick { f64::INFINITY } else { 30.0 },
+            jobs: 0,
         }
     }
 
@@ -103,19 +138,36 @@ impl SuiteOptions {
     }
 }
 
-/// Receives progress of a running suite (the CLI draws a progress bar on stderr).
+/// Where a phase belongs: case `index` (0-based) of `count`, named `name`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CaseTag<'a> {
+    /// Position of the case in the suite.
+    pub index: usize,
+    /// Cases in the suite.
+    pub count: usize,
+    /// The case's name.
+    pub name: &'a str,
+}
+
+/// Receives progress of a running suite (the CLI draws a progress bar on stderr, or prints
+/// plain lines when stderr is not a terminal).
 pub trait Progress: Sync {
-    /// A phase with `total` units of work begins.
-    fn phase(&self, name: &str, total: usize);
+    /// A phase with `total` units of work begins (of one case, or of the whole suite).
+    fn phase(&self, case: Option<CaseTag<'_>>, name: &str, total: usize);
     /// One unit of work finished.
     fn tick(&self, what: &str);
+    /// The phase begun last ended after `elapsed` s; `capped` of its units were stopped or
+    /// skipped by a cap.
+    fn phase_done(&self, elapsed: f64, capped: usize) {
+        let _ = (elapsed, capped);
+    }
 }
 
 /// Reports nothing.
 pub struct NoProgress;
 
 impl Progress for NoProgress {
-    fn phase(&self, _name: &str, _total: usize) {}
+    fn phase(&self, _case: Option<CaseTag<'_>>, _name: &str, _total: usize) {}
     fn tick(&self, _what: &str) {}
 }
 
@@ -143,6 +195,14 @@ pub fn definitions(opts: &SuiteOptions) -> Vec<String> {
         "error-controlled: rtol = atol (m for positions, m/s for velocities), PI step control, \
          schemes with their own error estimate; h = T/accepted steps; rejected counts rejected and failed attempts"
             .into(),
+        format!(
+            "capped: stopped by a wall-time cap, not measured (not a failure): {} s per fixed-step run, {} s per \
+             error-controlled run, {} per stability search, {} per case",
+            opts.run_time_limit,
+            opts.adaptive_time_limit,
+            opts.stability.time_limit.map_or("none".into(), |l| format!("{l} s")),
+            if opts.case_time_limit.is_finite() { format!("{} s", opts.case_time_limit) } else { "none".into() }
+        ),
     ]
 }
 
@@ -159,178 +219,101 @@ fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync + Send) -> 
     }
 }
 
-/// Runs the suite.
+/// Runs `f` on a pool of `jobs` threads (0: rayon's global pool).
+fn with_jobs<R: Send>(jobs: usize, f: impl FnOnce() -> R + Send) -> R {
+    #[cfg(feature = "rayon")]
+    if jobs > 0 {
+        if let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(jobs).build() {
+            return pool.install(f);
+        }
+    }
+    let _ = jobs;
+    f()
+}
+
+/// Runs the suite, streaming results to `results.jsonl` in [`SuiteOptions::out_dir`].
 pub fn run_suite(opts: &SuiteOptions, progress: &dyn Progress) -> Result<SuiteReport, BenchError> {
+    with_jobs(opts.jobs, || run(opts, progress))
+}
+
+/// What one case measured.
+struct CaseResults {
+    stability: Vec<StabilityResult>,
+    points: Vec<(WorkPoint, Vec<WorkPoint>)>,
+    adaptive: Vec<AdaptiveReport>,
+    energy: Vec<Option<EnergyDecay>>,
+}
+
+/// A case's time cap: how much of it is left.
+struct CaseClock {
+    start: Instant,
+    limit: f64,
+}
+
+impl CaseClock {
+    fn spent(&self) -> bool {
+        self.start.elapsed().as_secs_f64() > self.limit
+    }
+    /// The cap for the next run: the run cap, or what is left of the case's.
+    fn run_limit(&self, run_cap: f64) -> f64 {
+        run_cap.min(self.limit - self.start.elapsed().as_secs_f64()).max(0.0)
+    }
+}
+
+fn run(opts: &SuiteOptions, progress: &dyn Progress) -> Result<SuiteReport, BenchError> {
     let start = Instant::now();
     let cases = opts.cases()?;
     let kinds = opts.kinds();
     let cache = opts.use_cache.then(|| opts.out_dir.join("cache"));
+    let stream = ResultStream::create(&opts.out_dir.join("results.jsonl"))?;
 
-    progress.phase("references", cases.len());
+    progress.phase(None, "references", cases.len());
+    let phase_start = Instant::now();
     let references: Vec<ReferenceSolution> = par_map(&cases, |c| {
         let r = reference(c, cache.as_deref());
+        if let Ok(r) = &r {
+            let summary: super::report::ReferenceSummary = r.into();
+            let _ = stream.record("reference", Some(&c.name), None, &summary);
+        }
         progress.tick(&c.name);
         r
     })
     .into_iter()
     .collect::<Result<_, _>>()?;
-
-    let pairs: Vec<(usize, IntegratorKind)> =
-        (0..cases.len()).flat_map(|i| kinds.iter().map(move |&k| (i, k))).collect();
-    progress.phase("largest stable step", pairs.len());
-    let stability: Vec<StabilityResult> = par_map(&pairs, |&(i, kind)| {
-        let c = &cases[i];
-        let build = || c.scene.build().map_err(|source| BenchError::Scene { case: c.name.clone(), source });
-        let r = largest_stable_step::<3>(&build, kind, c.horizon, c.h_max, &opts.stability);
-        progress.tick(&format!("{} {}", c.name, kind.name()));
-        r
-    })
-    .into_iter()
-    .collect::<Result<_, _>>()?;
-
-    progress.phase("work-precision", pairs.len());
-    let mut points: Vec<(WorkPoint, Vec<WorkPoint>)> = Vec::with_capacity(pairs.len());
-    for (p, &(i, kind)) in pairs.iter().enumerate() {
-        let c = &cases[i];
-        let default = measure(c, kind, c.default_h, &references[i], &opts.timing)?;
-        let hs = sweep_steps(c, stability[p].limit.stable(), opts.sweep_points, opts.sweep_max_steps);
-        // A sweep point at the default step is the default run itself.
-        let sweep = hs
-            .iter()
-            .map(|&h| {
-                if (h / c.default_h - 1.0).abs() < 1e-12 {
-                    Ok(default.clone())
-                } else {
-                    measure(c, kind, h, &references[i], &opts.timing)
-                }
-            })
-            .collect::<Result<_, _>>()?;
-        points.push((default, sweep));
-        progress.tick(&format!("{} {}", c.name, kind.name()));
-    }
+    progress.phase_done(phase_start.elapsed().as_secs_f64(), 0);
 
     let adaptive_kinds = opts.adaptive_kinds();
-    let swept: Vec<usize> = (0..cases.len()).filter(|&i| cases[i].tolerance_sweep).collect();
-    let sweep_count = if opts.tolerances.is_empty() { 0 } else { swept.len() * adaptive_kinds.len() };
-    progress.phase("tolerance sweeps", sweep_count);
-    let mut adaptive_of: Vec<Vec<AdaptiveReport>> = vec![Vec::new(); cases.len()];
-    for &i in swept.iter().filter(|_| sweep_count > 0) {
-        let c = &cases[i];
-        for &kind in &adaptive_kinds {
-            let points = opts
-                .tolerances
-                .iter()
-                .map(|&rtol| {
-                    let limits = AdaptiveLimits { max_steps: opts.sweep_max_steps, max_time: opts.adaptive_time_limit };
-                    measure_adaptive(c, kind, rtol, &limits, &references[i], &opts.timing)
-                })
-                .collect::<Result<_, _>>()?;
-            adaptive_of[i].push(AdaptiveReport {
-                integrator: kind.name().into(),
-                implicit: kind.is_implicit(),
-                order: kind.order(),
-                points,
-            });
-            progress.tick(&format!("{} {} (tolerances)", c.name, kind.name()));
-        }
+    let mut measured = Vec::with_capacity(cases.len());
+    for (i, c) in cases.iter().enumerate() {
+        let tag = CaseTag { index: i, count: cases.len(), name: &c.name };
+        let clock = CaseClock { start: Instant::now(), limit: opts.case_time_limit };
+        measured.push(run_case(opts, c, tag, &kinds, &adaptive_kinds, &references[i], &clock, &stream, progress)?);
     }
-
-    let energy_pairs: Vec<usize> = (0..pairs.len()).filter(|&p| cases[pairs[p].0].energy_series).collect();
-    progress.phase("energy", energy_pairs.len());
-    let energies: Vec<(usize, EnergyDecay)> = par_map(&energy_pairs, |&p| {
-        let (i, kind) = pairs[p];
-        let e = energy_decay(&cases[i], kind);
-        progress.tick(&format!("{} {}", cases[i].name, kind.name()));
-        e.map(|e| (p, e))
-    })
-    .into_iter()
-    .collect::<Result<_, _>>()?;
 
     let implicit: Vec<IntegratorKind> = kinds.iter().copied().filter(|k| k.is_implicit()).collect();
     let mut growth: Vec<CostGrowth> = Vec::new();
     if !opts.cost_sizes.is_empty() && opts.case.is_none() {
-        progress.phase("cost growth", implicit.len());
+        progress.phase(None, "cost growth", implicit.len());
+        let phase_start = Instant::now();
         for &kind in &implicit {
-            growth.push(cost_growth(kind, &opts.cost_sizes, 1e-2, 2, opts.cost_steps)?);
+            let g = cost_growth(kind, &opts.cost_sizes, 1e-2, 2, opts.cost_steps, opts.cost_time_limit)?;
+            stream.record("cost-growth", None, Some(kind.name()), &g)?;
+            growth.push(g);
             progress.tick(kind.name());
         }
+        let capped = growth.iter().flat_map(|g| &g.points).filter(|p| p.capped).count();
+        progress.phase_done(phase_start.elapsed().as_secs_f64(), capped);
     }
 
-    let mut energy_of: Vec<Option<EnergyDecay>> = vec![None; pairs.len()];
-    for (p, e) in energies {
-        energy_of[p] = Some(e);
-    }
-    let mut reports = Vec::new();
-    let mut stability = stability.into_iter();
-    let mut points = points.into_iter();
-    let mut energy_of = energy_of.into_iter();
-    for (i, c) in cases.iter().enumerate() {
-        let two_over_omega_max = c.scene.chain_omega_max().map(|w| 2.0 / w);
-        let mut results: Vec<IntegratorReport> = kinds
-            .iter()
-            .map(|&kind| {
-                let stab = stability.next().expect("one per pair");
-                let (default_point, sweep) = points.next().expect("one per pair");
-                let analytic_limit = c.scene.chain_omega_max().and_then(|w| {
-                    StabilityModel::for_kind(kind).map(|m| match m.imaginary_axis_limit() {
-                        Some(theta) if theta > 0.0 => AnalyticLimit::Step { h: theta / w, theta },
-                        Some(_) => AnalyticLimit::None,
-                        None => AnalyticLimit::Unbounded,
-                    })
-                });
-                IntegratorReport {
-                    integrator: kind.name().into(),
-                    implicit: kind.is_implicit(),
-                    order: kind.order(),
-                    stability: stab,
-                    ratio_to_forward_euler: None,
-                    analytic_limit,
-                    default_point,
-                    sweep,
-                    energy: energy_of.next().expect("one per pair"),
-                }
-            })
-            .collect();
-        if let Some(fe) = results.iter().find(|r| r.integrator == "forward-euler").map(|r| r.stability.limit) {
-            for r in &mut results {
-                r.ratio_to_forward_euler = Some(StepRatio::of(&r.stability.limit, &fe));
-            }
-        }
-        // One front per case over every integrator's points, fixed-step and error-controlled.
-        let mut adaptive = std::mem::take(&mut adaptive_of[i]);
-        let mut all: Vec<WorkPoint> = results
-            .iter()
-            .flat_map(|r| std::iter::once(r.default_point.clone()).chain(r.sweep.clone()))
-            .chain(adaptive.iter().flat_map(|a| a.points.clone()))
-            .collect();
-        mark_pareto(&mut all);
-        let mut it = all.into_iter();
-        for r in &mut results {
-            r.default_point = it.next().expect("same order");
-            for s in &mut r.sweep {
-                *s = it.next().expect("same order");
-            }
-        }
-        for a in &mut adaptive {
-            for p in &mut a.points {
-                *p = it.next().expect("same order");
-            }
-        }
-        reports.push(CaseReport {
-            name: c.name.clone(),
-            description: c.description.clone(),
-            horizon: c.horizon,
-            default_h: c.default_h,
-            h_max: c.h_max,
-            sweep: c.sweep,
-            particles: c.scene.n_particles(),
-            reference: (&references[i]).into(),
-            two_over_omega_max,
-            results,
-            adaptive,
-        });
-    }
+    let reports = cases
+        .iter()
+        .zip(measured)
+        .zip(&references)
+        .map(|((c, m), r)| case_report(c, &kinds, m, r))
+        .collect::<Vec<_>>();
     let checks = checks::evaluate(&reports);
+    let wall_time = start.elapsed().as_secs_f64();
+    stream.record("suite", None, None, &serde_json::json!({ "wall_time": wall_time, "cases": reports.len() }))?;
     Ok(SuiteReport {
         suite: opts.suite,
         version: env!("CARGO_PKG_VERSION").into(),
@@ -338,6 +321,199 @@ pub fn run_suite(opts: &SuiteOptions, progress: &dyn Progress) -> Result<SuiteRe
         cases: reports,
         cost_growth: growth,
         checks,
-        wall_time: start.elapsed().as_secs_f64(),
+        wall_time,
     })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_case(
+    opts: &SuiteOptions,
+    c: &BenchCase,
+    tag: CaseTag<'_>,
+    kinds: &[IntegratorKind],
+    adaptive_kinds: &[IntegratorKind],
+    reference: &ReferenceSolution,
+    clock: &CaseClock,
+    stream: &ResultStream,
+    progress: &dyn Progress,
+) -> Result<CaseResults, BenchError> {
+    let record = |phase: &str, kind: IntegratorKind, value: &dyn erased::Record| value.record(stream, phase, &c.name, kind.name());
+
+    progress.phase(Some(tag), "largest stable step", kinds.len());
+    let phase_start = Instant::now();
+    let stability: Vec<StabilityResult> = par_map(kinds, |&kind| {
+        let build = || c.scene.build().map_err(|source| BenchError::Scene { case: c.name.clone(), source });
+        let r = largest_stable_step::<3>(&build, kind, c.horizon, c.h_max, &opts.stability);
+        if let Ok(r) = &r {
+            let _ = record("stability", kind, r);
+        }
+        progress.tick(kind.name());
+        r
+    })
+    .into_iter()
+    .collect::<Result<_, _>>()?;
+    progress.phase_done(phase_start.elapsed().as_secs_f64(), stability.iter().filter(|s| s.capped).count());
+
+    progress.phase(Some(tag), "work-precision", kinds.len());
+    let phase_start = Instant::now();
+    let mut points: Vec<(WorkPoint, Vec<WorkPoint>)> = Vec::with_capacity(kinds.len());
+    let mut capped = 0;
+    for (k, &kind) in kinds.iter().enumerate() {
+        let mut run = |h: f64| -> Result<WorkPoint, BenchError> {
+            let p = if clock.spent() {
+                WorkPoint::skipped(kind.name(), h, None)
+            } else {
+                measure(c, kind, h, reference, &opts.timing, clock.run_limit(opts.run_time_limit))?
+            };
+            capped += usize::from(p.capped);
+            record("work-precision", kind, &p)?;
+            Ok(p)
+        };
+        let default = run(c.default_h)?;
+        let hs = sweep_steps(c, stability[k].limit.stable(), opts.sweep_points, opts.sweep_max_steps);
+        // A sweep point at the default step is the default run itself.
+        let sweep = hs
+            .iter()
+            .map(|&h| if (h / c.default_h - 1.0).abs() < 1e-12 { Ok(default.clone()) } else { run(h) })
+            .collect::<Result<_, _>>()?;
+        points.push((default, sweep));
+        progress.tick(kind.name());
+    }
+    progress.phase_done(phase_start.elapsed().as_secs_f64(), capped);
+
+    let mut adaptive = Vec::new();
+    if c.tolerance_sweep && !opts.tolerances.is_empty() && !adaptive_kinds.is_empty() {
+        progress.phase(Some(tag), "tolerance sweeps", adaptive_kinds.len());
+        let phase_start = Instant::now();
+        let mut capped = 0;
+        for &kind in adaptive_kinds {
+            let mut pts = Vec::with_capacity(opts.tolerances.len());
+            for &rtol in &opts.tolerances {
+                let p = if clock.spent() {
+                    WorkPoint::skipped(kind.name(), f64::NAN, Some(rtol))
+                } else {
+                    let max_time = clock.run_limit(opts.adaptive_time_limit);
+                    let limits = AdaptiveLimits { max_steps: opts.sweep_max_steps, max_time };
+                    measure_adaptive(c, kind, rtol, &limits, reference, &opts.timing)?
+                };
+                capped += usize::from(p.capped);
+                record("tolerance-sweep", kind, &p)?;
+                pts.push(p);
+            }
+            adaptive.push(AdaptiveReport {
+                integrator: kind.name().into(),
+                implicit: kind.is_implicit(),
+                order: kind.order(),
+                points: pts,
+            });
+            progress.tick(kind.name());
+        }
+        progress.phase_done(phase_start.elapsed().as_secs_f64(), capped);
+    }
+
+    let mut energy: Vec<Option<EnergyDecay>> = vec![None; kinds.len()];
+    if c.energy_series {
+        progress.phase(Some(tag), "energy", kinds.len());
+        let phase_start = Instant::now();
+        let skip = clock.spent();
+        let series: Vec<Option<EnergyDecay>> = par_map(kinds, |&kind| {
+            let e = (!skip).then(|| energy_decay(c, kind)).transpose();
+            if let Ok(Some(e)) = &e {
+                let _ = record("energy", kind, e);
+            }
+            progress.tick(kind.name());
+            e
+        })
+        .into_iter()
+        .collect::<Result<_, _>>()?;
+        energy = series;
+        progress.phase_done(phase_start.elapsed().as_secs_f64(), if skip { kinds.len() } else { 0 });
+    }
+    Ok(CaseResults { stability, points, adaptive, energy })
+}
+
+/// Type-erased recording, so one closure records every kind of result.
+mod erased {
+    use super::ResultStream;
+    use crate::bench::BenchError;
+
+    pub trait Record {
+        fn record(&self, stream: &ResultStream, phase: &str, case: &str, integrator: &str) -> Result<(), BenchError>;
+    }
+
+    impl<T: serde::Serialize> Record for T {
+        fn record(&self, stream: &ResultStream, phase: &str, case: &str, integrator: &str) -> Result<(), BenchError> {
+            stream.record(phase, Some(case), Some(integrator), self)
+        }
+    }
+}
+
+/// The case's report: results per integrator, the ratios to forward Euler, one Pareto front
+/// over every point of the case.
+fn case_report(c: &BenchCase, kinds: &[IntegratorKind], m: CaseResults, reference: &ReferenceSolution) -> CaseReport {
+    let two_over_omega_max = c.scene.chain_omega_max().map(|w| 2.0 / w);
+    let CaseResults { stability, points, mut adaptive, energy } = m;
+    let mut results: Vec<IntegratorReport> = kinds
+        .iter()
+        .zip(stability)
+        .zip(points)
+        .zip(energy)
+        .map(|(((&kind, stab), (default_point, sweep)), energy)| {
+            let analytic_limit = c.scene.chain_omega_max().and_then(|w| {
+                StabilityModel::for_kind(kind).map(|m| match m.imaginary_axis_limit() {
+                    Some(theta) if theta > 0.0 => AnalyticLimit::Step { h: theta / w, theta },
+                    Some(_) => AnalyticLimit::None,
+                    None => AnalyticLimit::Unbounded,
+                })
+            });
+            IntegratorReport {
+                integrator: kind.name().into(),
+                implicit: kind.is_implicit(),
+                order: kind.order(),
+                stability: stab,
+                ratio_to_forward_euler: None,
+                analytic_limit,
+                default_point,
+                sweep,
+                energy,
+            }
+        })
+        .collect();
+    if let Some(fe) = results.iter().find(|r| r.integrator == "forward-euler").map(|r| r.stability.limit) {
+        for r in &mut results {
+            r.ratio_to_forward_euler = Some(StepRatio::of(&r.stability.limit, &fe));
+        }
+    }
+    // One front per case over every integrator's points, fixed-step and error-controlled.
+    let mut all: Vec<WorkPoint> = results
+        .iter()
+        .flat_map(|r| std::iter::once(r.default_point.clone()).chain(r.sweep.clone()))
+        .chain(adaptive.iter().flat_map(|a| a.points.clone()))
+        .collect();
+    mark_pareto(&mut all);
+    let mut it = all.into_iter();
+    for r in &mut results {
+        r.default_point = it.next().expect("same order");
+        for s in &mut r.sweep {
+            *s = it.next().expect("same order");
+        }
+    }
+    for a in &mut adaptive {
+        for p in &mut a.points {
+            *p = it.next().expect("same order");
+        }
+    }
+    CaseReport {
+        name: c.name.clone(),
+        description: c.description.clone(),
+        horizon: c.horizon,
+        default_h: c.default_h,
+        h_max: c.h_max,
+        sweep: c.sweep,
+        particles: c.scene.n_particles(),
+        reference: reference.into(),
+        two_over_omega_max,
+        results,
+        adaptive,
+    }
 }

@@ -41,11 +41,16 @@ pub struct StabilityOptions {
     pub shrink: f64,
     /// Largest number of steps of one trial run (default 200 000).
     pub max_steps: usize,
+    /// Wall-time cap of one search in s (default none). The first trial (at h_max) always
+    /// runs to its end; a later trial still running when the cap is reached is abandoned and
+    /// the search reports the bracket found so far, marked [`StabilityResult::capped`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_limit: Option<f64>,
 }
 
 impl Default for StabilityOptions {
     fn default() -> Self {
-        Self { growth_factor: 1.0, rel_tol: 0.01, shrink: 4.0, max_steps: 200_000 }
+        Self { growth_factor: 1.0, rel_tol: 0.01, shrink: 4.0, max_steps: 200_000, time_limit: None }
     }
 }
 
@@ -195,6 +200,10 @@ pub struct StabilityResult {
     pub trials: Vec<Trial>,
     /// The energy scale S in J.
     pub energy_scale: f64,
+    /// The search was stopped by its time cap ([`StabilityOptions::time_limit`]): `limit` is
+    /// the bracket known by then (wider than the requested tolerance).
+    #[serde(default)]
+    pub capped: bool,
 }
 
 /// Runs one trial: a fresh scene from `build`, a fresh `kind` integrator, steps of h over T.
@@ -205,6 +214,18 @@ pub fn trial<const D: usize>(
     h: f64,
     growth_factor: f64,
 ) -> Result<(Trial, f64), BenchError> {
+    Ok(trial_until(build, kind, horizon, h, growth_factor, None)?.0)
+}
+
+/// [`trial`] abandoned at the wall-clock `deadline`, if given; the flag says it was.
+fn trial_until<const D: usize>(
+    build: &dyn Fn() -> Result<ParticleSystem<D>, BenchError>,
+    kind: IntegratorKind,
+    horizon: f64,
+    h: f64,
+    growth_factor: f64,
+    deadline: Option<std::time::Instant>,
+) -> Result<((Trial, f64), bool), BenchError> {
     let mut sys = build()?;
     sys.set_energy_tracking(true);
     let scale = energy_scale(&mut sys);
@@ -217,18 +238,22 @@ pub fn trial<const D: usize>(
         let step = if horizon - t - h < slack { horizon - t } else { h };
         if let Err(e) = sys.step(integrator.as_mut(), step) {
             let outcome = TrialOutcome::StepFailed { t, message: e.to_string() };
-            return Ok((Trial { h, steps, outcome }, scale));
+            return Ok(((Trial { h, steps, outcome }, scale), false));
+        }
+        if deadline.is_some_and(|d| std::time::Instant::now() > d) {
+            let outcome = TrialOutcome::Stable { max_rise };
+            return Ok(((Trial { h, steps, outcome }, scale), true));
         }
         steps += 1;
         let e = sys.energy();
         let rise = (e.mechanical() - e.external_work - e0) / scale;
         if !rise.is_finite() || rise > growth_factor {
             let outcome = TrialOutcome::EnergyGrowth { t: sys.time(), rise };
-            return Ok((Trial { h, steps, outcome }, scale));
+            return Ok(((Trial { h, steps, outcome }, scale), false));
         }
         max_rise = max_rise.max(rise);
     }
-    Ok((Trial { h, steps, outcome: TrialOutcome::Stable { max_rise } }, scale))
+    Ok(((Trial { h, steps, outcome: TrialOutcome::Stable { max_rise } }, scale), false))
 }
 
 /// The largest stable step of `kind` on the scene made by `build`, over [0, T], searching
@@ -243,34 +268,46 @@ pub fn largest_stable_step<const D: usize>(
     let floor = horizon / opts.max_steps as f64;
     let mut trials = Vec::new();
     let mut scale = 0.0;
-    let mut run = |h: f64, trials: &mut Vec<Trial>| -> Result<bool, BenchError> {
-        let (t, s) = trial(build, kind, horizon, h, opts.growth_factor)?;
+    let start = std::time::Instant::now();
+    let deadline = opts.time_limit.map(|l| start + std::time::Duration::from_secs_f64(l.clamp(0.0, 1e9)));
+    // Some(stable?) for a finished trial, None for one abandoned at the deadline.
+    let mut run = |h: f64, trials: &mut Vec<Trial>, first: bool| -> Result<Option<bool>, BenchError> {
+        let ((t, s), abandoned) =
+            trial_until(build, kind, horizon, h, opts.growth_factor, if first { None } else { deadline })?;
         scale = s;
+        if abandoned {
+            return Ok(None);
+        }
         let ok = t.outcome.is_stable();
         trials.push(t);
-        Ok(ok)
+        Ok(Some(ok))
     };
-    let mut hi = h_max;
-    if run(hi, &mut trials)? {
-        return Ok(StabilityResult { limit: StableStep::AtLeast { h: h_max }, trials, energy_scale: scale });
-    }
-    let mut lo = loop {
-        let h = hi / opts.shrink;
-        if h < floor {
-            return Ok(StabilityResult { limit: StableStep::Below { h: hi }, trials, energy_scale: scale });
+    let (limit, capped) = 'search: {
+        let mut hi = h_max;
+        if run(hi, &mut trials, true)? == Some(true) {
+            break 'search (StableStep::AtLeast { h: h_max }, false);
         }
-        if run(h, &mut trials)? {
-            break h;
+        let mut lo = loop {
+            let h = hi / opts.shrink;
+            if h < floor {
+                break 'search (StableStep::Below { h: hi }, false);
+            }
+            match run(h, &mut trials, false)? {
+                Some(true) => break h,
+                Some(false) => hi = h,
+                // Unstable at hi, not known below it.
+                None => break 'search (StableStep::Below { h: hi }, true),
+            }
+        };
+        while hi / lo > 1.0 + opts.rel_tol {
+            let mid = (lo * hi).sqrt();
+            match run(mid, &mut trials, false)? {
+                Some(true) => lo = mid,
+                Some(false) => hi = mid,
+                None => break 'search (StableStep::Between { stable: lo, unstable: hi }, true),
+            }
         }
-        hi = h;
+        (StableStep::Between { stable: lo, unstable: hi }, false)
     };
-    while hi / lo > 1.0 + opts.rel_tol {
-        let mid = (lo * hi).sqrt();
-        if run(mid, &mut trials)? {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    Ok(StabilityResult { limit: StableStep::Between { stable: lo, unstable: hi }, trials, energy_scale: scale })
+    Ok(StabilityResult { limit, trials, energy_scale: scale, capped })
 }

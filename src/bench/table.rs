@@ -16,6 +16,7 @@ fn sci(v: f64) -> String {
 fn error_cell(p: &WorkPoint) -> (String, String) {
     match (&p.error, &p.failure) {
         (Some(e), _) => (sci(e.max), sci(e.rms)),
+        _ if p.capped => ("capped".into(), "-".into()),
         (None, Some(_)) => ("failed".into(), "-".into()),
         _ => ("-".into(), "-".into()),
     }
@@ -93,7 +94,7 @@ pub fn render(report: &SuiteReport) -> String {
                 out,
                 "   {:<26} {:>10} {:>8} {:>10} {:>9} {:>9} {:>9} {:>7} {:>7} {:>6}",
                 r.integrator,
-                r.stability.limit.display(),
+                r.stability.limit.display() + if r.stability.capped { "ᶜ" } else { "" },
                 r.ratio_to_forward_euler.map(|x| x.display()).unwrap_or_default(),
                 analytic,
                 emax,
@@ -166,7 +167,7 @@ pub fn render(report: &SuiteReport) -> String {
             }
         }
     }
-    let _ = writeln!(out, "\n   columns: h_stable = largest stable step (s) · ×FE = over forward Euler's · θ*/ω_max = linear-theory limit · err/time/steps/newton at the default h · pareto = points on the case's work-precision front");
+    let _ = writeln!(out, "\n   columns: h_stable = largest stable step (s), ᶜ = search stopped by its time cap (the bracket found by then) · ×FE = over forward Euler's · θ*/ω_max = linear-theory limit · err/time/steps/newton at the default h · capped = stopped by a wall-time cap, not measured (not a failure) · pareto = points on the case's work-precision front");
     if !report.cost_growth.is_empty() {
         let _ = writeln!(out, "\n── cost growth: time per step vs particles, damped cloth, h = 0.01 s ──");
         for g in &report.cost_growth {
@@ -174,6 +175,7 @@ pub fn render(report: &SuiteReport) -> String {
                 .points
                 .iter()
                 .map(|p| match &p.failure {
+                    None if p.capped => format!("{}: capped", p.particles),
                     None => {
                         format!("{}: {} ({:.1} newton)", p.particles, time_cell(p.time_per_step), p.newton_per_step)
                     }

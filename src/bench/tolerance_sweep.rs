@@ -45,7 +45,8 @@ pub fn swept_kinds(suite: Suite) -> Vec<IntegratorKind> {
 pub struct AdaptiveLimits {
     /// Most accepted steps.
     pub max_steps: usize,
-    /// Most wall time in s (the run is reported as failed beyond it).
+    /// Most wall time in s (beyond it the run is stopped and its point marked
+    /// [`WorkPoint::capped`], not failed).
     pub max_time: f64,
 }
 
@@ -67,6 +68,7 @@ pub fn measure_adaptive(
     let mut times = Vec::new();
     let mut last: Option<(AdaptiveStats, Result<PositionError, String>)> = None;
     let mut spent = 0.0;
+    let mut capped = false;
     while times.len() < opts.repeats.max(1) && (times.is_empty() || spent < opts.time_budget) {
         let mut sys = case.scene.build().map_err(|source| BenchError::Scene { case: case.name.clone(), source })?;
         sys.set_energy_tracking(false);
@@ -77,8 +79,9 @@ pub fn measure_adaptive(
         let mut run = Ok(());
         while run.is_ok() && !reached(sys.time(), case.horizon) {
             run = stepper.step(&mut sys, case.horizon).map(|_| ()).map_err(|e| e.to_string());
-            if start.elapsed().as_secs_f64() > limits.max_time && !reached(sys.time(), case.horizon) {
-                run = Err(format!("stopped at t = {} s: over the time limit of {} s", sys.time(), limits.max_time));
+            if run.is_ok() && start.elapsed().as_secs_f64() > limits.max_time && !reached(sys.time(), case.horizon) {
+                run = Err(format!("stopped at t = {} s by the {} s cap", sys.time(), limits.max_time));
+                capped = true;
             }
         }
         let elapsed = start.elapsed().as_secs_f64();
@@ -107,9 +110,10 @@ pub fn measure_adaptive(
         time: median(times.clone()),
         repeats: times.len(),
         error: outcome.as_ref().ok().copied(),
-        failure: outcome.err(),
+        failure: outcome.err().filter(|_| !capped),
         pareto: false,
         rtol: Some(rtol),
         rejected: Some(stats.attempts() - stats.accepted),
+        capped,
     })
 }

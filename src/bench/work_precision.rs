@@ -49,6 +49,32 @@ pub struct WorkPoint {
     /// Rejected and failed attempts of an error-controlled run.
     #[serde(default)]
     pub rejected: Option<usize>,
+    /// Stopped by a wall-time cap (its run or its case's) before T: not a failure, the point
+    /// was not measured. `steps` and `time` are what was done by then.
+    #[serde(default)]
+    pub capped: bool,
+}
+
+impl WorkPoint {
+    /// A point that was not run because its case's time cap was spent.
+    pub fn skipped(integrator: &str, h: f64, rtol: Option<f64>) -> Self {
+        Self {
+            integrator: integrator.into(),
+            h,
+            steps: 0,
+            force_evaluations: 0,
+            newton_iterations: 0,
+            factorizations: 0,
+            time: 0.0,
+            repeats: 0,
+            error: None,
+            failure: None,
+            pareto: false,
+            rtol,
+            rejected: None,
+            capped: true,
+        }
+    }
 }
 
 pub(crate) fn median(mut v: Vec<f64>) -> f64 {
@@ -61,25 +87,72 @@ pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
+/// How a timed run ended.
+enum RunEnd {
+    Done(StepStats),
+    Failed(String),
+    Capped(StepStats),
+}
+
+/// Steps `sys` to `horizon` with `h` exactly as [`crate::system::ParticleSystem::run_until`]
+/// does, stopping once `limit` seconds of wall time have passed.
+fn run_capped(
+    sys: &mut crate::system::ParticleSystem<3>,
+    integrator: &mut dyn crate::integrator::Integrator<3>,
+    h: f64,
+    horizon: f64,
+    limit: f64,
+    start: Instant,
+) -> RunEnd {
+    let mut total = StepStats::default();
+    let slack = 1e-6 * h;
+    while sys.time() < horizon - slack {
+        let left = horizon - sys.time();
+        let step = if left > h + slack || (left - h).abs() <= slack { h } else { left };
+        match sys.step(integrator, step) {
+            Ok(stats) => total.accumulate(&stats),
+            Err(e) => return RunEnd::Failed(e.to_string()),
+        }
+        if start.elapsed().as_secs_f64() > limit && sys.time() < horizon - slack {
+            return RunEnd::Capped(total);
+        }
+    }
+    RunEnd::Done(total)
+}
+
 /// Runs `case` with `kind` at step `h` (energy tracking off), timing up to `opts.repeats` runs.
+/// A run still short of T after `limit` s of wall time is stopped and the point is marked
+/// [`WorkPoint::capped`].
 pub fn measure(
     case: &BenchCase,
     kind: IntegratorKind,
     h: f64,
     reference: &ReferenceSolution,
     opts: &TimingOptions,
+    limit: f64,
 ) -> Result<WorkPoint, BenchError> {
     let mut times = Vec::new();
     let mut last: Option<(StepStats, Result<PositionError, String>)> = None;
     let mut spent = 0.0;
+    let mut capped = false;
     while times.len() < opts.repeats.max(1) && (times.is_empty() || spent < opts.time_budget) {
         let mut sys = case.scene.build().map_err(|source| BenchError::Scene { case: case.name.clone(), source })?;
         sys.set_energy_tracking(false);
         let mut integrator = kind.build::<3>();
         let start = Instant::now();
-        let run = sys.run_until(integrator.as_mut(), h, case.horizon, |_, _| {});
+        let run = run_capped(&mut sys, integrator.as_mut(), h, case.horizon, limit, start);
         let elapsed = start.elapsed().as_secs_f64();
         spent += elapsed;
+        let run = match run {
+            RunEnd::Done(stats) => Ok(stats),
+            RunEnd::Failed(e) => Err(e),
+            RunEnd::Capped(stats) => {
+                times.push(elapsed);
+                last = Some((stats, Err(format!("stopped at t = {} s by the {limit} s cap", sys.time()))));
+                capped = true;
+                break;
+            }
+        };
         match run {
             Ok(stats) => {
                 let free: Vec<bool> = sys.model().kinds().iter().map(|k| k.is_free()).collect();
@@ -90,12 +163,17 @@ pub fn measure(
             Err(e) => {
                 // A failure is deterministic: no point in repeating it.
                 times.push(elapsed);
-                last = Some((StepStats::default(), Err(e.to_string())));
+                last = Some((StepStats::default(), Err(e)));
                 break;
             }
         }
     }
     let (stats, outcome) = last.expect("at least one run");
+    let (error, failure) = match outcome {
+        Ok(e) => (Some(e), None),
+        Err(_) if capped => (None, None),
+        Err(e) => (None, Some(e)),
+    };
     Ok(WorkPoint {
         integrator: kind.name().into(),
         h,
@@ -105,11 +183,12 @@ pub fn measure(
         factorizations: stats.factorizations,
         time: median(times.clone()),
         repeats: times.len(),
-        error: outcome.as_ref().ok().copied(),
-        failure: outcome.err(),
+        error,
+        failure,
         pareto: false,
         rtol: None,
         rejected: None,
+        capped,
     })
 }
 
@@ -154,6 +233,7 @@ mod tests {
             pareto: false,
             rtol: None,
             rejected: None,
+            capped: false,
         }
     }
 

@@ -21,7 +21,7 @@ mod zero_length_spring;
 
 pub use all_pairs::Parallelism;
 pub use anchor_spring::{AnchorSpring, AnchorSprings};
-pub use contact::{Contact, ContactPenalty, Obstacle, Proximity};
+pub use contact::{Contact, ContactFriction, ContactPenalty, Obstacle, Proximity};
 pub use drag::Drag;
 pub use error::ForceError;
 pub use gravity::Gravity;

@@ -8,7 +8,7 @@ use super::file::{ParticleSpec, PathSpec, RunSpec, SceneFile};
 use super::forces::{AnchorsSpec, DragSpec, ForceSpec, SpringsSpec, ZeroLengthSpringsSpec};
 use super::path::JsonPath;
 use crate::force::{
-    AnchorSpring, AnchorSprings, Contact, ContactPenalty, Drag, Force, Gravity, HookeanSpring, HookeanSprings,
+    AnchorSpring, AnchorSprings, Contact, ContactFriction, ContactPenalty, Drag, Force, Gravity, HookeanSpring, HookeanSprings,
     Obstacle, ZeroLengthSpring, ZeroLengthSprings,
 };
 use crate::integrator::IntegratorKind;
@@ -295,6 +295,12 @@ fn contact<const D: usize>(spec: &ContactSpec, path: &JsonPath) -> Result<Contac
     let stiffness = non_negative(spec.stiffness, "the contact stiffness", &path.key("stiffness"))?;
     let thickness = positive(spec.thickness, "the contact thickness", &path.key("thickness"))?;
     let mut contact = Contact::new(ContactPenalty::new(stiffness, thickness));
+    let mu = non_negative(spec.friction, "the friction coefficient", &path.key("friction"))?;
+    if mu > 0.0 {
+        let slip = spec.slip_speed.unwrap_or(super::contact::DEFAULT_SLIP_SPEED);
+        let slip = positive(slip, "the slip speed", &path.key("slip_speed"))?;
+        contact = contact.with_friction(ContactFriction::new(mu, slip));
+    }
     let list = path.key("obstacles");
     for (e, o) in spec.obstacles.iter().enumerate() {
         let at = list.index(e);

@@ -8,7 +8,9 @@
 //! Builds a [`crate::force::Contact`]: every particle against every obstacle, with the C²
 //! penalty [`crate::force::ContactPenalty`] of stiffness k (N/m) acting within `thickness` δ
 //! (m) of each surface. A plane's `normal` points out of the solid and need not have unit
-//! length (it is normalized); `point` defaults to the origin.
+//! length (it is normalized); `point` defaults to the origin. `"friction": μ` adds smoothed
+//! Coulomb friction ([`crate::force::ContactFriction`]), viscous below `"slip_speed"` (m/s,
+//! default 0.01).
 
 use serde::{Deserialize, Deserializer, Serialize};
 
@@ -24,6 +26,19 @@ pub struct ContactSpec {
     pub thickness: f64,
     /// The obstacles.
     pub obstacles: Vec<ObstacleSpec>,
+    /// Friction coefficient μ (default 0: frictionless).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub friction: f64,
+    /// Slip speed v_ε in m/s below which friction is viscous (default 0.01).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slip_speed: Option<f64>,
+}
+
+/// Default [`ContactSpec::slip_speed`] in m/s.
+pub const DEFAULT_SLIP_SPEED: f64 = 0.01;
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// One obstacle, tagged by `"type"`.

@@ -1,12 +1,16 @@
 //! Smooth contact with fixed obstacles (ground planes, spheres) by a C² penalty potential.
 
+mod friction;
 mod obstacle;
 mod penalty;
 
+pub use friction::ContactFriction;
 pub use obstacle::{Obstacle, Proximity};
 pub use penalty::ContactPenalty;
 
-use super::{EvalContext, Force, ForceError, ForceProperties};
+use friction::friction_terms;
+
+use super::{DampingJacobian, EvalContext, Force, ForceError, ForceProperties};
 use crate::assembly::{BlockDeclarer, JacobianWriter};
 
 /// Contact of every particle with fixed obstacles: U = Σ_i Σ_o ψ(δ − φ_o(x_i)).
@@ -22,6 +26,12 @@ use crate::assembly::{BlockDeclarer, JacobianWriter};
 /// Conservative, symmetric, velocity-independent: every implicit scheme solves with it, the
 /// line search descends on its potential, and the energy ledger counts it as potential energy.
 /// How deep a resting particle sits is [`ContactPenalty::rest_distance`].
+///
+/// With [`Contact::with_friction`], smoothed Coulomb friction ([`ContactFriction`]) acts at
+/// every contact as well: the force is then velocity-dependent and not conservative (the
+/// ledger counts the friction's work as dissipated), D is exact and symmetric, and the
+/// friction's dependence on x enters K only with [`DampingJacobian::Full`] (non-symmetric, so
+/// an LU solve); the default [`DampingJacobian::Symmetric`] drops it, as for spring dampers.
 ///
 /// ```
 /// use stiff::prelude::*;
@@ -40,12 +50,32 @@ use crate::assembly::{BlockDeclarer, JacobianWriter};
 pub struct Contact<const D: usize> {
     obstacles: Vec<Obstacle<D>>,
     penalty: ContactPenalty,
+    friction: Option<ContactFriction>,
+    friction_jacobian: DampingJacobian,
 }
 
 impl<const D: usize> Contact<D> {
     /// Contact with no obstacle yet, using `penalty`.
     pub fn new(penalty: ContactPenalty) -> Self {
-        Self { obstacles: Vec::new(), penalty }
+        Self { obstacles: Vec::new(), penalty, friction: None, friction_jacobian: DampingJacobian::Symmetric }
+    }
+
+    /// Adds smoothed Coulomb friction at every contact (a coefficient of 0 removes it).
+    pub fn with_friction(mut self, friction: ContactFriction) -> Self {
+        self.friction = (friction.coefficient != 0.0).then_some(friction);
+        self
+    }
+
+    /// Chooses whether the friction's x-dependence enters K (default
+    /// [`DampingJacobian::Symmetric`]: it does not).
+    pub fn with_friction_jacobian(mut self, mode: DampingJacobian) -> Self {
+        self.friction_jacobian = mode;
+        self
+    }
+
+    /// The friction, if any.
+    pub fn friction(&self) -> Option<ContactFriction> {
+        self.friction
     }
 
     /// Adds an obstacle.
@@ -107,13 +137,24 @@ impl<const D: usize> Force<D> for Contact<D> {
     }
 
     fn properties(&self) -> ForceProperties {
-        ForceProperties { conservative: true, symmetric_jacobian: true, has_jacobian: true, ..Default::default() }
+        let friction = self.friction.is_some();
+        ForceProperties {
+            velocity_dependent: friction,
+            conservative: !friction,
+            symmetric_jacobian: !(friction && self.friction_jacobian == DampingJacobian::Full),
+            has_jacobian: true,
+            ..Default::default()
+        }
     }
 
     fn validate(&self, _n: usize) -> Result<(), ForceError> {
         let p = self.penalty;
         ForceError::check(NAME, 0, "stiffness", p.stiffness, p.stiffness >= 0.0, ">= 0")?;
         ForceError::check(NAME, 0, "thickness", p.thickness, p.thickness > 0.0, "> 0")?;
+        if let Some(fr) = &self.friction {
+            ForceError::check(NAME, 0, "friction", fr.coefficient, fr.coefficient >= 0.0, ">= 0")?;
+            ForceError::check(NAME, 0, "slip_speed", fr.slip_speed, fr.slip_speed > 0.0, "> 0")?;
+        }
         for (e, o) in self.obstacles.iter().enumerate() {
             for (what, value, positive) in o.parameters() {
                 ForceError::check(NAME, e, what, value, !positive || value > 0.0, "finite, and > 0 for a radius")?;
@@ -127,14 +168,47 @@ impl<const D: usize> Force<D> for Contact<D> {
     }
 
     fn add_force(&self, ctx: &EvalContext<'_, D>, f: &mut [[f64; D]]) {
-        for (x, fi) in ctx.x.iter().zip(f.iter_mut()) {
+        for ((x, v), fi) in ctx.x.iter().zip(ctx.v).zip(f.iter_mut()) {
             for (p, prox) in self.contacts(x) {
                 let mag = self.penalty.force(p);
                 for r in 0..D {
                     fi[r] += mag * prox.normal[r];
                 }
+                if let Some(fr) = &self.friction {
+                    let t = friction_terms(fr, mag, self.penalty.stiffness_at(p), &prox.normal, prox.curvature, v);
+                    (0..D).for_each(|r| fi[r] += t.force[r]);
+                }
             }
         }
+    }
+
+    fn add_nonconservative_force(&self, ctx: &EvalContext<'_, D>, f: &mut [[f64; D]]) {
+        let Some(fr) = &self.friction else { return };
+        for ((x, v), fi) in ctx.x.iter().zip(ctx.v).zip(f.iter_mut()) {
+            for (p, prox) in self.contacts(x) {
+                let (fn_, kn) = (self.penalty.force(p), self.penalty.stiffness_at(p));
+                let t = friction_terms(fr, fn_, kn, &prox.normal, prox.curvature, v);
+                (0..D).for_each(|r| fi[r] += t.force[r]);
+            }
+        }
+    }
+
+    fn has_rayleigh_dissipation(&self) -> bool {
+        true
+    }
+
+    /// R = Σ μF_n(√(|u|² + v_ε²) − v_ε) over contacts (not quadratic: friction is not linear in
+    /// v, but f = −∂R/∂v is what the incremental potential needs).
+    fn rayleigh_dissipation(&self, ctx: &EvalContext<'_, D>) -> Option<f64> {
+        let Some(fr) = &self.friction else { return Some(0.0) };
+        let mut r = 0.0;
+        for (x, v) in ctx.x.iter().zip(ctx.v) {
+            for (p, prox) in self.contacts(x) {
+                let (fn_, kn) = (self.penalty.force(p), self.penalty.stiffness_at(p));
+                r += friction_terms(fr, fn_, kn, &prox.normal, prox.curvature, v).dissipation;
+            }
+        }
+        Some(r)
     }
 
     fn potential_energy(&self, ctx: &EvalContext<'_, D>) -> Option<f64> {
@@ -157,13 +231,28 @@ impl<const D: usize> Force<D> for Contact<D> {
 
     fn add_jacobian(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) {
         let project = jac.project_definite();
-        for (i, x) in ctx.x.iter().enumerate() {
+        let want_d = jac.wants_damping();
+        let full = self.friction_jacobian == DampingJacobian::Full;
+        for (i, (x, v)) in ctx.x.iter().zip(ctx.v).enumerate() {
             if !jac.is_active(i) {
                 continue;
             }
             let mut block = [[0.0; D]; D];
+            let mut damping = [[0.0; D]; D];
             let mut any = false;
             for (p, prox) in self.contacts(x) {
+                if let Some(fr) = &self.friction {
+                    let (fn_, kn) = (self.penalty.force(p), self.penalty.stiffness_at(p));
+                    let t = friction_terms(fr, fn_, kn, &prox.normal, prox.curvature, v);
+                    for r in 0..D {
+                        for c in 0..D {
+                            damping[r][c] += t.damping[r][c];
+                            if full {
+                                block[r][c] += t.stiffness[r][c];
+                            }
+                        }
+                    }
+                }
                 let (force, stiffness) = (self.penalty.force(p), self.penalty.stiffness_at(p));
                 // K = iso·I + outer·nnᵀ with iso = ψ′κ, outer = −ψ″ − ψ′κ.
                 let iso = if project { 0.0 } else { force * prox.curvature };
@@ -179,6 +268,9 @@ impl<const D: usize> Force<D> for Contact<D> {
             }
             if any {
                 jac.add_stiffness(i, &block);
+                if want_d && self.friction.is_some() {
+                    jac.add_damping(i, &damping);
+                }
             }
         }
     }

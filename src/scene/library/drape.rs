@@ -26,6 +26,9 @@ pub struct DrapeOptions {
     pub contact_stiffness: f64,
     /// Contact layer thickness δ in m (default 0.005).
     pub contact_thickness: f64,
+    /// Friction coefficient μ of cloth on the sphere and the ground (default 0.5; 0:
+    /// frictionless, and the cloth slides off the sphere).
+    pub friction: f64,
     /// Run section (default backward Euler, h = 1/30 s, 4 s, energy every 1/30 s).
     pub run: RunOptions,
 }
@@ -42,6 +45,7 @@ impl Default for DrapeOptions {
             sphere_radius: 0.25,
             contact_stiffness: 1e4,
             contact_thickness: 0.005,
+            friction: 0.5,
             run: RunOptions {
                 integrator: IntegratorKind::BackwardEuler,
                 dt: Some(1.0 / 30.0),
@@ -84,16 +88,19 @@ pub fn cloth_drape(opts: &DrapeOptions) -> SceneFile {
         stiffness: opts.contact_stiffness,
         thickness: opts.contact_thickness,
         obstacles,
+        friction: opts.friction,
+        slip_speed: None,
     }));
     let n = opts.n.max(2);
     scene.description = Some(format!(
-        "cloth drape: {n}x{n} cloth, 1 m square, {} kg, k = {} N/m, dropped from z = {} m onto {}the ground; contact k = {} N/m within {} m",
+        "cloth drape: {n}x{n} cloth, 1 m square, {} kg, k = {} N/m, dropped from z = {} m onto {}the ground; contact k = {} N/m within {} m, friction {}",
         opts.mass,
         opts.stiffness,
         opts.height,
         if r > 0.0 { format!("a sphere of radius {r} m on ") } else { String::new() },
         opts.contact_stiffness,
-        opts.contact_thickness
+        opts.contact_thickness,
+        opts.friction
     ));
     scene.run = opts.run.spec_for(&scene);
     scene
