@@ -9,7 +9,8 @@
 //! particles as black squares, kinematic ones green; the caption uses an embedded bitmap font.
 //! Frames go to `--out` as indexed PNGs (`frame_NNNNN.png`) and/or into an animated GIF.
 //! `--compare NAME` runs the scene again with another integrator at the same step and draws the
-//! runs side by side (a run whose step fails keeps its last state, captioned with the failure);
+//! runs side by side; a run that blows up (its energy rises above the suite's stability bound,
+//! or a step fails) is captioned so, drawn a few frames on and then held;
 //! `--plot energy.svg` draws their energy balances against time.
 
 mod camera;
@@ -95,24 +96,40 @@ fn simulate<const D: usize>(
     let mut out = Run { label: kind.name().into(), frames: Vec::new(), energy: Vec::new(), failed: None };
     let mut progress = Progress::new((run.t_end / run.dt).ceil() as u64);
     let sample = |sys: &mut ParticleSystem<D>, out: &mut Run| out.energy.push((sys.time(), sys.energy()));
+    // Blown up: the suite's instability criterion (stiff::bench::stability), K + U − W above
+    // its start by more than the energy scale S. The run goes on for a few frames to show it.
+    let scale = stiff::bench::stability::energy_scale(&mut sys);
+    let e0 = sys.energy().mechanical();
+    let mut frames_after = None;
     clock.due(0.0);
     out.frames.push(Frame::of_system(&sys, topology));
     sample(&mut sys, &mut out);
-    while sys.time() < run.t_end - 1e-6 * run.dt {
+    while sys.time() < run.t_end - 1e-6 * run.dt && frames_after.is_none_or(|n| n < BLOW_UP_FRAMES) {
         let h = run.dt.min(run.t_end - sys.time());
         if let Err(e) = sys.step(integrator.as_mut(), h) {
-            out.failed = Some((sys.time(), e.to_string()));
+            if out.failed.is_none() {
+                out.failed = Some((sys.time(), e.to_string()));
+            }
             break;
         }
         progress.step(sys.time());
         sample(&mut sys, &mut out);
+        let e = out.energy.last().map_or(0.0, |(_, e)| e.mechanical() - e.external_work);
+        if out.failed.is_none() && !(e - e0 <= scale) {
+            out.failed = Some((sys.time(), format!("blew up: the energy rose by {:.1e} × its scale S", (e - e0) / scale)));
+            frames_after = Some(0);
+        }
         if clock.due(sys.time()) {
             out.frames.push(Frame::of_system(&sys, topology));
+            frames_after = frames_after.map(|n| n + 1);
         }
     }
     progress.finish();
     out
 }
+
+/// Frames drawn after a run is found to blow up.
+const BLOW_UP_FRAMES: usize = 3;
 
 fn run_scene(args: &RenderArgs) -> Result<(Vec<Run>, FrameTopology, RunSettings), CliError> {
     let file = &args.input;
@@ -207,8 +224,8 @@ pub fn render(args: &RenderArgs) -> Result<(), CliError> {
             }
             caption.push(format!("t = {:.2} s", frame.time));
             if let Some((t, _)) = &run.failed {
-                if k + 1 >= run.frames.len() {
-                    caption.push(format!("blew up: step failed at t = {t:.3} s"));
+                if frame.time >= *t - 1e-9 {
+                    caption.push(format!("blew up at t = {t:.3} s"));
                 }
             }
             let panel = draw::draw(frame, &topology, &cam, &style, &caption);
@@ -277,4 +294,57 @@ fn plot_runs(path: &Path, runs: &[Run], settings: Option<&RunSettings>) -> Resul
         None => "energy".into(),
     };
     energy_plot::draw(path, &title, "energy (J)", t_end, &curves).map_err(|message| CliError::Plot { message })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use stiff::scene::library::{hanging_cloth, ClothOptions};
+
+    /// A PNG of a small cloth, read back: at the projection of every spring's midpoint (or a
+    /// neighbouring pixel: a 1 px line lands within half a pixel of it) the colour is one of
+    /// the strain colour map's, and the cloth's faces and the background are there too.
+    #[test]
+    fn png_of_a_small_cloth_has_spring_colours_where_springs_project() {
+        let scene = hanging_cloth(&ClothOptions { n: 4, ..Default::default() });
+        let topology = FrameTopology::of_scene(&scene);
+        let (sys, _) = scene.build::<3>().unwrap();
+        let frame = Frame::of_system(&sys, &topology);
+        let (lo, hi) = draw::framing_box(&[&frame], &topology.obstacles).unwrap();
+        let cam = draw::camera_for(lo, hi, 160, 120);
+        let style = draw::Style { strain_scale: 0.01, line_width: 1, text_scale: 1 };
+        let canvas = draw::draw(&frame, &topology, &cam, &style, &["T = 0".into()]);
+        let dir = std::env::temp_dir().join(format!("stiff-render-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("cloth.png");
+        encode::write_png(&path, &canvas).unwrap();
+
+        let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+        let mut reader = decoder.read_info().unwrap();
+        let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut pixels).unwrap();
+        assert_eq!((info.width, info.height, info.color_type), (160, 120, png::ColorType::Indexed));
+        let rgb = palette::rgb();
+        let at = |x: i64, y: i64| rgb[pixels[(y as usize) * 160 + x as usize] as usize];
+        let strain_colours: Vec<[u8; 3]> = (0..palette::STRAIN_LEVELS).map(|k| rgb[(palette::STRAIN + k) as usize]).collect();
+        for e in &topology.edges {
+            let (a, b) = (frame.positions[e.i], frame.positions[e.j]);
+            let mid: [f64; 3] = std::array::from_fn(|k| 0.5 * (a[k] + b[k]));
+            let (x, y, _) = cam.project(&mid).unwrap();
+            let near = (-1..=1).flat_map(|dy| (-1..=1).map(move |dx| (x as i64 + dx, y as i64 + dy)));
+            assert!(
+                near.into_iter().any(|(x, y)| strain_colours.contains(&at(x, y))),
+                "spring {}–{}: no spring colour near ({x:.1}, {y:.1})",
+                e.i,
+                e.j
+            );
+        }
+        // At rest length every spring has the unstrained colour.
+        let grey = rgb[palette::strain(0.0, 0.01) as usize];
+        assert!(pixels.iter().filter(|&&p| rgb[p as usize] == grey).count() > 100);
+        assert!(pixels.contains(&palette::BACKGROUND), "background");
+        assert!(pixels.iter().any(|&p| (palette::CLOTH..palette::CLOTH + palette::SHADES).contains(&p)), "faces");
+        assert!(pixels.contains(&palette::INK), "pinned corners and caption");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
