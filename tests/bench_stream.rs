@@ -25,7 +25,8 @@ fn results_are_streamed_one_line_per_finished_run() {
     assert_eq!(count("reference"), 1);
     assert_eq!(count("stability"), kinds);
     let case = &report.cases[0];
-    let points: usize = case.results.iter().map(|r| 1 + r.sweep.iter().filter(|p| p.h != r.default_point.h).count()).sum();
+    let points: usize =
+        case.results.iter().map(|r| 1 + r.sweep.iter().filter(|p| p.h != r.default_point.h).count()).sum();
     assert_eq!(count("work-precision"), points, "one line per measured point");
     assert_eq!(count("energy"), case.results.iter().filter(|r| r.energy.is_some()).count());
     assert_eq!(lines.last().unwrap()["phase"], "suite", "the last line closes the suite");

@@ -3,6 +3,7 @@
 use stiff::lifecycle::{
     Emitter, EmitterError, Lifecycle, LifecycleError, Lifetime, PositionDistribution, Spawn, VelocityDistribution,
 };
+use stiff::model::SystemError;
 use stiff::prelude::*;
 
 fn point_jet(rate: f64) -> Emitter<3> {

@@ -4,6 +4,7 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use approx::assert_relative_eq;
+use stiff::force::{ZeroLengthSpring, ZeroLengthSprings};
 use stiff::motion::{check_derivative, heart_curve, CurvePath, Interpolation, Keyframes, MotionError, HEART_PERIOD};
 use stiff::prelude::*;
 use stiff::state::Trajectory;

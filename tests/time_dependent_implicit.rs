@@ -13,6 +13,7 @@ use std::f64::consts::TAU;
 
 use common::tight;
 use stiff::assembly::{BlockDeclarer, JacobianWriter};
+use stiff::force::ForceProperties;
 use stiff::force::{EvalContext, ForceError, Gust, OscillatingAnchor, OscillatingAnchors, Wind, WindDrag};
 use stiff::prelude::*;
 

@@ -93,13 +93,7 @@ pub fn draw(path: &Path, title: &str, y_desc: &str, t_end: f64, curves: &[Curve]
         .y_label_area_size(80)
         .build_cartesian_2d(0.0..t_end, lo..hi)
         .map_err(|x| e(&x))?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc(y_desc)
-        .y_label_formatter(&tick)
-        .draw()
-        .map_err(|x| e(&x))?;
+    chart.configure_mesh().x_desc("t (s)").y_desc(y_desc).y_label_formatter(&tick).draw().map_err(|x| e(&x))?;
     for (c, &sets_scale) in curves.iter().zip(&keep) {
         let color = c.color;
         // Split at points outside the range, so a clipped curve does not draw a vertical wall.

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 use plotters::style::RGBColor;
 use stiff::frames::{FrameFormats, FrameTopology, FrameWriter};
+use stiff::scene::{RunLimits, RunSettings};
 use stiff::system::{EnergyReport, ParticleSystem};
 
 use crate::energy_plot::{self, Curve};
@@ -55,33 +56,28 @@ impl FrameClock {
         }
         true
     }
-
-    /// The time of the next frame.
-    pub fn next(&self) -> f64 {
-        self.next
-    }
 }
 
-/// Most energy samples kept for the plot (every k-th step beyond that).
+/// Most energy samples kept for the plot (the run's energy check runs every
+/// t_end / dt / MAX_SAMPLES steps when plotting).
 const MAX_SAMPLES: u64 = 4000;
 
-/// Records frames and energies of one run.
+/// Records frames and energies of one run (fed by `stiff run`'s observer).
 pub struct Recorder {
     frames: Option<FrameWriter>,
     clock: FrameClock,
     plot: Option<PathBuf>,
     energy: Vec<(f64, EnergyReport)>,
-    sample_every: u64,
-    observed: u64,
+    /// The first frame error; frames stop after it and it is reported when the run ends.
+    error: Option<stiff::frames::FrameError>,
 }
 
 impl Recorder {
-    /// A recorder for a run of about `expected_steps` steps.
-    pub fn new(args: &RecordArgs, topology: FrameTopology, expected_steps: u64) -> Result<Self, CliError> {
+    /// A recorder of what `args` asks for.
+    pub fn new(args: &RecordArgs, topology: FrameTopology) -> Result<Self, CliError> {
         let frames = match &args.frames {
             Some(dir) => Some(
-                FrameWriter::create(dir, FrameFormats::ALL, topology)
-                    .map_err(|source| CliError::Frames { source })?,
+                FrameWriter::create(dir, FrameFormats::ALL, topology).map_err(|source| CliError::Frames { source })?,
             ),
             None => None,
         };
@@ -90,57 +86,49 @@ impl Recorder {
             clock: FrameClock::new(1.0 / args.fps),
             plot: args.plot.clone(),
             energy: Vec::new(),
-            sample_every: expected_steps.div_ceil(MAX_SAMPLES).max(1),
-            observed: 0,
+            error: None,
         })
     }
 
-    /// True when nothing is recorded.
-    pub fn is_idle(&self) -> bool {
-        self.frames.is_none() && self.plot.is_none()
-    }
-
-    /// The next time at which the recorder wants the state (a frame or an energy sample), for
-    /// adaptive runs that must land on it.
-    pub fn next_time(&self, t_end: f64) -> f64 {
-        let mut next = t_end;
-        if self.frames.is_some() {
-            next = next.min(self.clock.next());
-        }
+    /// The run's limits with energy checks frequent enough for the plot: every step up to
+    /// [`MAX_SAMPLES`] steps, then every t_end / dt / MAX_SAMPLES steps (adaptive runs: every
+    /// step).
+    pub fn limits(&self, mut limits: RunLimits, run: &RunSettings, adaptive: bool) -> RunLimits {
         if self.plot.is_some() {
-            next = next.min(self.energy.last().map_or(0.0, |e| e.0) + t_end / MAX_SAMPLES as f64);
+            let steps = if adaptive { 0 } else { (run.t_end / run.dt).ceil() as u64 };
+            let every = steps.div_ceil(MAX_SAMPLES).max(1);
+            limits.check_interval = limits.check_interval.min(usize::try_from(every).unwrap_or(usize::MAX));
         }
-        next
+        limits
     }
 
-    /// Called at the start and after every step.
-    pub fn observe<const D: usize>(&mut self, sys: &mut ParticleSystem<D>) -> Result<(), CliError> {
-        let t = sys.time();
+    /// At the start and after every step: writes a frame when one is due.
+    pub fn on_step<const D: usize>(&mut self, sys: &ParticleSystem<D>) {
+        if self.error.is_some() {
+            return;
+        }
         if let Some(w) = &mut self.frames {
-            if self.clock.due(t) {
-                w.write(sys).map_err(|source| CliError::Frames { source })?;
+            if self.clock.due(sys.time()) {
+                if let Err(e) = w.write(sys) {
+                    self.error = Some(e);
+                }
             }
         }
-        if self.plot.is_some() && self.observed.is_multiple_of(self.sample_every) {
-            self.energy.push((t, sys.energy()));
-        }
-        self.observed += 1;
-        Ok(())
     }
 
-    /// Writes the plot (with the final state, and marking a run that stopped at `failed_at`);
-    /// returns the files written besides the frames and how many frames there are.
-    pub fn finish<const D: usize>(
-        mut self,
-        sys: &mut ParticleSystem<D>,
-        title: &str,
-        t_end: f64,
-        failed_at: Option<f64>,
-    ) -> Result<(), CliError> {
-        let Some(path) = self.plot.take() else { return Ok(()) };
-        if self.energy.last().is_none_or(|e| e.0 < sys.time()) {
-            self.energy.push((sys.time(), sys.energy()));
+    /// An energy sample (from the run's energy checks).
+    pub fn on_energy(&mut self, t: f64, energy: &EnergyReport) {
+        if self.plot.is_some() && self.energy.last().is_none_or(|e| e.0 < t) {
+            self.energy.push((t, *energy));
         }
+    }
+
+    /// Reports a frame error and writes the plot (marking a run that stopped at `failed_at`).
+    pub fn finish(&mut self, title: &str, t_end: f64, failed_at: Option<f64>) -> Result<(), CliError> {
+        if let Some(source) = self.error.take() {
+            return Err(CliError::Frames { source });
+        }
+        let Some(path) = self.plot.take() else { return Ok(()) };
         let series = |label: &str, color: RGBColor, f: fn(&EnergyReport) -> f64| Curve {
             label: label.into(),
             points: self.energy.iter().map(|(t, e)| (*t, f(e))).collect(),

@@ -31,10 +31,14 @@ fn scene(dir: &std::path::Path, args: &[&str]) -> String {
 #[test]
 fn run_writes_frames_and_an_energy_plot_and_render_draws_them() {
     let dir = scratch("run");
-    let file = scene(&dir, &["scene", "cloth", "--n", "5", "--integrator", "backward-euler", "--dt", "0.02", "--t-end", "0.2"]);
+    let file = scene(
+        &dir,
+        &["scene", "cloth", "--n", "5", "--integrator", "backward-euler", "--dt", "0.02", "--t-end", "0.2"],
+    );
     let frames = dir.join("frames");
     let plot = dir.join("energy.svg");
-    let out = stiff(&["run", &file, "--frames", frames.to_str().unwrap(), "--fps", "50", "--plot", plot.to_str().unwrap()]);
+    let out =
+        stiff(&["run", &file, "--frames", frames.to_str().unwrap(), "--fps", "50", "--plot", plot.to_str().unwrap()]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let summary = text(&out.stdout);
     assert!(summary.contains("numerical    the scheme removed"), "{summary}");
@@ -45,7 +49,8 @@ fn run_writes_frames_and_an_energy_plot_and_render_draws_them() {
 
     let png = dir.join("png");
     let gif = dir.join("anim.gif");
-    let out = stiff(&["render", frames.to_str().unwrap(), "--out", png.to_str().unwrap(), "--gif", gif.to_str().unwrap()]);
+    let out =
+        stiff(&["render", frames.to_str().unwrap(), "--out", png.to_str().unwrap(), "--gif", gif.to_str().unwrap()]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let pngs = std::fs::read_dir(&png).unwrap().count();
     assert_eq!(pngs, 11);
@@ -57,12 +62,38 @@ fn run_writes_frames_and_an_energy_plot_and_render_draws_them() {
 #[test]
 fn render_compares_integrators_side_by_side() {
     let dir = scratch("compare");
-    let file = scene(&dir, &["scene", "cloth", "--n", "6", "--stiffness", "1e6", "--integrator", "backward-euler", "--dt", "0.0333", "--t-end", "0.3"]);
+    let file = scene(
+        &dir,
+        &[
+            "scene",
+            "cloth",
+            "--n",
+            "6",
+            "--stiffness",
+            "1e6",
+            "--integrator",
+            "backward-euler",
+            "--dt",
+            "0.0333",
+            "--t-end",
+            "0.3",
+        ],
+    );
     let gif = dir.join("cmp.gif");
     let plot = dir.join("cmp.svg");
     let out = stiff(&[
-        "render", &file, "--compare", "symplectic-euler", "--gif", gif.to_str().unwrap(), "--plot", plot.to_str().unwrap(),
-        "--width", "200", "--height", "150",
+        "render",
+        &file,
+        "--compare",
+        "symplectic-euler",
+        "--gif",
+        gif.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
+        "--width",
+        "200",
+        "--height",
+        "150",
     ]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let err = text(&out.stderr);

@@ -23,13 +23,13 @@ use std::time::Instant;
 
 use super::case::{all_cases, suite_cases, BenchCase, Suite};
 use super::checks;
-use super::stream::ResultStream;
 use super::cost_growth::{cost_growth, CostGrowth};
 use super::energy_decay::{energy_decay, EnergyDecay};
 use super::error::BenchError;
 use super::reference::{reference, ReferenceSolution, REFERENCE_TOLERANCE};
 use super::report::{AdaptiveReport, AnalyticLimit, CaseReport, IntegratorReport, StepRatio, SuiteReport};
 use super::stability::{largest_stable_step, StabilityOptions, StabilityResult};
+use super::stream::ResultStream;
 use super::tolerance_sweep::{
     fixed_step_kinds, measure_adaptive, swept_kinds, AdaptiveLimits, FULL_TOLERANCES, QUICK_TOLERANCES,
 };
@@ -93,7 +93,10 @@ impl SuiteOptions {
             case: None,
             integrators: None,
             out_dir: PathBuf::from("bench-out"),
-            stability: StabilityOptions { time_limit: Some(if quick { 30.0 } else { 20.0 }), ..StabilityOptions::default() },
+            stability: StabilityOptions {
+                time_limit: Some(if quick { 30.0 } else { 20.0 }),
+                ..StabilityOptions::default()
+            },
             timing: TimingOptions { repeats: if quick { 3 } else { 5 }, time_budget: if quick { 0.2 } else { 2.0 } },
             sweep_points: if quick { 3 } else { 7 },
             sweep_max_steps: if quick { 20_000 } else { 200_000 },
@@ -305,12 +308,8 @@ fn run(opts: &SuiteOptions, progress: &dyn Progress) -> Result<SuiteReport, Benc
         progress.phase_done(phase_start.elapsed().as_secs_f64(), capped);
     }
 
-    let reports = cases
-        .iter()
-        .zip(measured)
-        .zip(&references)
-        .map(|((c, m), r)| case_report(c, &kinds, m, r))
-        .collect::<Vec<_>>();
+    let reports =
+        cases.iter().zip(measured).zip(&references).map(|((c, m), r)| case_report(c, &kinds, m, r)).collect::<Vec<_>>();
     let checks = checks::evaluate(&reports);
     let wall_time = start.elapsed().as_secs_f64();
     stream.record("suite", None, None, &serde_json::json!({ "wall_time": wall_time, "cases": reports.len() }))?;
@@ -337,7 +336,9 @@ fn run_case(
     stream: &ResultStream,
     progress: &dyn Progress,
 ) -> Result<CaseResults, BenchError> {
-    let record = |phase: &str, kind: IntegratorKind, value: &dyn erased::Record| value.record(stream, phase, &c.name, kind.name());
+    let record = |phase: &str, kind: IntegratorKind, value: &dyn erased::Record| {
+        value.record(stream, phase, &c.name, kind.name())
+    };
 
     progress.phase(Some(tag), "largest stable step", kinds.len());
     let phase_start = Instant::now();

@@ -4,6 +4,7 @@
 //! Rayleigh function is complete (`Force::has_rayleigh_dissipation`).
 
 use stiff::force::{DampingJacobian, HookeanSpring, HookeanSprings};
+use stiff::force::{ForceProperties, UserForce};
 use stiff::prelude::*;
 
 fn base() -> ParticleSystem<3> {

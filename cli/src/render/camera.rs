@@ -75,8 +75,10 @@ impl Camera {
             .collect();
         if corners.len() == 8 {
             let (cx, cy) = (0.5 * width as f64, 0.5 * height as f64);
-            let (x0, x1) = corners.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
-            let (y0, y1) = corners.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
+            let (x0, x1) =
+                corners.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+            let (y0, y1) =
+                corners.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
             let zoom = 0.9 / ((x1 - x0) / width as f64).max((y1 - y0) / height as f64).max(1e-9);
             cam.focal *= zoom;
             cam.shift = (cx - (0.5 * (x0 + x1) - cx) * zoom - cx, cy - (0.5 * (y0 + y1) - cy) * zoom - cy);

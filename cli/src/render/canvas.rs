@@ -17,7 +17,12 @@ const LIGHT: [f64; 3] = [-0.45, -0.55, 0.70];
 
 impl Canvas {
     pub fn new(width: usize, height: usize) -> Self {
-        Self { width, height, pixels: vec![palette::BACKGROUND; width * height], depth: vec![f64::INFINITY; width * height] }
+        Self {
+            width,
+            height,
+            pixels: vec![palette::BACKGROUND; width * height],
+            depth: vec![f64::INFINITY; width * height],
+        }
     }
 
     #[inline]
@@ -92,8 +97,14 @@ impl Canvas {
         let light = normalize(LIGHT);
         let s = 0.25 + 0.75 * dot(&normalize(normal), &light).abs();
         let color = palette::shade(palette::CLOTH, s);
-        let (x0, x1) = (p.iter().map(|q| q.0).fold(f64::INFINITY, f64::min), p.iter().map(|q| q.0).fold(f64::NEG_INFINITY, f64::max));
-        let (y0, y1) = (p.iter().map(|q| q.1).fold(f64::INFINITY, f64::min), p.iter().map(|q| q.1).fold(f64::NEG_INFINITY, f64::max));
+        let (x0, x1) = (
+            p.iter().map(|q| q.0).fold(f64::INFINITY, f64::min),
+            p.iter().map(|q| q.0).fold(f64::NEG_INFINITY, f64::max),
+        );
+        let (y0, y1) = (
+            p.iter().map(|q| q.1).fold(f64::INFINITY, f64::min),
+            p.iter().map(|q| q.1).fold(f64::NEG_INFINITY, f64::max),
+        );
         let (x0, x1) = (x0.floor().max(0.0) as i64, x1.ceil().min(self.width as f64 - 1.0) as i64);
         let (y0, y1) = (y0.floor().max(0.0) as i64, y1.ceil().min(self.height as f64 - 1.0) as i64);
         let area = (p[1].0 - p[0].0) * (p[2].1 - p[0].1) - (p[2].0 - p[0].0) * (p[1].1 - p[0].1);
@@ -120,7 +131,8 @@ impl Canvas {
     /// (so edges on their own faces show); clipped to the picture.
     pub fn line(&mut self, a: (f64, f64, f64), b: (f64, f64, f64), color: u8, width: usize, bias: f64) {
         let Some((t0, t1)) = clip(a, b, self.width as f64, self.height as f64) else { return };
-        let at = |t: f64| (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1), 1.0 / (1.0 / a.2 + t * (1.0 / b.2 - 1.0 / a.2)));
+        let at =
+            |t: f64| (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1), 1.0 / (1.0 / a.2 + t * (1.0 / b.2 - 1.0 / a.2)));
         let (p, q) = (at(t0), at(t1));
         let steps = ((q.0 - p.0).abs().max((q.1 - p.1).abs()).ceil() as usize).max(1);
         let r = width as i64 / 2;

@@ -58,7 +58,11 @@ pub fn framing_box(frames: &[&Frame], obstacles: &[ObstacleShape]) -> Option<([f
 /// straight down the z-axis for planar scenes (z = 0 everywhere).
 pub fn camera_for(lo: [f64; 3], hi: [f64; 3], width: usize, height: usize) -> Camera {
     let planar = lo[2] == 0.0 && hi[2] == 0.0;
-    let spec = if planar { CameraSpec { azimuth: -90.0, elevation: 89.9, ..CameraSpec::default() } } else { CameraSpec::default() };
+    let spec = if planar {
+        CameraSpec { azimuth: -90.0, elevation: 89.9, ..CameraSpec::default() }
+    } else {
+        CameraSpec::default()
+    };
     Camera::framing(&spec, lo, hi, width, height)
 }
 
@@ -74,7 +78,9 @@ pub fn draw(frame: &Frame, topology: &FrameTopology, cam: &Camera, style: &Style
     let mut canvas = Canvas::new(cam.width, cam.height);
     for o in &topology.obstacles {
         match *o {
-            ObstacleShape::Plane { normal, point } => canvas.plane(cam, normal, point, checker(cam.radius), 4.0 * cam.radius),
+            ObstacleShape::Plane { normal, point } => {
+                canvas.plane(cam, normal, point, checker(cam.radius), 4.0 * cam.radius)
+            }
             ObstacleShape::Sphere { center, radius } => canvas.sphere(cam, center, radius),
         }
     }

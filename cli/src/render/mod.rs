@@ -116,7 +116,8 @@ fn simulate<const D: usize>(
         sample(&mut sys, &mut out);
         let e = out.energy.last().map_or(0.0, |(_, e)| e.mechanical() - e.external_work);
         if out.failed.is_none() && !(e - e0 <= scale) {
-            out.failed = Some((sys.time(), format!("blew up: the energy rose by {:.1e} × its scale S", (e - e0) / scale)));
+            out.failed =
+                Some((sys.time(), format!("blew up: the energy rose by {:.1e} × its scale S", (e - e0) / scale)));
             frames_after = Some(0);
         }
         if clock.due(sys.time()) {
@@ -133,8 +134,8 @@ const BLOW_UP_FRAMES: usize = 3;
 
 fn run_scene(args: &RenderArgs) -> Result<(Vec<Run>, FrameTopology, RunSettings), CliError> {
     let file = &args.input;
-    let text = std::fs::read_to_string(file).map_err(|e| CliError::Read { file: file.clone(), source: e })?;
     let scene_error = |source| CliError::Scene { file: file.clone(), source };
+    let text = stiff::scene::read_scene_text(file, stiff::scene::DEFAULT_MAX_SCENE_BYTES).map_err(scene_error)?;
     let mut scene = SceneFile::from_json_str(&text).map_err(scene_error)?;
     args.overrides.apply(&mut scene.run);
     let topology = FrameTopology::of_scene(&scene);
@@ -143,7 +144,13 @@ fn run_scene(args: &RenderArgs) -> Result<(Vec<Run>, FrameTopology, RunSettings)
     let mut runs = Vec::new();
     for kind in kinds {
         let built = scene.build_dyn().map_err(|e| scene_error(e.locate_in(&text)))?;
-        eprintln!("running {} with {} at h = {} s to t = {} s", file.display(), kind.name(), settings.dt, settings.t_end);
+        eprintln!(
+            "running {} with {} at h = {} s to t = {} s",
+            file.display(),
+            kind.name(),
+            settings.dt,
+            settings.t_end
+        );
         runs.push(match built {
             DynScene::Two(sys, run) => simulate(sys, &run, kind, &topology, args.fps),
             DynScene::Three(sys, run) => simulate(sys, &run, kind, &topology, args.fps),
@@ -153,7 +160,9 @@ fn run_scene(args: &RenderArgs) -> Result<(Vec<Run>, FrameTopology, RunSettings)
 }
 
 fn read_dir(dir: &Path) -> Result<(Vec<Run>, FrameTopology), CliError> {
-    let entries = std::fs::read_dir(dir).map_err(|e| CliError::Read { file: dir.to_path_buf(), source: e })?;
+    let entries = std::fs::read_dir(dir).map_err(|source| CliError::Frames {
+        source: stiff::frames::FrameError::Io { file: dir.to_path_buf(), source },
+    })?;
     let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
@@ -163,7 +172,12 @@ fn read_dir(dir: &Path) -> Result<(Vec<Run>, FrameTopology), CliError> {
         .collect();
     files.sort();
     if files.is_empty() {
-        return Err(CliError::Plot { message: format!("{}: no frame_*.ply files (write them with `stiff run SCENE --frames DIR`)", dir.display()) });
+        return Err(CliError::Plot {
+            message: format!(
+                "{}: no frame_*.ply files (write them with `stiff run SCENE --frames DIR`)",
+                dir.display()
+            ),
+        });
     }
     let mut frames = Vec::with_capacity(files.len());
     let mut topology = FrameTopology::default();
@@ -263,7 +277,8 @@ pub fn render(args: &RenderArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-const COLORS: [RGBColor; 4] = [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
+const COLORS: [RGBColor; 4] =
+    [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
 
 fn plot_runs(path: &Path, runs: &[Run], settings: Option<&RunSettings>) -> Result<(), CliError> {
     let curves: Vec<Curve> = runs
@@ -326,7 +341,8 @@ mod tests {
         assert_eq!((info.width, info.height, info.color_type), (160, 120, png::ColorType::Indexed));
         let rgb = palette::rgb();
         let at = |x: i64, y: i64| rgb[pixels[(y as usize) * 160 + x as usize] as usize];
-        let strain_colours: Vec<[u8; 3]> = (0..palette::STRAIN_LEVELS).map(|k| rgb[(palette::STRAIN + k) as usize]).collect();
+        let strain_colours: Vec<[u8; 3]> =
+            (0..palette::STRAIN_LEVELS).map(|k| rgb[(palette::STRAIN + k) as usize]).collect();
         for e in &topology.edges {
             let (a, b) = (frame.positions[e.i], frame.positions[e.j]);
             let mid: [f64; 3] = std::array::from_fn(|k| 0.5 * (a[k] + b[k]));

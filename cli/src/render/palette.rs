@@ -47,11 +47,8 @@ pub fn rgb() -> [[u8; 3]; 256] {
     let half = (STRAIN_LEVELS / 2) as f64;
     for k in 0..STRAIN_LEVELS {
         let s = (k as f64 + 0.5 - half) / half; // −1 … 1
-        p[(STRAIN + k) as usize] = if s < 0.0 {
-            lerp([110, 110, 110], [20, 70, 220], -s)
-        } else {
-            lerp([110, 110, 110], [215, 30, 25], s)
-        };
+        p[(STRAIN + k) as usize] =
+            if s < 0.0 { lerp([110, 110, 110], [20, 70, 220], -s) } else { lerp([110, 110, 110], [215, 30, 25], s) };
     }
     p
 }

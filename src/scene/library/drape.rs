@@ -1,8 +1,9 @@
-use super::{hanging_cloth, ClothOptions, RunOptions};
+use super::{hanging_cloth, BuildError, ClothOptions, ClothPins, RunOptions};
 use crate::integrator::IntegratorKind;
 use crate::scene::contact::{ContactSpec, ObstacleSpec, PlaneSpec, SphereSpec};
 use crate::scene::file::SceneFile;
 use crate::scene::forces::ForceSpec;
+use crate::system::ParticleSystem;
 
 /// Options of [`cloth_drape`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -70,12 +71,12 @@ pub fn cloth_drape(opts: &DrapeOptions) -> SceneFile {
         damping: opts.damping,
         drag: opts.drag,
         mass: opts.mass,
-        gravity: 9.81,
+        pins: ClothPins::None,
         run: opts.run,
+        ..ClothOptions::default()
     };
     let mut scene = hanging_cloth(&cloth);
     for p in &mut scene.particles {
-        p.pinned = false;
         p.position[2] = opts.height;
     }
     let mut obstacles =
@@ -104,4 +105,85 @@ pub fn cloth_drape(opts: &DrapeOptions) -> SceneFile {
     ));
     scene.run = opts.run.spec_for(&scene);
     scene
+}
+
+/// Builder of the [`cloth_drape`] scene: a system, or its scene file.
+///
+/// ```
+/// use stiff::prelude::*;
+/// use stiff::scene::library::Drape;
+/// let mut sys = Drape::new(8).sphere_radius(0.3).friction(0.8).build()?;
+/// let mut be = BackwardEuler::default();
+/// sys.run_until(&mut be, 1.0 / 30.0, 0.5, |_, _| {})?;
+/// assert!(sys.positions().iter().all(|x| x[2] > 0.0), "nothing falls through the ground");
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[must_use = "a builder does nothing until `build` is called"]
+pub struct Drape {
+    opts: DrapeOptions,
+}
+
+impl Drape {
+    /// An n×n cloth over the sphere, with the defaults of [`DrapeOptions`].
+    pub fn new(n: usize) -> Self {
+        Self { opts: DrapeOptions { n, ..DrapeOptions::default() } }
+    }
+
+    /// A builder starting from `opts`.
+    pub fn with_options(opts: DrapeOptions) -> Self {
+        Self { opts }
+    }
+
+    /// Stiffness of the structural and shear springs in N/m.
+    pub fn stiffness(mut self, k: f64) -> Self {
+        self.opts.stiffness = k;
+        self
+    }
+
+    /// Radius of the sphere in m (0: the ground only).
+    pub fn sphere_radius(mut self, r: f64) -> Self {
+        self.opts.sphere_radius = r;
+        self
+    }
+
+    /// Height of the cloth above the ground at t = 0 in m.
+    pub fn height(mut self, z: f64) -> Self {
+        self.opts.height = z;
+        self
+    }
+
+    /// Contact penalty stiffness in N/m and layer thickness in m.
+    pub fn contact(mut self, stiffness: f64, thickness: f64) -> Self {
+        self.opts.contact_stiffness = stiffness;
+        self.opts.contact_thickness = thickness;
+        self
+    }
+
+    /// Friction coefficient (0: frictionless).
+    pub fn friction(mut self, mu: f64) -> Self {
+        self.opts.friction = mu;
+        self
+    }
+
+    /// The options this builder holds.
+    pub fn options(&self) -> &DrapeOptions {
+        &self.opts
+    }
+
+    /// The scene file (`stiff scene drape`).
+    pub fn scene(&self) -> SceneFile {
+        cloth_drape(&self.opts)
+    }
+
+    /// Builds the particle system.
+    ///
+    /// # Errors
+    /// [`BuildError::Size`] when n is below 2 or n² above [`super::MAX_PARTICLES`];
+    /// [`BuildError::Scene`] for a value the scene's checked construction rejects (a negative
+    /// stiffness or friction, a thickness or radius that is negative or not finite).
+    pub fn build(&self) -> Result<ParticleSystem<3>, BuildError> {
+        BuildError::check_size("drape", "n", self.opts.n, 2, super::MAX_PARTICLES.isqrt())?;
+        Ok(self.scene().build::<3>()?.0)
+    }
 }
