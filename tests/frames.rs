@@ -15,7 +15,9 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 /// Vertices, lines and faces of an OBJ file, 0-based.
-fn parse_obj(path: &Path) -> (Vec<[f64; 3]>, Vec<[usize; 2]>, Vec<Vec<usize>>) {
+type Obj = (Vec<[f64; 3]>, Vec<[usize; 2]>, Vec<Vec<usize>>);
+
+fn parse_obj(path: &Path) -> Obj {
     let text = std::fs::read_to_string(path).unwrap();
     let (mut v, mut l, mut f) = (Vec::new(), Vec::new(), Vec::new());
     for line in text.lines() {

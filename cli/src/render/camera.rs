@@ -91,7 +91,7 @@ impl Camera {
     pub fn project(&self, p: &[f64; 3]) -> Option<(f64, f64, f64)> {
         let q = [p[0] - self.eye[0], p[1] - self.eye[1], p[2] - self.eye[2]];
         let depth = -dot(&q, &self.w);
-        if !(depth > 1e-3 * self.radius) || !depth.is_finite() {
+        if !depth.is_finite() || depth <= 1e-3 * self.radius || depth.is_nan() {
             return None;
         }
         let x = 0.5 * self.width as f64 + self.shift.0 + self.focal * dot(&q, &self.u) / depth;

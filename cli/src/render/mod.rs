@@ -115,7 +115,7 @@ fn simulate<const D: usize>(
         progress.step(sys.time());
         sample(&mut sys, &mut out);
         let e = out.energy.last().map_or(0.0, |(_, e)| e.mechanical() - e.external_work);
-        if out.failed.is_none() && !(e - e0 <= scale) {
+        if out.failed.is_none() && (e - e0 > scale || !e.is_finite()) {
             out.failed =
                 Some((sys.time(), format!("blew up: the energy rose by {:.1e} × its scale S", (e - e0) / scale)));
             frames_after = Some(0);

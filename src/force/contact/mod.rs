@@ -171,8 +171,8 @@ impl<const D: usize> Force<D> for Contact<D> {
         for ((x, v), fi) in ctx.x.iter().zip(ctx.v).zip(f.iter_mut()) {
             for (p, prox) in self.contacts(x) {
                 let mag = self.penalty.force(p);
-                for r in 0..D {
-                    fi[r] += mag * prox.normal[r];
+                for (fr, nr) in fi.iter_mut().zip(&prox.normal) {
+                    *fr += mag * nr;
                 }
                 if let Some(fr) = &self.friction {
                     let t = friction_terms(fr, mag, self.penalty.stiffness_at(p), &prox.normal, prox.curvature, v);
