@@ -67,8 +67,10 @@ impl Canvas {
         }
     }
 
-    /// A shaded sphere.
+    /// A shaded sphere (drawn 2 % smaller than it is, so that flat faces of a cloth resting on
+    /// it — chords of the curved surface — do not show it through).
     pub fn sphere(&mut self, cam: &Camera, center: [f64; 3], radius: f64) {
+        let radius = 0.98 * radius;
         let light = normalize(LIGHT);
         let oc: [f64; 3] = std::array::from_fn(|k| cam.eye[k] - center[k]);
         let c = dot(&oc, &oc) - radius * radius;

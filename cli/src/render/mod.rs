@@ -2,7 +2,8 @@
 //! outside tools.
 //!
 //! From a frames directory (`stiff run SCENE --frames DIR`, read back from its PLY files) or
-//! straight from a scene file (run here at `--fps` frames per simulated second), every frame is
+//! straight from a scene file or a standard scene's name (run here at `--fps` frames per
+//! simulated second; `stiff render drape --gif drape.gif` is the README's animation), every frame is
 //! drawn with one fixed perspective camera ([`draw::framing_box`]): contact obstacles (a
 //! checkered ground, shaded spheres), cloth cells as flat-shaded faces, springs as lines
 //! coloured by strain (red stretched, blue compressed, saturating at `--strain-scale`), pinned
@@ -26,6 +27,7 @@ use clap::Args;
 use plotters::style::RGBColor;
 use stiff::frames::{read_ply, Frame, FrameTopology};
 use stiff::integrator::IntegratorKind;
+use stiff::scene::library::StandardScene;
 use stiff::scene::{DynScene, RunSettings, SceneFile};
 use stiff::system::{EnergyReport, ParticleSystem};
 
@@ -38,7 +40,8 @@ use crate::run::{integrator_parser, positive, RunOverrides};
 /// Arguments of `stiff render`.
 #[derive(Args, Clone, Debug)]
 pub struct RenderArgs {
-    /// A frames directory (from `stiff run --frames DIR`) or a scene file (.json) to run.
+    /// A frames directory (from `stiff run --frames DIR`), a scene file (.json) to run, or the
+    /// name of a standard scene (`drape`, `cloth`, … as `stiff scene NAME` writes it).
     pub input: PathBuf,
     /// Write one PNG per frame into this directory.
     #[arg(long, value_name = "DIR")]
@@ -135,7 +138,11 @@ const BLOW_UP_FRAMES: usize = 3;
 fn run_scene(args: &RenderArgs) -> Result<(Vec<Run>, FrameTopology, RunSettings), CliError> {
     let file = &args.input;
     let scene_error = |source| CliError::Scene { file: file.clone(), source };
-    let text = stiff::scene::read_scene_text(file, stiff::scene::DEFAULT_MAX_SCENE_BYTES).map_err(scene_error)?;
+    let standard = file.to_str().and_then(StandardScene::from_name).filter(|_| !file.exists());
+    let text = match standard {
+        Some(kind) => kind.scene(None).to_json_string(),
+        None => stiff::scene::read_scene_text(file, stiff::scene::DEFAULT_MAX_SCENE_BYTES).map_err(scene_error)?,
+    };
     let mut scene = SceneFile::from_json_str(&text).map_err(scene_error)?;
     args.overrides.apply(&mut scene.run);
     let topology = FrameTopology::of_scene(&scene);
