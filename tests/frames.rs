@@ -101,8 +101,9 @@ fn frames_of_a_small_cloth_parse_back_with_the_positions_written() {
         assert_eq!(frame.positions, *x);
         assert_eq!(frame.velocities, *v);
         assert_eq!(read_topology.edges, topology.edges);
-        assert_eq!(frame.kinds[0], KIND_PINNED);
-        assert_eq!(frame.kinds[n], KIND_FREE);
+        // The cloth hangs from the corners of its edge y = 1.
+        assert_eq!(frame.kinds[n * (n - 1)], KIND_PINNED);
+        assert_eq!(frame.kinds[0], KIND_FREE);
         let (_, ke, _) = parse_vtp(&dir.join(&entry.file), "kinetic_energy");
         assert_eq!(frame.kinetic_energy, ke);
         let total: f64 = frame.kinetic_energy.iter().sum();
