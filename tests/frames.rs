@@ -4,7 +4,10 @@
 
 use std::path::{Path, PathBuf};
 
-use stiff::frames::{read_ply, read_pvd, FrameFormats, FrameTopology, FrameWriter, KIND_FREE, KIND_PINNED};
+use stiff::frames::{
+    read_ply, read_pvd, write_pvd, FrameError, FrameFormats, FrameTopology, FrameWriter, PvdEntry, KIND_FREE,
+    KIND_PINNED,
+};
 use stiff::prelude::*;
 use stiff::scene::library::{cloth_drape, hanging_cloth, ClothOptions, DrapeOptions};
 
@@ -33,6 +36,7 @@ fn parse_obj(path: &Path) -> Obj {
 }
 
 /// Points and the named point data array of a `.vtp` file, read by vtkio.
+#[cfg(feature = "vtk")]
 fn parse_vtp(path: &Path, array: &str) -> (Vec<f64>, Vec<f64>, usize) {
     use vtkio::model::{Attribute, DataSet, VertexNumbers};
     let vtk = vtkio::Vtk::import(path).unwrap();
@@ -74,26 +78,32 @@ fn frames_of_a_small_cloth_parse_back_with_the_positions_written() {
         writer.write(&sys).unwrap();
         written.push((sys.time(), sys.positions().to_vec(), sys.velocities().to_vec()));
     }
-    let index = read_pvd(&dir.join("frames.pvd")).unwrap();
-    assert_eq!(index.len(), written.len(), "the .pvd lists every frame");
-    for (k, (entry, (t, x, v))) in index.iter().zip(&written).enumerate() {
-        assert_eq!(entry.time, *t, "frame {k}: time in the index");
-        assert!(dir.join(&entry.file).exists(), "frame {k}: {} exists", entry.file.display());
-
+    #[cfg(feature = "vtk")]
+    {
+        let index = read_pvd(&dir.join("frames.pvd")).unwrap();
+        assert_eq!(index.len(), written.len(), "the .pvd lists every frame");
+        for (k, (entry, (t, x, v))) in index.iter().zip(&written).enumerate() {
+            assert_eq!(entry.time, *t, "frame {k}: time in the index");
+            assert!(dir.join(&entry.file).exists(), "frame {k}: {} exists", entry.file.display());
+            // VTK (vtkio's reader): positions, velocities and kinetic energies, one line per spring.
+            let (points, velocity, lines) = parse_vtp(&dir.join(&entry.file), "velocity");
+            let flat_x: Vec<f64> = x.iter().flatten().copied().collect();
+            let flat_v: Vec<f64> = v.iter().flatten().copied().collect();
+            assert_eq!(points, flat_x, "frame {k}: VTK positions");
+            assert_eq!(velocity, flat_v, "frame {k}: VTK velocities");
+            assert_eq!(lines, topology.edges.len());
+            let (_, ke, _) = parse_vtp(&dir.join(&entry.file), "kinetic_energy");
+            let (frame, _) = read_ply(&dir.join(format!("frame_{k:05}.ply"))).unwrap();
+            assert_eq!(frame.kinetic_energy, ke, "frame {k}: VTK and PLY kinetic energies");
+        }
+    }
+    for (k, (t, x, v)) in written.iter().enumerate() {
         // OBJ: positions exactly (shortest round-trip decimal), edges and faces.
         let (ov, ol, of) = parse_obj(&dir.join(format!("frame_{k:05}.obj")));
         assert_eq!(ov, *x, "frame {k}: OBJ positions");
         assert_eq!(ol.len(), topology.edges.len());
         assert_eq!(ol[0], [topology.edges[0].i, topology.edges[0].j]);
         assert_eq!(of, topology.faces);
-
-        // VTK (vtkio's reader): positions and velocities, one line per spring.
-        let (points, velocity, lines) = parse_vtp(&dir.join(&entry.file), "velocity");
-        let flat_x: Vec<f64> = x.iter().flatten().copied().collect();
-        let flat_v: Vec<f64> = v.iter().flatten().copied().collect();
-        assert_eq!(points, flat_x, "frame {k}: VTK positions");
-        assert_eq!(velocity, flat_v, "frame {k}: VTK velocities");
-        assert_eq!(lines, topology.edges.len());
 
         // PLY: everything, including kinds and strains.
         let (frame, read_topology) = read_ply(&dir.join(format!("frame_{k:05}.ply"))).unwrap();
@@ -104,8 +114,6 @@ fn frames_of_a_small_cloth_parse_back_with_the_positions_written() {
         // The cloth hangs from the corners of its edge y = 1.
         assert_eq!(frame.kinds[n * (n - 1)], KIND_PINNED);
         assert_eq!(frame.kinds[0], KIND_FREE);
-        let (_, ke, _) = parse_vtp(&dir.join(&entry.file), "kinetic_energy");
-        assert_eq!(frame.kinetic_energy, ke);
         let total: f64 = frame.kinetic_energy.iter().sum();
         let kinetic = sys_kinetic(&scene, v);
         assert!((total - kinetic).abs() <= 1e-12 * kinetic.max(1e-300), "frame {k}: Σ ½mv² = K");
@@ -160,4 +168,30 @@ fn unreadable_ply_files_are_errors_with_the_line() {
         assert!(err.contains(&format!("bad.ply:{line}:")), "{text:?}: {err}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_pvd_index_round_trips_times_and_escaped_names() {
+    let dir = temp_dir("pvd");
+    std::fs::create_dir_all(&dir).unwrap();
+    let entries = vec![
+        PvdEntry { time: 0.0, file: PathBuf::from("frame_00000.vtp") },
+        PvdEntry { time: 1.0 / 30.0, file: PathBuf::from("a&b \"<c>\".vtp") },
+    ];
+    write_pvd(&dir.join("x.pvd"), &entries).unwrap();
+    assert_eq!(read_pvd(&dir.join("x.pvd")).unwrap(), entries, "times are shortest round-trip decimals");
+    std::fs::write(dir.join("bad.pvd"), "<VTKFile type=\"PolyData\">").unwrap();
+    assert!(matches!(read_pvd(&dir.join("bad.pvd")), Err(FrameError::Parse { line: 1, .. })));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Without the feature `vtk`, VTK frames are a typed error raised before any file is made.
+#[cfg(not(feature = "vtk"))]
+#[test]
+fn vtk_frames_without_the_feature_are_a_typed_error() {
+    assert!(!FrameFormats::ALL.vtk);
+    let dir = temp_dir("novtk");
+    let formats = FrameFormats { obj: false, ply: false, vtk: true };
+    assert!(matches!(FrameWriter::create(&dir, formats, FrameTopology::default()), Err(FrameError::VtkDisabled)));
+    assert!(!dir.exists());
 }

@@ -21,6 +21,9 @@ pub enum FrameError {
         /// vtkio's message.
         message: String,
     },
+    /// VTK frames were asked for, but `stiff` was built without its feature `vtk`.
+    #[error("VTK frames need stiff's feature `vtk` (stiff = {{ features = [\"vtk\"] }})")]
+    VtkDisabled,
     /// A file does not have the expected layout.
     #[error("{}:{line}: {message}", file.display())]
     Parse {

@@ -7,6 +7,12 @@
 //! [`FrameTopology::of_scene`] reads it from a scene file. [`read_ply`] and [`read_pvd`] read
 //! the files back (for `stiff render` and for tests).
 //!
+//! OBJ, PLY and the `.pvd` index are written here without dependencies; the `.vtp` PolyData
+//! files are written with `vtkio` behind the optional feature `vtk` (off by default, so a
+//! library user compiles no XML stack unless asked; the `stiff` CLI turns it on). Without the
+//! feature, [`FrameFormats::ALL`] has `vtk: false` and asking for VTK is
+//! [`FrameError::VtkDisabled`].
+//!
 //! ```
 //! use stiff::frames::{FrameFormats, FrameTopology, FrameWriter};
 //! use stiff::prelude::*;
@@ -21,7 +27,8 @@
 //!     sys.run_until(&mut rk4, run.dt, sys.time() + 0.01, |_, _| {}).unwrap();
 //!     frames.write(&mut sys).unwrap();
 //! }
-//! assert_eq!(stiff::frames::read_pvd(&dir.join("frames.pvd")).unwrap().len(), 4);
+//! assert_eq!(frames.frames(), 4);
+//! assert!(dir.join("frame_00003.ply").exists());
 //! # std::fs::remove_dir_all(&dir).unwrap();
 //! ```
 //!
@@ -32,7 +39,9 @@ mod error;
 mod frame;
 mod obj;
 mod ply;
+mod pvd;
 mod topology;
+#[cfg(feature = "vtk")]
 mod vtk;
 mod writer;
 
@@ -40,6 +49,8 @@ pub use error::FrameError;
 pub use frame::{Frame, KIND_FREE, KIND_KINEMATIC, KIND_PINNED};
 pub use obj::write_obstacles_obj;
 pub use ply::{read_ply, write_ply};
+pub use pvd::{read_pvd, write_pvd, PvdEntry};
 pub use topology::{Edge, FrameTopology, ObstacleShape};
-pub use vtk::{read_pvd, write_pvd, write_vtp, PvdEntry};
+#[cfg(feature = "vtk")]
+pub use vtk::write_vtp;
 pub use writer::{FrameFormats, FrameWriter};

@@ -4,8 +4,11 @@ use super::error::FrameError;
 use super::frame::Frame;
 use super::obj::{write_obj, write_obstacles_obj};
 use super::ply::write_ply;
+#[cfg(feature = "vtk")]
+use super::pvd::{write_pvd, PvdEntry};
 use super::topology::FrameTopology;
-use super::vtk::{write_pvd, write_vtp, PvdEntry};
+#[cfg(feature = "vtk")]
+use super::vtk::write_vtp;
 use crate::system::ParticleSystem;
 
 /// Which files a [`FrameWriter`] writes per frame.
@@ -15,13 +18,13 @@ pub struct FrameFormats {
     pub obj: bool,
     /// `frame_NNNNN.ply` (also velocities, kinetic energy, kinds, strain; read by `stiff render`).
     pub ply: bool,
-    /// `frame_NNNNN.vtp` and the index `frames.pvd`.
+    /// `frame_NNNNN.vtp` and the index `frames.pvd` (needs the feature `vtk`).
     pub vtk: bool,
 }
 
 impl FrameFormats {
-    /// Every format.
-    pub const ALL: Self = Self { obj: true, ply: true, vtk: true };
+    /// Every format compiled in: OBJ, PLY, and VTK when the feature `vtk` is on.
+    pub const ALL: Self = Self { obj: true, ply: true, vtk: cfg!(feature = "vtk") };
 }
 
 /// Writes numbered frames into a directory: `frame_00000.{obj,ply,vtp}`, … and, for VTK, the
@@ -31,15 +34,27 @@ pub struct FrameWriter {
     dir: PathBuf,
     formats: FrameFormats,
     topology: FrameTopology,
+    #[cfg(feature = "vtk")]
     entries: Vec<PvdEntry>,
     frames: usize,
 }
 
 impl FrameWriter {
-    /// Creates `dir` (and its parents) and a writer into it.
+    /// Creates `dir` (and its parents) and a writer into it. VTK without the feature `vtk` is
+    /// [`FrameError::VtkDisabled`] (before anything is created).
     pub fn create(dir: &Path, formats: FrameFormats, topology: FrameTopology) -> Result<Self, FrameError> {
+        if formats.vtk && !cfg!(feature = "vtk") {
+            return Err(FrameError::VtkDisabled);
+        }
         std::fs::create_dir_all(dir).map_err(FrameError::io(dir))?;
-        Ok(Self { dir: dir.to_path_buf(), formats, topology, entries: Vec::new(), frames: 0 })
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            formats,
+            topology,
+            #[cfg(feature = "vtk")]
+            entries: Vec::new(),
+            frames: 0,
+        })
     }
 
     /// The topology drawn with every frame.
@@ -76,6 +91,7 @@ impl FrameWriter {
         if self.formats.ply {
             write_ply(&self.dir.join(format!("{stem}.ply")), frame, &self.topology)?;
         }
+        #[cfg(feature = "vtk")]
         if self.formats.vtk {
             let file = PathBuf::from(format!("{stem}.vtp"));
             write_vtp(&self.dir.join(&file), frame, &self.topology)?;
