@@ -77,6 +77,7 @@ pub mod minimize;
 pub mod model;
 pub mod motion;
 pub mod nbody;
+pub mod nonlinear;
 pub mod ode;
 pub mod parallelism;
 pub mod random;
