@@ -1,5 +1,6 @@
 //! A program that depends on `stiff` with default features compiles none of what only the
-//! command line needs (clap, indicatif, plotters: they live in the workspace member `cli/`).
+//! command line needs (clap, indicatif, plotters, the PNG and GIF encoders of `stiff render`:
+//! they live in the workspace member `cli/`), nor vtkio (feature `vtk`, off by default).
 //!
 //! The test writes a tiny downstream crate (`stiff = { path = … }`, default features) into
 //! Cargo's per-test scratch directory and asks `cargo tree` for its normal (non-dev, non-build)
@@ -10,7 +11,8 @@ use std::path::Path;
 use std::process::Command;
 
 /// Packages a library user must not compile.
-const CLI_ONLY: &[&str] = &["clap", "clap_derive", "clap_builder", "indicatif", "plotters", "criterion"];
+const CLI_ONLY: &[&str] =
+    &["clap", "clap_derive", "clap_builder", "indicatif", "plotters", "criterion", "png", "gif", "vtkio", "quick-xml"];
 
 /// Package names in `cargo tree --prefix none` output (`name vX.Y.Z (...)`), deduplicated.
 fn packages(tree: &str) -> Vec<String> {
