@@ -8,7 +8,7 @@ use crate::system::ParticleSystem;
 /// Options of [`cloth_drape`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DrapeOptions {
-    /// Particles per side n (default 32).
+    /// Particles per side n (default 16: 256 particles, a drape of seconds in a release build).
     pub n: usize,
     /// Stiffness k of structural and shear springs in N/m (default 1e4); bend springs get 0.1·k.
     pub stiffness: f64,
@@ -37,7 +37,7 @@ pub struct DrapeOptions {
 impl Default for DrapeOptions {
     fn default() -> Self {
         Self {
-            n: 32,
+            n: 16,
             stiffness: 1e4,
             damping: 0.0,
             drag: 0.1,
