@@ -18,7 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let topology = FrameTopology::of_scene(&drape.scene());
     let mut frames = FrameWriter::create(&dir, FrameFormats::ALL, topology)?;
     let mut be = BackwardEuler::default();
-    let (h, fps, t_end) = (1.0 / 30.0, 30.0, 3.0);
+    let (h, fps, t_end): (f64, f64, f64) = (1.0 / 30.0, 30.0, 3.0);
 
     frames.write(&sys)?;
     let mut stats = StepStats::default();
