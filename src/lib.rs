@@ -72,6 +72,7 @@ pub mod bench;
 pub mod driver;
 pub mod fit;
 pub mod force;
+pub mod frames;
 pub mod gradient;
 pub mod integrator;
 pub mod lifecycle;

@@ -22,6 +22,7 @@ use stiff::system::ParticleSystem;
 use crate::error::CliError;
 use crate::output::{points, AdaptiveSummary, Counts, RunReport, Stats, Status};
 use crate::progress::Progress;
+use crate::record::{RecordArgs, Recorder};
 use crate::summary;
 
 /// Arguments of `stiff run`.
@@ -43,6 +44,8 @@ pub struct RunArgs {
     pub linear_solver: Option<String>,
     #[command(flatten)]
     pub limits: LimitArgs,
+    #[command(flatten)]
+    pub record: RecordArgs,
 }
 
 /// Bounds on a run (see [`RunLimits`] for what each one means).
@@ -197,14 +200,17 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         }
     }
     let scene_error = |source: SceneError| CliError::Scene { file: file.clone(), source };
-    let built = {
+    let (built, topology) = {
         // The text and the parsed file are dropped before the run: on a large scene they
         // weigh more than the system.
         let text = read_scene_text(file, args.limits.max_scene_bytes).map_err(scene_error)?;
         let mut scene = SceneFile::from_json_str(&text).map_err(scene_error)?;
         args.overrides.apply(&mut scene.run);
-        scene.build_dyn().map_err(|e| scene_error(e.locate_in(&text)))?
+        let topology = args.record.frames.is_some().then(|| stiff::frames::FrameTopology::of_scene(&scene));
+        (scene.build_dyn().map_err(|e| scene_error(e.locate_in(&text)))?, topology)
     };
+    let run_settings = *built.run_settings();
+    let mut recorder = Recorder::new(&args.record, topology.unwrap_or_default())?;
     let mut newton = NewtonOptions::default();
     if let Some(name) = &args.linear_solver {
         newton.linear_solver = LinearSolverChoice::from_name(name).unwrap_or_default();
@@ -217,12 +223,18 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
             ..o
         }),
         newton,
-        limits: args.limits.limits(),
+        limits: recorder.limits(args.limits.limits(), &run_settings, args.tolerances.options().is_some()),
     };
     let (report, failure) = match built {
-        DynScene::Two(sys, run) => simulate(sys, run, &setup)?,
-        DynScene::Three(sys, run) => simulate(sys, run, &setup)?,
+        DynScene::Two(sys, run) => simulate(sys, run, &setup, &mut recorder)?,
+        DynScene::Three(sys, run) => simulate(sys, run, &setup, &mut recorder)?,
     };
+    let failed_at = failure.as_ref().and(report.as_ref()).map(|r| r.t);
+    recorder.finish(
+        &format!("{}: {}", file.display(), run_settings.integrator.name()),
+        run_settings.t_end,
+        failed_at,
+    )?;
     let Some(report) = report else {
         // Refused before the first step: there is nothing to summarise or write.
         return Err(CliError::Run(failure.expect("a refused run has an error")));
@@ -250,15 +262,21 @@ struct Setup {
     limits: RunLimits,
 }
 
-/// The progress bar, fed by the run.
-struct Bar {
+/// The progress bar and the recorder (frames, energy plot), fed by the run.
+struct Bar<'a> {
     progress: Progress,
     /// Adaptive runs: t_end and the per-mille ticks done (the step count is not known).
     per_mille: Option<(f64, u64)>,
+    recorder: &'a mut Recorder,
 }
 
-impl<const D: usize> RunObserver<D> for Bar {
+impl<const D: usize> RunObserver<D> for Bar<'_> {
+    fn on_check(&mut self, _sys: &ParticleSystem<D>, sample: &stiff::scene::Sample) {
+        self.recorder.on_energy(sample.t, &sample.energy);
+    }
+
     fn on_step(&mut self, sys: &ParticleSystem<D>) {
+        self.recorder.on_step(sys);
         match &mut self.per_mille {
             None => self.progress.step(sys.time()),
             Some((t_end, done)) => {
@@ -277,7 +295,9 @@ fn simulate<const D: usize>(
     mut sys: ParticleSystem<D>,
     run: RunSettings,
     setup: &Setup,
+    recorder: &mut Recorder,
 ) -> Result<(Option<RunReport>, Option<stiff::scene::RunError>), CliError> {
+    recorder.on_step(&sys);
     let mut stepping = match setup.tolerances {
         Some(options) => Stepping::Adaptive(Box::new(
             AdaptiveStepper::new(embedded_scheme::<D>(run.integrator, &options), options)
@@ -286,8 +306,10 @@ fn simulate<const D: usize>(
         None => Stepping::Fixed(run.integrator.build_with::<D>(setup.newton)),
     };
     let mut bar = match &stepping {
-        Stepping::Fixed(_) => Bar { progress: Progress::new((run.t_end / run.dt).ceil() as u64), per_mille: None },
-        Stepping::Adaptive(_) => Bar { progress: Progress::new(1000), per_mille: Some((run.t_end, 0)) },
+        Stepping::Fixed(_) => {
+            Bar { progress: Progress::new((run.t_end / run.dt).ceil() as u64), per_mille: None, recorder }
+        }
+        Stepping::Adaptive(_) => Bar { progress: Progress::new(1000), per_mille: Some((run.t_end, 0)), recorder },
     };
     let clock = Instant::now();
     let result = run_scene(&mut sys, &run, &mut stepping, &setup.limits, &mut bar);
