@@ -38,10 +38,11 @@
 //!   [`Jelly`](scene::library::Jelly), [`Bank`](scene::library::Bank) (all in the [`prelude`]),
 //!   or any [`ParticleSystem`](system::ParticleSystem) built particle by particle with
 //!   [`force`]s; JSON scene files in [`scene`].
-//! - Schemes: every one implements [`Integrator`](integrator::Integrator) — explicit baselines
+//! - Schemes: one type each, implementing the core trait [`Scheme`](integrator::Scheme)
+//!   (attempt, accept or reject), hence [`Integrator`](integrator::Integrator) — explicit baselines
 //!   ([`integrator::explicit`]), implicit schemes solved by Newton on M − a·h·D − b·h²·K
 //!   ([`integrator::implicit`], options in [`NewtonOptions`](integrator::implicit::NewtonOptions)),
-//!   error-controlled stepping ([`integrator::adaptive`]); by name through
+//!   error-controlled stepping ([`driver::AdaptiveStepper`], [`integrator::adaptive`]); by name through
 //!   [`IntegratorKind`](integrator::IntegratorKind).
 //! - Underneath: particles and states ([`state`]), forces with Jacobians K = ∂f/∂x and
 //!   D = ∂f/∂v written into a sparse [`assembly::JacobianPattern`] built once per scene, the
@@ -68,8 +69,10 @@ pub mod advection;
 pub mod analysis;
 pub mod assembly;
 pub mod bench;
+pub mod driver;
 pub mod fit;
 pub mod force;
+pub mod frames;
 pub mod gradient;
 pub mod integrator;
 pub mod lifecycle;
@@ -93,8 +96,9 @@ pub mod system;
 /// schemes of the README's table that programs pick most, and the step's statistics and errors.
 /// Everything else is one path away (`stiff::force::…`, `stiff::integrator::…`).
 pub mod prelude {
+    pub use crate::driver::AdaptiveStepper;
     pub use crate::force::{AnchorSpring, AnchorSprings, Drag, Force, Gravity, HookeanSpring, HookeanSprings};
-    pub use crate::integrator::adaptive::{AdaptiveOptions, AdaptiveStepper};
+    pub use crate::integrator::adaptive::AdaptiveOptions;
     pub use crate::integrator::explicit::{ForwardEuler, Rk4, SymplecticEuler, VelocityVerlet};
     pub use crate::integrator::implicit::{
         BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler, NewtonOptions,

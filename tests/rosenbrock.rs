@@ -10,10 +10,11 @@ mod common;
 use common::{down, pendulum_chain};
 use stiff::analysis::fit_power_law;
 use stiff::bench::case_scene::damped_oscillator;
+use stiff::driver::AdaptiveStepper;
 use stiff::force::{AnchorSpring, AnchorSprings, DampingJacobian, Drag, Gravity, HookeanSpring, HookeanSprings};
-use stiff::integrator::adaptive::implicit::rosenbrock_tableau::{RosenbrockTableau, RODAS5P, ROS34PW2};
-use stiff::integrator::adaptive::implicit::Rosenbrock;
-use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions, AdaptiveStepper};
+use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions};
+use stiff::integrator::implicit::rosenbrock_tableau::{RosenbrockTableau, RODAS5P, ROS34PW2};
+use stiff::integrator::implicit::Rosenbrock;
 use stiff::prelude::*;
 
 /// x'' = −ω²x − c·x' (unit mass, anchor spring ω², drag c) in 1-D, from (x0, v0).

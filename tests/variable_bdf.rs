@@ -8,8 +8,9 @@ mod common;
 use common::{pendulum_chain, tight};
 use stiff::analysis::fit_power_law;
 use stiff::bench::find_case;
-use stiff::integrator::adaptive::implicit::{BdfFamily, VariableBdf};
-use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions, AdaptiveStepper};
+use stiff::driver::AdaptiveStepper;
+use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions};
+use stiff::integrator::implicit::{BdfFamily, VariableBdf};
 use stiff::prelude::*;
 
 const T: f64 = 1.0;
@@ -100,7 +101,7 @@ fn variable_order_error_follows_the_tolerance_and_climbs_to_high_orders() {
         let mut highest = 0;
         while sys.time() < T {
             s.step(&mut sys, T).unwrap();
-            highest = highest.max(s.scheme().order());
+            highest = highest.max(s.scheme().info().order);
         }
         let e = max_error(sys.positions(), &exact[0].0);
         let st = s.stats();

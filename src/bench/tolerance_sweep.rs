@@ -9,7 +9,8 @@ use super::error::BenchError;
 use super::error_metric::{position_error, PositionError};
 use super::reference::ReferenceSolution;
 use super::work_precision::{median, TimingOptions, WorkPoint};
-use crate::integrator::adaptive::{embedded_scheme, reached, AdaptiveOptions, AdaptiveStats, AdaptiveStepper};
+use crate::driver::AdaptiveStepper;
+use crate::integrator::adaptive::{embedded_scheme, reached, AdaptiveOptions, AdaptiveStats};
 use crate::integrator::IntegratorKind;
 
 /// Tolerances of the full suite.
@@ -18,23 +19,11 @@ pub const FULL_TOLERANCES: [f64; 7] = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8]
 /// Tolerances of the quick suite.
 pub const QUICK_TOLERANCES: [f64; 3] = [1e-2, 1e-4, 1e-6];
 
-/// Schemes made for error control: fixed-step phases (stability, step sweeps) run them in the
-/// full suite only.
-const ADAPTIVE_FIRST: [IntegratorKind; 8] = [
-    IntegratorKind::Dopri5,
-    IntegratorKind::Dop853,
-    IntegratorKind::TrBdf2,
-    IntegratorKind::Esdirk3,
-    IntegratorKind::Rodas5p,
-    IntegratorKind::Ros34pw2,
-    IntegratorKind::Vbdf,
-    IntegratorKind::Auto,
-];
-
 /// The integrators of the fixed-step phases of `suite`: every scheme in the full suite; the
-/// quick suite leaves out the ones made for error control (`ADAPTIVE_FIRST`).
+/// quick suite leaves out the ones made for error control
+/// ([`crate::integrator::SchemeInfo::made_for_error_control`]).
 pub fn fixed_step_kinds(suite: Suite) -> Vec<IntegratorKind> {
-    IntegratorKind::ALL.iter().copied().filter(|k| suite == Suite::Full || !ADAPTIVE_FIRST.contains(k)).collect()
+    IntegratorKind::ALL.iter().copied().filter(|k| suite == Suite::Full || !k.info().made_for_error_control).collect()
 }
 
 /// The schemes whose tolerance `suite` sweeps, each in its error-controlled form
@@ -53,7 +42,8 @@ pub fn swept_kinds(suite: Suite) -> Vec<IntegratorKind> {
 pub struct AdaptiveLimits {
     /// Most accepted steps.
     pub max_steps: usize,
-    /// Most wall time in s (the run is reported as failed beyond it).
+    /// Most wall time in s (beyond it the run is stopped and its point marked
+    /// [`WorkPoint::capped`], not failed).
     pub max_time: f64,
 }
 
@@ -75,6 +65,7 @@ pub fn measure_adaptive(
     let mut times = Vec::new();
     let mut last: Option<(AdaptiveStats, Result<PositionError, String>)> = None;
     let mut spent = 0.0;
+    let mut capped = false;
     while times.len() < opts.repeats.max(1) && (times.is_empty() || spent < opts.time_budget) {
         let mut sys = case.scene.build().map_err(|source| BenchError::Scene { case: case.name.clone(), source })?;
         sys.set_energy_tracking(false);
@@ -85,8 +76,9 @@ pub fn measure_adaptive(
         let mut run = Ok(());
         while run.is_ok() && !reached(sys.time(), case.horizon) {
             run = stepper.step(&mut sys, case.horizon).map(|_| ()).map_err(|e| e.to_string());
-            if start.elapsed().as_secs_f64() > limits.max_time && !reached(sys.time(), case.horizon) {
-                run = Err(format!("stopped at t = {} s: over the time limit of {} s", sys.time(), limits.max_time));
+            if run.is_ok() && start.elapsed().as_secs_f64() > limits.max_time && !reached(sys.time(), case.horizon) {
+                run = Err(format!("stopped at t = {} s by the {} s cap", sys.time(), limits.max_time));
+                capped = true;
             }
         }
         let elapsed = start.elapsed().as_secs_f64();
@@ -115,9 +107,10 @@ pub fn measure_adaptive(
         time: median(times.clone()),
         repeats: times.len(),
         error: outcome.as_ref().ok().copied(),
-        failure: outcome.err(),
+        failure: outcome.err().filter(|_| !capped),
         pareto: false,
         rtol: Some(rtol),
         rejected: Some(stats.attempts() - stats.accepted),
+        capped,
     })
 }

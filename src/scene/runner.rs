@@ -20,7 +20,8 @@ use std::fmt;
 
 use super::build::RunSettings;
 use super::echo::Num;
-use crate::integrator::adaptive::{AdaptiveError, AdaptiveStepper};
+use crate::driver::AdaptiveStepper;
+use crate::integrator::adaptive::AdaptiveError;
 use crate::integrator::{Integrator, StepError, StepStats};
 use crate::state::State;
 use crate::system::{EnergyReport, ParticleSystem};
@@ -235,6 +236,9 @@ pub trait RunObserver<const D: usize> {
     fn on_step(&mut self, _sys: &ParticleSystem<D>) {}
     /// At every sample (output interval, start and end).
     fn on_sample(&mut self, _sys: &ParticleSystem<D>, _sample: &Sample) {}
+    /// At every energy check (every [`RunLimits::check_interval`] steps, at samples, at the
+    /// end, and at the start), with the sample the check used.
+    fn on_check(&mut self, _sys: &ParticleSystem<D>, _sample: &Sample) {}
 }
 
 impl<const D: usize> RunObserver<D> for () {}
@@ -342,6 +346,7 @@ impl<const D: usize, O: RunObserver<D>> Runner<'_, D, O> {
     /// Samples the system, checks the energy, and on success makes the state the last good one.
     fn check(&mut self) -> Result<Sample, RunError> {
         let sample = Sample::of(self.sys);
+        self.observer.on_check(self.sys, &sample);
         self.record.energy_scale = self.record.energy_scale.max(energy_scale(&sample));
         energy_check(&self.start, &sample, self.record.energy_scale, self.limits.energy_tolerance)?;
         self.last_good.clone_from(self.sys.state());
@@ -400,6 +405,7 @@ pub fn run_scene<const D: usize, O: RunObserver<D>>(
         return Err(runner.refuse(RunError::InitialForce { particle, value, mass, t }));
     }
     runner.record.energy_scale = energy_scale(&start);
+    runner.observer.on_check(runner.sys, &start);
     if let Err(e) = energy_check(&start, &start, runner.record.energy_scale, limits.energy_tolerance) {
         return Err(runner.refuse(e));
     }

@@ -7,7 +7,8 @@
 //! - [`Chain`] / [`stiff_chain`]: a pinned chain with a known spectrum ([`chain_highest_frequency`]);
 //! - [`Jelly`] / [`jelly_cube`]: a spinning, falling 3D lattice (free body: momentum is an invariant);
 //! - [`Bank`] / [`oscillator_bank`]: independent anchored oscillators with an exact solution
-//!   ([`OscillatorBank::exact`]).
+//!   ([`OscillatorBank::exact`]);
+//! - [`Drape`] / [`cloth_drape`]: a free cloth dropped onto a sphere on the ground (smooth contact).
 //!
 //! ```
 //! use stiff::prelude::*;
@@ -26,12 +27,14 @@
 
 mod chain;
 mod cloth;
+mod drape;
 mod jelly;
 mod oscillator_bank;
 mod run_options;
 
 pub use chain::{chain_highest_frequency, stiff_chain, Chain, ChainOptions};
 pub use cloth::{hanging_cloth, Cloth, ClothOptions, ClothPins};
+pub use drape::{cloth_drape, Drape, DrapeOptions};
 pub use jelly::{jelly_cube, Jelly, JellyOptions};
 pub use oscillator_bank::{oscillator_bank, Bank, BankOptions, OscillatorBank};
 pub use run_options::RunOptions;
@@ -94,12 +97,14 @@ pub enum StandardScene {
     JellyCube,
     /// [`oscillator_bank`], named `"bank"`.
     OscillatorBank,
+    /// [`cloth_drape`], named `"drape"`.
+    ClothDrape,
 }
 
 impl StandardScene {
     /// Every standard scene.
     pub const ALL: &'static [StandardScene] =
-        &[Self::HangingCloth, Self::StiffChain, Self::JellyCube, Self::OscillatorBank];
+        &[Self::HangingCloth, Self::StiffChain, Self::JellyCube, Self::OscillatorBank, Self::ClothDrape];
 
     /// The short name.
     pub fn name(self) -> &'static str {
@@ -108,6 +113,7 @@ impl StandardScene {
             Self::StiffChain => "chain",
             Self::JellyCube => "jelly",
             Self::OscillatorBank => "bank",
+            Self::ClothDrape => "drape",
         }
     }
 
@@ -135,6 +141,10 @@ impl StandardScene {
             Self::OscillatorBank => {
                 let d = BankOptions::default();
                 oscillator_bank(&BankOptions { n: size.unwrap_or(d.n), ..d })
+            }
+            Self::ClothDrape => {
+                let d = DrapeOptions::default();
+                cloth_drape(&DrapeOptions { n: size.unwrap_or(d.n), ..d })
             }
         }
     }

@@ -1,0 +1,196 @@
+//! What the implicit schemes share: their Newton solver with its options, the velocity-stage
+//! Newton problem, and the bookkeeping of free-DOF values between steps.
+
+use super::{FreeDofs, NewtonOptions, NewtonProblem, NewtonSolver};
+use crate::integrator::adaptive::AdaptiveOptions;
+use crate::model::Model;
+use crate::ode::SecondOrderSystem;
+use crate::state::State;
+
+/// Share of the local tolerance left to Newton's error: its tests are set to κ times the
+/// error-control tolerances (CVODE uses 0.1 of its tolerance; a smaller share keeps Newton's
+/// error out of the estimate at the price of an iteration now and then).
+pub const NEWTON_SHARE: f64 = 0.05;
+
+/// Relative reduction of the residual Newton must reach besides its absolute test (the update
+/// test, tied to the tolerance, decides convergence).
+const RESIDUAL_RTOL: f64 = 0.5;
+
+/// Newton iterations per stage before the step is given up and retried smaller: a stage that
+/// does not converge in this many is better solved with a smaller h (Hairer & Wanner's RADAU5
+/// stops at 7).
+const MAX_ITERATIONS: usize = 8;
+
+/// The Newton options of an error-controlled implicit scheme, from `base`: modified Newton
+/// (the factorization is reused across stages, iterations and steps while the contraction
+/// stays ≤ 0.5 and h changes by at most 30 %, [`NewtonOptions::reuse_step_ratio`]), and
+/// convergence tests at [`NEWTON_SHARE`] of the tolerances: the residual and the estimated
+/// velocity error below κ·(atol_v + rtol·‖v‖) in m/s (mass-weighted RMS), which bounds the
+/// velocity correction Newton leaves since ‖A⁻¹g‖_M ≤ ‖M⁻¹g‖_M when K and D are negative
+/// semi-definite.
+pub fn adaptive_newton_options(options: &AdaptiveOptions, base: NewtonOptions) -> NewtonOptions {
+    let atol_v = options.velocity_atol();
+    NewtonOptions {
+        residual_atol: NEWTON_SHARE * atol_v,
+        residual_rtol: RESIDUAL_RTOL,
+        update_atol: NEWTON_SHARE * atol_v,
+        update_rtol: NEWTON_SHARE * options.rtol,
+        max_iterations: MAX_ITERATIONS,
+        modified_newton: true,
+        reuse_step_ratio: 0.3,
+        adaptive_halving: false,
+        ..base
+    }
+}
+
+/// The Newton solver of an implicit scheme and the options it was given (the base that error
+/// control adapts, see [`adaptive_newton_options`]).
+#[derive(Default)]
+pub(crate) struct ImplicitSolver {
+    pub(crate) newton: NewtonSolver,
+    base: NewtonOptions,
+}
+
+impl ImplicitSolver {
+    pub(crate) fn new(options: NewtonOptions) -> Self {
+        Self { newton: NewtonSolver::new(options), base: options }
+    }
+
+    /// Replaces the options, also as the base of error control (drops the factorization).
+    pub(crate) fn set_options(&mut self, options: NewtonOptions) {
+        self.base = options;
+        self.newton.set_options(options);
+    }
+
+    /// Ties Newton's tolerances to those of an error-controlled run.
+    pub(crate) fn set_tolerances(&mut self, options: &AdaptiveOptions) {
+        self.newton.set_options(adaptive_newton_options(options, self.base));
+    }
+
+    /// Halvings a failed fixed step may take ([`crate::integrator::Scheme::halving`]).
+    pub(crate) fn halving(&self) -> Option<usize> {
+        let o = self.newton.options();
+        o.adaptive_halving.then_some(o.max_halvings)
+    }
+}
+
+/// The Newton problem of a stage whose positions follow its velocities as x = x̂ + c·v, with
+/// residual g(v) = M(v − v̂) − c·f(x, v, t_eval), hence A = M − c·D − c²·K: backward Euler
+/// (c = h), BDF2 (c = γh) and ESDIRK stages (c = γh), of a step from `t` of size `h`.
+pub(crate) fn velocity_stage<'a>(
+    t: f64,
+    h: f64,
+    t_eval: f64,
+    x_hat: &'a [f64],
+    c: f64,
+    v_hat: &'a [f64],
+) -> NewtonProblem<'a> {
+    NewtonProblem {
+        t0: t,
+        t_end: t + h,
+        t_eval,
+        x_hat,
+        x_scale: c,
+        v_hat: None,
+        v_scale: 1.0,
+        v_base: v_hat,
+        force_scale: c,
+        single_iteration: false,
+    }
+}
+
+/// Work vectors over the free DOFs, sized on use.
+pub(crate) fn fit<'a>(n: usize, bufs: impl IntoIterator<Item = &'a mut Vec<f64>>) {
+    for b in bufs {
+        if b.len() != n {
+            b.resize(n, 0.0);
+        }
+    }
+}
+
+/// Accelerations M⁻¹f of the free DOFs at (t, state) into `out` (one force evaluation);
+/// `full` is a work vector of length D·n.
+pub(crate) fn free_accelerations<const D: usize>(
+    model: &mut Model<D>,
+    state: &State<D>,
+    dofs: &FreeDofs,
+    full: &mut Vec<f64>,
+    out: &mut [f64],
+) {
+    full.resize(state.positions_flat().len(), 0.0);
+    model.eval_accelerations(state.t, state.positions_flat(), state.velocities_flat(), full);
+    dofs.gather(full, out);
+}
+
+/// Writes the free end values into `state`.
+pub(crate) fn write_end<const D: usize>(state: &mut State<D>, dofs: &FreeDofs, x1: &[f64], v1: &[f64]) {
+    let (x, v) = state.split_mut();
+    dofs.scatter(x1, x);
+    dofs.scatter(v1, v);
+}
+
+/// Writes the free parts (e_x, e_v) of an error estimate into the full-layout `error`
+/// (positions then velocities; the other entries stay zero).
+pub(crate) fn write_estimate(dofs: &FreeDofs, e_x: &[f64], e_v: &[f64], error: &mut [f64]) {
+    let half = error.len() / 2;
+    let (ex, ev) = error.split_at_mut(half);
+    dofs.scatter(e_x, ex);
+    dofs.scatter(e_v, ev);
+}
+
+/// y' = F(t₁, y₁) in the full layout at the candidate end `state` (time `t1`), from the free
+/// accelerations `a1`: ẋ from the model (free: v; kinematic: the path's velocity; pinned: 0),
+/// v̇ = a1 on free DOFs and 0 elsewhere.
+pub(crate) fn end_derivative<const D: usize>(
+    model: &mut Model<D>,
+    state: &State<D>,
+    t1: f64,
+    dofs: &FreeDofs,
+    a1: &[f64],
+    out: &mut Vec<f64>,
+) {
+    let half = state.positions_flat().len();
+    out.clear();
+    out.resize(2 * half, 0.0);
+    let (xdot, vdot) = out.split_at_mut(half);
+    model.position_rate(t1, state.velocities_flat(), xdot);
+    dofs.scatter(a1, vdot);
+}
+
+/// Where the last accepted step of a scheme ended (free DOFs), so that an attempt can tell
+/// whether it continues it — and may use what was computed there (the acceleration, multistep
+/// history) — or starts afresh (the state was edited, or a step failed and was restored).
+/// Times are compared exactly: every driver hands the accepted end time to
+/// [`crate::integrator::Scheme::accept`] and starts the next attempt from it.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct StartPoint {
+    valid: bool,
+    t: f64,
+    x: Vec<f64>,
+    v: Vec<f64>,
+}
+
+impl StartPoint {
+    pub(crate) fn holds(&self, t: f64, x: &[f64], v: &[f64]) -> bool {
+        self.valid && self.t == t && self.x == x && self.v == v
+    }
+
+    pub(crate) fn set(&mut self, t: f64, x: &[f64], v: &[f64]) {
+        self.valid = true;
+        self.t = t;
+        self.x.clear();
+        self.x.extend_from_slice(x);
+        self.v.clear();
+        self.v.extend_from_slice(v);
+    }
+
+    pub(crate) fn clear(&mut self) {
+        self.valid = false;
+    }
+
+    /// Copies `other` into these buffers (no allocation once they are sized).
+    pub(crate) fn copy_from(&mut self, other: &StartPoint) {
+        self.set(other.t, &other.x, &other.v);
+        self.valid = other.valid;
+    }
+}
