@@ -29,6 +29,8 @@ pub(crate) const PARALLEL_MIN_SPRINGS: usize = 4096;
 /// A contiguous block of particles and the springs with an endpoint in it.
 #[derive(Clone, Debug)]
 struct Block {
+    // Read only by the parallel evaluation; the block plan itself is built either way.
+    #[cfg_attr(not(feature = "rayon"), allow(dead_code))]
     particles: Range<usize>,
     runs: Vec<Range<usize>>,
 }
