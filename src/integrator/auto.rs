@@ -109,24 +109,24 @@ enum Phase {
 }
 
 /// The automatic choice between an explicit pair (DOP853 at rtol ≤ 10⁻³, DOPRI5 above) and two
-/// implicit schemes — Rodas5P ([`Rosenbrock`], L-stable, the better on oscillatory stiffness)
+/// implicit schemes — Rodas5P (`Rosenbrock`, L-stable, the better on oscillatory stiffness)
 /// and the variable-order NDF ([`VariableBdf`], the better on damped stiffness) — switching
 /// during the run: LSODA's idea (Petzold, *SIAM J. Sci. Stat. Comput.* 4, 1983) with measured
 /// costs in place of estimated ones.
 ///
-/// - **Stiffness test.** Every [`CHECK_EVERY_EXPLICIT`] accepted explicit steps the spectral
+/// - **Stiffness test.** Every `CHECK_EVERY_EXPLICIT` accepted explicit steps the spectral
 ///   radius ρ of the Jacobian is estimated ([`StiffnessEstimate`]). When the mean step has
-///   h·ρ ≥ [`LIMITED_H_RHO`], the pair is limited by stability rather than accuracy, and an
+///   h·ρ ≥ `LIMITED_H_RHO`, the pair is limited by stability rather than accuracy, and an
 ///   implicit scheme may take larger steps.
-/// - **Trials.** A stiff verdict runs Rodas5P, then the NDF, for [`TRIAL_STEPS`] steps each, and
+/// - **Trials.** A stiff verdict runs Rodas5P, then the NDF, for `TRIAL_STEPS` steps each, and
 ///   keeps the cheapest of the three per simulated second (wall time of every attempt over the
 ///   time covered, implicit ones on the second half of their trial), an implicit one only when
-///   [`GAIN`]× cheaper than the explicit pair. After a failed trial the next waits until the
-///   explicit pair has spent [`TRIAL_SPACING`]× (then twice that, …) the trials' cost.
-/// - **Back to explicit.** While implicit, ρ is checked every [`CHECK_EVERY_IMPLICIT`] steps: the
+///   `GAIN`× cheaper than the explicit pair. After a failed trial the next waits until the
+///   explicit pair has spent `TRIAL_SPACING`× (then twice that, …) the trials' cost.
+/// - **Back to explicit.** While implicit, ρ is checked every `CHECK_EVERY_IMPLICIT` steps: the
 ///   explicit pair's stability-limited step is predicted as its last measured one scaled by the
 ///   change of ρ, and the run switches back when that step reaches the implicit scheme's, or
-///   when its predicted cost is [`GAIN`]× below the implicit one's recent cost.
+///   when its predicted cost is `GAIN`× below the implicit one's recent cost.
 ///
 /// Every switch is counted in [`StepStats::scheme_switches`], and
 /// [`Scheme::active_scheme`] names the scheme of the last step. The decisions use
@@ -411,8 +411,8 @@ impl SchemeType for Auto {
 }
 
 /// Under error control the choice described on [`Auto`]. A fixed step h (`error` `None`): the
-/// explicit pair's fixed step (its higher-order formula) while h·ρ < [`FIXED_STEP_H_RHO`], the
-/// NDF's otherwise, ρ re-estimated every [`CHECK_EVERY_EXPLICIT`] steps: stiffness switching
+/// explicit pair's fixed step (its higher-order formula) while h·ρ < `FIXED_STEP_H_RHO`, the
+/// NDF's otherwise, ρ re-estimated every `CHECK_EVERY_EXPLICIT` steps: stiffness switching
 /// without error control.
 impl<const D: usize> Scheme<D> for Auto {
     /// "auto" with the current partner's order and estimate order.

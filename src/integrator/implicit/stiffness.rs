@@ -18,8 +18,8 @@ const LATER_ITERATIONS: usize = 4;
 /// iteration on the assembled K and D (Golub & Van Loan, *Matrix Computations*, §7.3);
 /// a mode with those stiffness and damping rates has λ² − ρ_D·λ − ρ_K = 0 in magnitude, so
 /// ρ = (ρ_D + √(ρ_D² + 4ρ_K))/2: √ρ_K for an undamped spring, ρ_D for an overdamped one.
-/// The first estimate iterates [`FIRST_ITERATIONS`] times from an alternating start (which
-/// weighs the high-frequency modes), later ones [`LATER_ITERATIONS`] times from the last
+/// The first estimate iterates `FIRST_ITERATIONS` times from an alternating start (which
+/// weighs the high-frequency modes), later ones `LATER_ITERATIONS` times from the last
 /// eigenvectors. Power iteration approaches ρ from below; the estimate is a rate, not a bound.
 #[derive(Default)]
 pub struct StiffnessEstimate {

@@ -45,14 +45,14 @@ pub enum BdfFamily {
 /// **Factorizations** follow CVODE (Hindmarsh et al., *ACM TOMS* 31, 2005, §2.1): modified
 /// Newton keeps the factorization across iterations and steps while c changes by at most 30 %
 /// ([`NewtonOptions::reuse_step_ratio`]) and Newton contracts; it is refreshed after
-/// [`REFACTOR_STEPS`] steps on a nonlinear scene, and after a convergence failure with an old
+/// `REFACTOR_STEPS` steps on a nonlinear scene, and after a convergence failure with an old
 /// factorization the attempt is retried at once with a fresh one (the driver shrinks h only if
 /// that fails too). Linear scenes keep one factorization while c does not move.
 ///
 /// **Order and step** (Shampine & Reichelt §2.3): after q + 1 steps at the same h and order,
 /// the errors of orders q − 1, q, q + 1 (C_{q−1}·D_q, C_q·d, C_{q+1}·D_{q+2}) give step factors
-/// ‖e‖^(−1/(k+1)), and the order with the largest is taken (growth ≤ [`MAX_GROWTH`]). A
-/// rejection shrinks h by safety·err^(−1/(q+1)) ≥ [`MIN_SHRINK`] and, from the second in a row,
+/// ‖e‖^(−1/(k+1)), and the order with the largest is taken (growth ≤ `MAX_GROWTH`). A
+/// rejection shrinks h by safety·err^(−1/(q+1)) ≥ `MIN_SHRINK` and, from the second in a row,
 /// lowers the order. A fresh start is order 1 with D₁ = h·F(y₀).
 pub struct VariableBdf {
     family: BdfFamily,
