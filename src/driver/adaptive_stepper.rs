@@ -272,13 +272,18 @@ impl<const D: usize> AdaptiveStepper<D> {
                         }
                         None => return Err(AdaptiveError::Step { t, source: e }),
                     };
-                    if h <= h_min * (1.0 + 1e-9) {
+                    // A tolerance below round-off cannot be met by shrinking: one last try at
+                    // the minimum step, rather than dozens of futile reductions.
+                    let proposal = if below_roundoff { h_min } else { h_new };
+                    let next = clip_to_end(t, t_end, proposal.clamp(h_min, self.options.max_step));
+                    // The retry must be smaller than the rejected step: at the minimum step, or
+                    // when the rest of the interval (less than 1.01·h_min) is all that is left
+                    // to try, the same attempt would be repeated forever.
+                    if h <= h_min * (1.0 + 1e-9) || next >= h {
                         self.h_next = Some(h_min);
                         return Err(AdaptiveError::StepTooSmall { t, h_min, error_norm: err, last: Box::new(e) });
                     }
-                    // A tolerance below round-off cannot be met by shrinking: one last try at
-                    // the minimum step, rather than dozens of futile reductions.
-                    h = if below_roundoff { h_min } else { h_new };
+                    h = next;
                 }
             }
         }
