@@ -51,7 +51,7 @@ fn cloth(n: usize) -> ParticleSystem<3> {
 }
 
 fn options() -> NewtonOptions {
-    NewtonOptions { adaptive_halving: true, ..Default::default() }
+    NewtonOptions::default().adaptive_halving(true)
 }
 
 /// Bare faer: symbolic analysis once, then numeric LLᵀ — or LDLᵀ directly when the matrix is
@@ -242,7 +242,7 @@ fn constant_jacobian(c: &mut Criterion) {
         for (i, reuse) in [true, false].into_iter().enumerate() {
             let mut sys = common::linear_cloth(n);
             sys.set_energy_tracking(false);
-            let options = NewtonOptions { reuse_linear_factorization: reuse, ..common::relative_only() };
+            let options = common::relative_only().reuse_linear_factorization(reuse);
             let mut be = BackwardEuler::new(options);
             sys.step(&mut be, H).unwrap();
             let (mut wall, mut steps) = (Duration::ZERO, 0);

@@ -35,14 +35,12 @@ fn main() {
         }
     };
     sys.set_energy_tracking(false);
-    let options = NewtonOptions {
-        residual_rtol: rtol,
-        max_iterations,
-        project_definite,
-        line_search,
-        adaptive_halving: true,
-        ..Default::default()
-    };
+    let options = NewtonOptions::default()
+        .residual_rtol(rtol)
+        .max_iterations(max_iterations)
+        .project_definite(project_definite)
+        .line_search(line_search)
+        .adaptive_halving(true);
     let mut be = BackwardEuler::new(options);
     println!(
         "cloth {n}x{n} ({} particles, {} unknowns), k = 1e6 N/m, h = 1/30 s, relative residual {rtol:e}",

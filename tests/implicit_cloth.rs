@@ -83,7 +83,7 @@ fn compressed_cloth_takes_the_indefinite_path_and_converges() {
 
     // Projected spring Jacobians keep A definite: Cholesky always applies.
     let mut sys = cloth_scaled(n, k, 0.1, 1.002);
-    let options = NewtonOptions { project_definite: true, ..Default::default() };
+    let options = NewtonOptions::default().project_definite(true);
     let mut be = BackwardEuler::new(options);
     for _ in 0..3 {
         let stats = sys.step(&mut be, h).unwrap();

@@ -55,7 +55,7 @@ fn newton_converges_quadratically_on_a_nonlinear_spring_scene() {
     // A large step (h = 50 ms, hω ≈ 10) on undamped springs: exact Jacobians, pure Newton.
     let h = 0.05;
     let mut sys = swinging_chain(3, 1e3, 0.1, 0.25, 0.0);
-    let options = NewtonOptions { line_search: false, ..tight() };
+    let options = tight().line_search(false);
     let mut be = BackwardEuler::new(options);
     // Let the chain start moving so that the step is far from trivial.
     sys.step(&mut be, h).unwrap();

@@ -8,7 +8,7 @@ use stiff::prelude::*;
 /// At most one Newton iteration, no line search, no retry: a 2-second step of a stiff swinging chain
 /// (hω ≈ 400) is far outside Newton's one-step reach.
 fn impossible() -> NewtonOptions {
-    NewtonOptions { max_iterations: 1, line_search: false, adaptive_halving: false, ..Default::default() }
+    NewtonOptions::default().max_iterations(1).line_search(false).adaptive_halving(false)
 }
 
 #[test]
@@ -63,7 +63,7 @@ fn adaptive_halving_reaches_the_end_time() {
     // The same 2-second steps; Newton may now take a few iterations per (sub-)step, and the
     // adaptive mode halves until they suffice.
     let mut sys = swinging_chain(4, 1e4, 0.1, 0.25, 0.01);
-    let options = NewtonOptions { adaptive_halving: true, max_iterations: 4, ..impossible() };
+    let options = impossible().adaptive_halving(true).max_iterations(4);
     let mut be = BackwardEuler::new(options);
     let stats = sys.run_until(&mut be, 2.0, 4.0, |_, _| {}).unwrap();
     println!(
@@ -81,7 +81,7 @@ fn adaptive_halving_reaches_the_end_time() {
     // Too few halvings allowed: the step fails with the halving limit and the state is kept.
     let mut sys = swinging_chain(4, 1e4, 0.1, 0.25, 0.01);
     let before = sys.state().clone();
-    let mut be = BackwardEuler::new(NewtonOptions { adaptive_halving: true, max_halvings: 2, ..impossible() });
+    let mut be = BackwardEuler::new(impossible().adaptive_halving(true).max_halvings(2));
     match sys.step(&mut be, 2.0).unwrap_err() {
         StepError::HalvingLimit { halvings, h, last, .. } => {
             assert_eq!(halvings, 2);

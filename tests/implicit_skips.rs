@@ -45,7 +45,7 @@ fn constant_jacobian_scene_factors_once_in_a_thousand_steps() {
     let after = sys.step(&mut be, 0.02).unwrap();
     assert_eq!(after.factorizations, 1);
     // Opting out refactors every step (the benchmark's comparison).
-    let mut every = BackwardEuler::new(NewtonOptions { reuse_linear_factorization: false, ..common::relative_only() });
+    let mut every = BackwardEuler::new(common::relative_only().reuse_linear_factorization(false));
     let stats = steps(&mut sys, &mut every, 0.02, 10);
     assert_eq!(stats.factorizations, 10);
 }
@@ -123,7 +123,7 @@ fn pinned_and_kinematic_particles_are_not_unknowns() {
 fn modified_newton_reuses_factorizations_and_agrees_with_full_newton() {
     let run = |modified: bool| {
         let mut sys = swinging_chain(5, 1e4, 0.1, 0.25, 0.05);
-        let options = NewtonOptions { modified_newton: modified, residual_rtol: 1e-10, ..Default::default() };
+        let options = NewtonOptions::default().modified_newton(modified).residual_rtol(1e-10);
         let mut be = BackwardEuler::new(options);
         let stats = sys.run_until(&mut be, 0.005, 0.5, |_, _| {}).unwrap();
         (sys.positions().to_vec(), stats)
@@ -155,15 +155,14 @@ fn conjugate_gradients_solve_without_factorization() {
     let h = 1.0 / 30.0;
     let direct = {
         let mut sys = cloth(8, 1e3, 0.01 * 64.0);
-        let mut be = BackwardEuler::new(NewtonOptions { residual_rtol: 1e-10, ..Default::default() });
+        let mut be = BackwardEuler::new(NewtonOptions::default().residual_rtol(1e-10));
         sys.run_until(&mut be, h, 0.2, |_, _| {}).unwrap();
         sys.positions().to_vec()
     };
     for preconditioner in [Preconditioner::Jacobi, Preconditioner::BlockJacobi] {
         let mut sys = cloth(8, 1e3, 0.01 * 64.0);
-        let pcg = LinearSolverChoice::Pcg(PcgOptions { preconditioner, ..Default::default() });
-        let options =
-            NewtonOptions { linear_solver: pcg, project_definite: true, residual_rtol: 1e-10, ..Default::default() };
+        let pcg = LinearSolverChoice::Pcg(PcgOptions::default().preconditioner(preconditioner));
+        let options = NewtonOptions::default().linear_solver(pcg).project_definite(true).residual_rtol(1e-10);
         let mut be = BackwardEuler::new(options);
         let stats = sys.run_until(&mut be, h, 0.2, |_, _| {}).unwrap();
         println!(
@@ -208,7 +207,7 @@ fn non_symmetric_jacobian_uses_preconditioned_gmres_or_lu() {
     assert!(stats.newton_iterations <= 6, "{} iterations", stats.newton_iterations);
     // LU on request, with the same Newton iterations (both solve the exact system).
     let (mut lu_sys, _) = build();
-    let mut be_lu = BackwardEuler::new(NewtonOptions { linear_solver: LinearSolverChoice::Lu, ..Default::default() });
+    let mut be_lu = BackwardEuler::new(NewtonOptions::default().linear_solver(LinearSolverChoice::Lu));
     let s_lu = lu_sys.step(&mut be_lu, 0.05).unwrap();
     assert_eq!(s_lu.linear_solver, Some(LinearSolverKind::Lu));
     assert_eq!(s_lu.newton_iterations, stats.newton_iterations);
@@ -239,7 +238,7 @@ fn registry_builds_the_implicit_schemes() {
         let kind = IntegratorKind::from_name(name).unwrap();
         assert!(kind.is_implicit());
         assert_eq!(kind.order(), order);
-        let options = NewtonOptions { max_iterations: 7, ..Default::default() };
+        let options = NewtonOptions::default().max_iterations(7);
         let mut integrator = kind.build_with::<2>(options);
         assert_eq!(integrator.name(), name);
         let mut sys = swinging_chain(2, 1e3, 0.1, 0.25, 0.0);
@@ -278,7 +277,7 @@ fn reused_linear_steps_match_checked_steps() {
     let mut reused = linear_cloth(8);
     let mut checked = linear_cloth(8);
     let mut a = BackwardEuler::new(common::relative_only());
-    let mut b = BackwardEuler::new(NewtonOptions { reuse_linear_factorization: false, ..common::relative_only() });
+    let mut b = BackwardEuler::new(common::relative_only().reuse_linear_factorization(false));
     for step in 0..200 {
         let sa = reused.step(&mut a, 0.01).unwrap();
         let sb = checked.step(&mut b, 0.01).unwrap();

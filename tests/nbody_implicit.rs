@@ -32,14 +32,13 @@ fn dense_patterns_are_factorized_dense_and_match_the_sparse_solver() {
     let pattern = sys.model_mut().pattern();
     assert_eq!(pattern.nnz(), pattern.dim() * pattern.dim(), "all-pairs pattern is full");
 
-    let tight =
-        NewtonOptions { residual_rtol: 1e-12, residual_atol: 1e-13, update_rtol: 1e-12, ..NewtonOptions::default() };
+    let tight = NewtonOptions::default().residual_rtol(1e-12).residual_atol(1e-13).update_rtol(1e-12);
     let (dense, stats) = run(&mut BackwardEuler::new(tight), 5, 0.05);
     assert_eq!(stats.linear_solver, Some(LinearSolverKind::Dense));
     assert_eq!(stats.symbolic_analyses, 1, "the dense storage is sized once for the pattern");
     assert!(stats.factorizations >= 5, "{stats:?}");
 
-    let sparse_options = NewtonOptions { dense_fraction: 2.0, ..tight };
+    let sparse_options = tight.dense_fraction(2.0);
     let (sparse, stats) = run(&mut BackwardEuler::new(sparse_options), 5, 0.05);
     assert!(matches!(
         stats.linear_solver,
@@ -63,7 +62,7 @@ fn dense_patterns_are_factorized_dense_and_match_the_sparse_solver() {
 
 #[test]
 fn implicit_midpoint_on_a_cluster_conserves_momentum_with_the_dense_solver() {
-    let options = NewtonOptions { residual_rtol: 1e-12, residual_atol: 1e-13, ..NewtonOptions::default() };
+    let options = NewtonOptions::default().residual_rtol(1e-12).residual_atol(1e-13);
     let mut im = ImplicitMidpoint::new(options);
     let p0 = cluster().momentum();
     let (sys, stats) = run(&mut im, 20, 0.02);

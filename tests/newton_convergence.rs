@@ -37,7 +37,7 @@ fn exact_damper_jacobian_is_the_default_and_newton_is_quadratic_on_a_moving_chai
     // The default springs of a scene: exact Jacobian, solved by Cholesky-preconditioned GMRES.
     let mut sys = scenes::damped_chain(None);
     assert!(!sys.model().properties().symmetric, "the default damper Jacobian is the exact one");
-    let options = NewtonOptions { residual_rtol: 1e-12, residual_atol: 1e-13, ..NewtonOptions::default() };
+    let options = NewtonOptions::default().residual_rtol(1e-12).residual_atol(1e-13);
     let mut be = BackwardEuler::new(options);
     let h = 1.0 / 30.0;
     // Five steps into the fall the chain moves fast (|v| of order 1 m/s): the damper's
@@ -67,7 +67,7 @@ fn exact_damper_jacobian_is_the_default_and_newton_is_quadratic_on_a_moving_chai
 #[test]
 fn newton_is_quadratic_on_a_damped_moving_cloth() {
     let mut sys = scenes::damped_cloth(10, 1e4, None);
-    let options = NewtonOptions { residual_rtol: 1e-12, residual_atol: 1e-13, ..NewtonOptions::default() };
+    let options = NewtonOptions::default().residual_rtol(1e-12).residual_atol(1e-13);
     let mut be = BackwardEuler::new(options);
     let h = 1.0 / 30.0;
     run(&mut sys, &mut be, h, 4);
@@ -81,8 +81,8 @@ fn newton_is_quadratic_on_a_damped_moving_cloth() {
 
 #[test]
 fn gmres_and_lu_take_the_same_step() {
-    let options = NewtonOptions { residual_rtol: 1e-10, residual_atol: 1e-12, ..NewtonOptions::default() };
-    let lu = NewtonOptions { linear_solver: LinearSolverChoice::Lu, ..options };
+    let options = NewtonOptions::default().residual_rtol(1e-10).residual_atol(1e-12);
+    let lu = options.linear_solver(LinearSolverChoice::Lu);
     let h = 1.0 / 30.0;
     let mut a = scenes::damped_cloth(8, 1e4, None);
     let mut b = scenes::damped_cloth(8, 1e4, None);
@@ -120,7 +120,7 @@ fn stiff_cloth() -> ParticleSystem<3> {
 fn a_linearized_step_that_raises_the_potential_is_refused_with_the_state_unchanged() {
     let h = 1.0 / 30.0;
     let mut sys = stiff_cloth();
-    let options = NewtonOptions { adaptive_halving: false, ..NewtonOptions::default() };
+    let options = NewtonOptions::default().adaptive_halving(false);
     let mut lbe = LinearizedBackwardEuler::new(options);
     let mut failed = None;
     for s in 0..30 {

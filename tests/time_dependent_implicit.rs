@@ -407,7 +407,7 @@ fn newton_orders(make: MakeIntegrator, force: Box<dyn Force<3>>, h: f64) -> (Vec
     let mut sys = ParticleSystem::<3>::new();
     sys.add_particle([0.0; 3], WIND_V0, WIND_MASS).unwrap();
     sys.add_force(force).unwrap();
-    let mut integrator = make(NewtonOptions { line_search: false, ..tight() });
+    let mut integrator = make(tight().line_search(false));
     sys.step(integrator.as_mut(), h).unwrap();
     let stats = sys.step(integrator.as_mut(), h).unwrap();
     let r = stats.residuals.as_slice().to_vec();

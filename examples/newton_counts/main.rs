@@ -72,7 +72,7 @@ fn main() {
                 std::process::exit(2);
             }
         };
-        let options = NewtonOptions { linear_solver: solver, ..NewtonOptions::default() };
+        let options = NewtonOptions::default().linear_solver(solver);
         if which == "all" || which == "chain" {
             for h in [0.1, 1.0 / 30.0, 0.01] {
                 run(&format!("chain {mode}"), scenes::damped_chain(Some(jacobian)), h, 1.0, options);

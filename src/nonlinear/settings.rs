@@ -1,4 +1,5 @@
 use crate::linsolve::Preconditioner;
+use crate::setters::chainable_setters;
 
 /// How the Newton systems A·Δv = −g are solved.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -43,6 +44,7 @@ impl std::str::FromStr for LinearSolverChoice {
 /// Options of the conjugate-gradient linear solver.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
+#[non_exhaustive]
 pub struct PcgOptions {
     /// Preconditioner (default [`Preconditioner::BlockJacobi`]).
     pub preconditioner: Preconditioner,
@@ -52,6 +54,8 @@ pub struct PcgOptions {
     /// norm, is below max(η·‖g‖, 0.1·Newton tolerance) (default 1e-3).
     pub forcing: f64,
 }
+
+chainable_setters!(PcgOptions { preconditioner: Preconditioner, max_iterations: usize, forcing: f64 });
 
 impl Default for PcgOptions {
     fn default() -> Self {

@@ -186,17 +186,11 @@ pub fn oscillator(k: f64, m: f64, x0: f64, v0: f64) -> ParticleSystem<1> {
 
 /// Newton options with tight tolerances for accuracy tests.
 pub fn tight() -> NewtonOptions {
-    NewtonOptions {
-        residual_rtol: 1e-12,
-        residual_atol: 1e-13,
-        update_rtol: 1e-10,
-        update_atol: 1e-12,
-        ..Default::default()
-    }
+    NewtonOptions::default().residual_rtol(1e-12).residual_atol(1e-13).update_rtol(1e-10).update_atol(1e-12)
 }
 
 /// Default Newton options with the absolute tolerances at zero, for runs whose state decays
 /// below any fixed absolute tolerance (the relative tests still apply).
 pub fn relative_only() -> NewtonOptions {
-    NewtonOptions { residual_atol: 0.0, update_atol: 0.0, ..Default::default() }
+    NewtonOptions::default().residual_atol(0.0).update_atol(0.0)
 }

@@ -1,7 +1,10 @@
 pub use crate::nonlinear::{LinearSolverChoice, PcgOptions};
+use crate::setters::chainable_setters;
 
 /// Options of the Newton solve inside every implicit step. Plain data; every field has a
-/// documented default.
+/// documented default. The struct is `#[non_exhaustive]` (new fields are not breaking changes):
+/// start from [`NewtonOptions::default()`] and set fields with the chainable setters of the same
+/// name, or assign them (`options.max_iterations = 20`).
 ///
 /// **Norms.** With M the lumped mass over the free DOFs and M_tot = Σ m_k, the residual
 /// g = M(v − v_b) − h_f·f is measured as ‖g‖ = √(Σ g_k²/m_k / M_tot) and an update Δv as
@@ -24,13 +27,11 @@ pub use crate::nonlinear::{LinearSolverChoice, PcgOptions};
 /// use stiff::prelude::*;
 ///
 /// // Tighter than the default, no line search, and fail instead of halving the step.
-/// let options = NewtonOptions {
-///     residual_rtol: 1e-10,
-///     max_iterations: 20,
-///     line_search: false,
-///     adaptive_halving: false,
-///     ..NewtonOptions::default()
-/// };
+/// let options = NewtonOptions::default()
+///     .residual_rtol(1e-10)
+///     .max_iterations(20)
+///     .line_search(false)
+///     .adaptive_halving(false);
 /// let mut chain: ParticleSystem<2> = Chain::new(10).stiffness(1e4).build()?;
 /// let mut scheme = BackwardEuler::new(options);
 /// let stats = chain.step(&mut scheme, 0.01)?;
@@ -40,6 +41,7 @@ pub use crate::nonlinear::{LinearSolverChoice, PcgOptions};
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
+#[non_exhaustive]
 pub struct NewtonOptions {
     /// Relative residual tolerance, against the residual at the initial guess (default 1e-6).
     pub residual_rtol: f64,
@@ -94,6 +96,25 @@ pub struct NewtonOptions {
     /// Halvings allowed per step in adaptive mode (default 10: sub-steps down to h/1024).
     pub max_halvings: usize,
 }
+
+chainable_setters!(NewtonOptions {
+    residual_rtol: f64,
+    residual_atol: f64,
+    update_rtol: f64,
+    update_atol: f64,
+    max_iterations: usize,
+    line_search: bool,
+    max_backtracks: usize,
+    modified_newton: bool,
+    modified_newton_contraction: f64,
+    reuse_step_ratio: f64,
+    project_definite: bool,
+    linear_solver: LinearSolverChoice,
+    dense_fraction: f64,
+    reuse_linear_factorization: bool,
+    adaptive_halving: bool,
+    max_halvings: usize,
+});
 
 impl Default for NewtonOptions {
     fn default() -> Self {
