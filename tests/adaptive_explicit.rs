@@ -252,7 +252,7 @@ fn fixed_step_orders_are_five_and_eight() {
 
 #[test]
 fn tolerance_below_roundoff_ends_at_the_minimum_step() {
-    let opts = AdaptiveOptions { min_step: 1e-9, ..AdaptiveOptions::with_tolerances(1e-16, 1e-16) };
+    let opts = AdaptiveOptions::with_tolerances(1e-16, 1e-16).min_step(1e-9);
     let mut ode = AdaptiveOde::new(Dopri5::default(), opts, ErrorNorm::second_order(2, 1e-16, 1e-16, 1e-16)).unwrap();
     let start = kepler_exact(0.0).to_vec();
     let mut y = start.clone();

@@ -283,7 +283,7 @@ fn newton_failures_are_rejections_and_the_run_recovers() {
     .with_properties(ForceProperties { linear: true, symmetric_jacobian: true, ..Default::default() });
     sys.add_force(Box::new(spring)).unwrap();
     sys.set_energy_tracking(false);
-    let o = AdaptiveOptions { initial_step: Some(0.1), ..AdaptiveOptions::with_tolerances(1e-3, 1e-3) };
+    let o = AdaptiveOptions::with_tolerances(1e-3, 1e-3).initial_step(Some(0.1));
     let mut s = stepper(embedded_scheme(IntegratorKind::BackwardEuler, &o), o);
     s.run_until(&mut sys, 0.05, |_, _| {}).unwrap();
     let st = s.stats();

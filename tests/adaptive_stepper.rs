@@ -100,7 +100,7 @@ fn tolerance_below_roundoff_stops_at_the_minimum_step_with_the_last_accepted_sta
     let mut sys = oscillator();
     stepper(Box::new(Dopri5::default()), 1e-6, 1e-8).run_until(&mut sys, 0.5, |_, _| {}).unwrap();
     let before = sys.state().clone();
-    let opts = AdaptiveOptions { min_step: 1e-10, ..AdaptiveOptions::with_tolerances(1e-16, 1e-16) };
+    let opts = AdaptiveOptions::with_tolerances(1e-16, 1e-16).min_step(1e-10);
     let mut strict = AdaptiveStepper::new(Box::new(Dopri5::default()), opts).unwrap();
     let err = strict.run_until(&mut sys, 1.0, |_, _| {}).unwrap_err();
     match &err {

@@ -144,7 +144,7 @@ fn adaptive_steps<const D: usize>(s: &Extreme) -> Result<String, TestCaseError> 
     const STEPS: usize = 20;
     let mut sys = build::<D>(s);
     let kind = IntegratorKind::ALL[s.integrator];
-    let options = AdaptiveOptions { max_steps: STEPS, ..AdaptiveOptions::default() };
+    let options = AdaptiveOptions::default().max_steps(STEPS);
     let mut stepper = AdaptiveStepper::new(embedded_scheme::<D>(kind, &options), options).unwrap();
     let t_end = 10.0 * 10f64.powf(s.log_h);
     for _ in 0..STEPS {

@@ -302,7 +302,7 @@ fn kind_name(debug: &str) -> String {
 
 fn run_case<const D: usize>(mut sys: ParticleSystem<D>, run: RunSettings, adaptive: bool) -> String {
     let mut stepping = if adaptive {
-        let options = AdaptiveOptions { max_steps: LIMITS.max_steps as usize, ..AdaptiveOptions::default() };
+        let options = AdaptiveOptions::default().max_steps(LIMITS.max_steps as usize);
         match AdaptiveStepper::new(embedded_scheme::<D>(run.integrator, &options), options) {
             Ok(s) => Stepping::Adaptive(Box::new(s)),
             Err(e) => return format!("adaptive options: {e}"),

@@ -98,7 +98,7 @@ impl Tolerances {
             return None;
         }
         let d = AdaptiveOptions::default();
-        Some(AdaptiveOptions { rtol: self.rtol.unwrap_or(d.rtol), atol: self.atol.unwrap_or(d.atol), ..d })
+        Some(d.rtol(self.rtol.unwrap_or(d.rtol)).atol(self.atol.unwrap_or(d.atol)))
     }
 }
 
@@ -217,10 +217,8 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     }
     let setup = Setup {
         label: file.display().to_string(),
-        tolerances: args.tolerances.options().map(|o| AdaptiveOptions {
-            initial_step: args.overrides.dt,
-            max_steps: usize::try_from(args.limits.max_steps).unwrap_or(usize::MAX),
-            ..o
+        tolerances: args.tolerances.options().map(|o| {
+            o.initial_step(args.overrides.dt).max_steps(usize::try_from(args.limits.max_steps).unwrap_or(usize::MAX))
         }),
         newton,
         limits: recorder.limits(args.limits.limits(), &run_settings, args.tolerances.options().is_some()),

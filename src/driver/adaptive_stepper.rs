@@ -45,7 +45,7 @@ pub struct Frame<'a, const D: usize> {
 ///
 /// // A damped chain stepped by TR-BDF2 to a relative tolerance of 1e-4 over 0.5 s.
 /// let mut chain: ParticleSystem<3> = Chain::new(20).stiffness(1e4).damping(0.1).build()?;
-/// let options = AdaptiveOptions { rtol: 1e-4, atol: 1e-6, ..AdaptiveOptions::default() };
+/// let options = AdaptiveOptions::default().rtol(1e-4).atol(1e-6);
 /// let scheme = embedded_scheme::<3>(IntegratorKind::TrBdf2, &options);
 /// let mut stepper = AdaptiveStepper::new(scheme, options)?;
 /// let stats = stepper.run_until(&mut chain, 0.5, |_, _h| {})?;

@@ -19,11 +19,7 @@ fn a_rejected_last_step_shorter_than_the_minimum_window_fails_instead_of_repeati
     }
     let before = sys.state().clone();
     let h_min = 1e-3;
-    let opts = AdaptiveOptions {
-        min_step: h_min,
-        initial_step: Some(h_min),
-        ..AdaptiveOptions::with_tolerances(1e-12, 1e-12)
-    };
+    let opts = AdaptiveOptions::with_tolerances(1e-12, 1e-12).min_step(h_min).initial_step(Some(h_min));
     let mut stepper = AdaptiveStepper::new(Box::new(Dopri5::default()), opts).unwrap();
     // The interval is 1.005·h_min: every retry lands on the same remainder.
     let err = stepper.step(&mut sys, 1.005 * h_min).unwrap_err();

@@ -1,6 +1,11 @@
 use super::AdaptiveError;
+use crate::setters::chainable_setters;
 
 /// Options of error-controlled stepping. Plain data; every field has a documented default.
+/// The struct is `#[non_exhaustive]`: start from [`AdaptiveOptions::default()`] or
+/// [`AdaptiveOptions::with_tolerances`] and set fields with the chainable setters of the same name
+/// (`AdaptiveOptions::with_tolerances(1e-6, 1e-8).max_step(0.1)`), or assign them.
+///
 ///
 /// **Tolerances.** A step is accepted when the weighted RMS norm of its local error estimate e,
 /// `√(1/N · Σ_i (e_i / sc_i)²)` with `sc_i = atol_i + rtol·max(|y0_i|, |y1_i|)` over the N
@@ -16,6 +21,7 @@ use super::AdaptiveError;
 /// h·`failure_shrink`.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
+#[non_exhaustive]
 pub struct AdaptiveOptions {
     /// Relative tolerance (default 1e-4).
     pub rtol: f64,
@@ -46,6 +52,8 @@ pub struct AdaptiveOptions {
     /// Accepted steps per run before [`AdaptiveError::TooManySteps`] (default 1 000 000).
     pub max_steps: usize,
 }
+
+chainable_setters!(AdaptiveOptions { rtol: f64, atol: f64, atol_velocity: Option<f64>, initial_step: Option<f64>, min_step: f64, max_step: f64, safety: f64, fac_min: f64, fac_max: f64, failure_shrink: f64, pi_control: bool, max_steps: usize });
 
 impl Default for AdaptiveOptions {
     fn default() -> Self {
