@@ -272,7 +272,9 @@ fn apply(text: &mut Vec<u8>, m: &Mutation) {
 }
 
 /// Limits of a fuzzed run: small, so that the worst case stays cheap.
-const LIMITS: RunLimits = RunLimits { max_steps: 3000, max_samples: 200, energy_tolerance: 0.25, check_interval: 100 };
+static LIMITS: std::sync::LazyLock<RunLimits> = std::sync::LazyLock::new(|| {
+    RunLimits::default().max_steps(3000).max_samples(200).energy_tolerance(0.25).check_interval(100)
+});
 
 /// What one case ended in: the bytes are written to a file and read back as `stiff run` does.
 fn outcome(bytes: &[u8], adaptive: bool) -> String {

@@ -26,14 +26,14 @@ fn settings(kind: IntegratorKind, dt: f64, t_end: f64, output_interval: Option<f
 
 #[test]
 fn limits_count_steps_and_samples() {
-    let limits = RunLimits { max_steps: 10, max_samples: 11, ..RunLimits::default() };
+    let limits = RunLimits::default().max_steps(10).max_samples(11);
     let run = settings(IntegratorKind::Rk4, 0.1, 1.0, Some(0.1));
     assert!(check_limits(&run, true, &limits).is_ok());
-    let tight = RunLimits { max_steps: 9, ..limits };
+    let tight = limits.max_steps(9);
     assert!(matches!(check_limits(&run, true, &tight), Err(RunError::TooManySteps { limit: 9, .. })));
     // Adaptive runs are stopped while running instead.
     assert!(check_limits(&run, false, &tight).is_ok());
-    let few = RunLimits { max_samples: 10, ..limits };
+    let few = limits.max_samples(10);
     assert!(matches!(check_limits(&run, true, &few), Err(RunError::TooManySamples { limit: 10, .. })));
     // Absurd ratios stay floats and are refused, not wrapped.
     let absurd = settings(IntegratorKind::Rk4, 1e-300, 1e300, Some(1e-300));
@@ -63,7 +63,7 @@ fn forward_euler_fails_the_energy_check_at_the_predicted_step() {
     let (h, tolerance): (f64, f64) = (0.1, 0.25);
     let n_star = ((1.0 / (1.0 - tolerance)).ln() / (1.0 + h * h).ln()).ceil() as u64;
     assert_eq!(n_star, 29);
-    let limits = RunLimits { energy_tolerance: tolerance, check_interval: 1, ..RunLimits::default() };
+    let limits = RunLimits::default().energy_tolerance(tolerance).check_interval(1);
     let run = settings(IntegratorKind::ForwardEuler, h, 10.0, None);
     let mut sys = oscillator();
     let mut stepping = Stepping::Fixed(run.integrator.build::<2>());

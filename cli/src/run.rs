@@ -69,12 +69,10 @@ pub struct LimitArgs {
 
 impl LimitArgs {
     fn limits(&self) -> RunLimits {
-        RunLimits {
-            max_steps: self.max_steps,
-            max_samples: self.max_samples,
-            energy_tolerance: self.energy_tolerance,
-            ..RunLimits::default()
-        }
+        RunLimits::default()
+            .max_steps(self.max_steps)
+            .max_samples(self.max_samples)
+            .energy_tolerance(self.energy_tolerance)
     }
 }
 

@@ -16,6 +16,7 @@
 //! steps, at every sample and at the end; a failed run hands back the last state that passed
 //! ([`RunFailure::last_good`]) and the samples recorded so far.
 
+use crate::setters::chainable_setters;
 use std::fmt;
 
 use super::build::RunSettings;
@@ -27,7 +28,10 @@ use crate::state::State;
 use crate::system::{EnergyReport, ParticleSystem};
 
 /// Bounds on one run. Plain data; every field's default is in its doc.
+/// `#[non_exhaustive]`: build it with `RunLimits::default()` and the chainable setters of the
+/// same name (`RunLimits::default().max_steps(1000)`), or assign the fields.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct RunLimits {
     /// Most steps per run (default 10 000 000). A fixed-step run that needs more is refused
     /// before it starts; an adaptive run stops when it gets there.
@@ -41,6 +45,8 @@ pub struct RunLimits {
     /// one potential-energy evaluation per 100 steps).
     pub check_interval: usize,
 }
+
+chainable_setters!(RunLimits { max_steps: u64, max_samples: usize, energy_tolerance: f64, check_interval: usize });
 
 impl Default for RunLimits {
     fn default() -> Self {
