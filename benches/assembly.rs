@@ -17,7 +17,7 @@ use stiff::system::ParticleSystem;
 const SIZES: [usize; 3] = [32, 64, 128];
 
 fn cloth(n: usize) -> ParticleSystem<3> {
-    let opts = ClothOptions { n, stiffness: 1e4, damping: 1.0, ..ClothOptions::default() };
+    let opts = ClothOptions::default().n(n).stiffness(1e4).damping(1.0);
     hanging_cloth(&opts).build::<3>().expect("standard scene builds").0
 }
 

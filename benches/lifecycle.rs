@@ -22,7 +22,7 @@ use stiff::state::ParticleKind;
 use stiff::system::ParticleSystem;
 
 fn cloth(n: usize) -> ParticleSystem<3> {
-    let opts = ClothOptions { n, stiffness: 1e4, damping: 1.0, ..ClothOptions::default() };
+    let opts = ClothOptions::default().n(n).stiffness(1e4).damping(1.0);
     hanging_cloth(&opts).build::<3>().expect("standard scene builds").0
 }
 

@@ -47,7 +47,7 @@ struct Scene {
 fn scenes() -> Vec<Scene> {
     let mut out = Vec::new();
     for n in [16, 32, 64] {
-        let opts = ClothOptions { n, stiffness: 1e4, damping: 1.0, ..ClothOptions::default() };
+        let opts = ClothOptions::default().n(n).stiffness(1e4).damping(1.0);
         let (sys, run) = hanging_cloth(&opts).build::<3>().expect("standard scene builds");
         out.push(Scene { name: format!("cloth {n}×{n} (damped, drag)"), sys, h: run.dt / 10.0 });
     }
@@ -283,7 +283,7 @@ fn count_evaluations(name: &str, sys: &ParticleSystem<3>, kind: IntegratorKind, 
 fn rebuild(name: &str, like: &ParticleSystem<3>) -> ParticleSystem<3> {
     let sys = if let Some(rest) = name.strip_prefix("cloth ") {
         let n: usize = rest.split('×').next().and_then(|s| s.parse().ok()).expect("cloth size in the name");
-        let opts = ClothOptions { n, stiffness: 1e4, damping: 1.0, ..ClothOptions::default() };
+        let opts = ClothOptions::default().n(n).stiffness(1e4).damping(1.0);
         hanging_cloth(&opts).build::<3>().expect("standard scene builds").0
     } else {
         stiff_chain(&ChainOptions::default()).build::<3>().expect("standard scene builds").0
@@ -294,7 +294,7 @@ fn rebuild(name: &str, like: &ParticleSystem<3>) -> ParticleSystem<3> {
 
 /// The cloth's particles (no force) and its spring set, for the kernel figures.
 fn cloth_parts(n: usize) -> (ParticleSystem<3>, Vec<HookeanSpring>) {
-    let opts = ClothOptions { n, stiffness: 1e4, damping: 1.0, ..ClothOptions::default() };
+    let opts = ClothOptions::default().n(n).stiffness(1e4).damping(1.0);
     let mut scene = hanging_cloth(&opts);
     let forces = std::mem::take(&mut scene.forces);
     let sys = scene.build::<3>().expect("standard scene builds").0;

@@ -13,7 +13,7 @@ use stiff::scene::library::{hanging_cloth, ClothOptions};
 use stiff::system::ParticleSystem;
 
 fn cloth(n: usize) -> Result<ParticleSystem<3>, Box<dyn std::error::Error>> {
-    let opts = ClothOptions { n, drag: 10.0, ..ClothOptions::default() };
+    let opts = ClothOptions::default().n(n).drag(10.0);
     Ok(hanging_cloth(&opts).build::<3>()?.0)
 }
 

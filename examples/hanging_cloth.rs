@@ -11,7 +11,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(arg) => arg.parse().map_err(|e| format!("N must be a whole number ≥ 2, got `{arg}`: {e}"))?,
         None => 16,
     };
-    let scene = hanging_cloth(&ClothOptions { n, ..Default::default() });
+    let scene = hanging_cloth(&ClothOptions::default().n(n));
     let (mut cloth, run) = scene.build::<3>()?;
     let mut integrator = run.integrator.build::<3>();
     println!("{}", scene.description.as_deref().unwrap_or("hanging cloth"));

@@ -8,7 +8,7 @@ use stiff::scene::library::{chain_highest_frequency, stiff_chain, ChainOptions};
 use stiff::system::ParticleSystem;
 
 fn chain(k: f64) -> (impl Fn() -> Result<ParticleSystem<3>, BenchError>, f64) {
-    let opts = ChainOptions { n: 11, stiffness: k, ..ChainOptions::default() };
+    let opts = ChainOptions::default().n(11).stiffness(k);
     let scene = stiff_chain(&opts);
     let build =
         move || scene.build::<3>().map(|(s, _)| s).map_err(|source| BenchError::Scene { case: "chain".into(), source });

@@ -226,7 +226,7 @@ fn forces_are_minus_the_gradient_of_the_potential() {
 #[test]
 fn cloth_dropped_on_the_ground_comes_to_rest_above_it() {
     let n = 10;
-    let mut scene = hanging_cloth(&ClothOptions { n, stiffness: 1e4, drag: 0.1, ..Default::default() });
+    let mut scene = hanging_cloth(&ClothOptions::default().n(n).stiffness(1e4).drag(0.1));
     for p in &mut scene.particles {
         p.pinned = false;
         p.position[2] = 0.3 + 0.1 * p.position[0];
@@ -320,7 +320,7 @@ fn scene_file_entry_builds_a_contact_force() {
 
 #[test]
 fn drape_builder_drops_a_cloth_onto_a_sphere() {
-    let opts = DrapeOptions { n: 7, ..Default::default() };
+    let opts = DrapeOptions::default().n(7);
     let scene = cloth_drape(&opts);
     let (mut sys, run) = scene.build::<3>().unwrap();
     assert_eq!(run.integrator, IntegratorKind::BackwardEuler);

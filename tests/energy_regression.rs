@@ -13,7 +13,7 @@ use stiff::scene::library::{stiff_chain, ChainOptions};
 
 #[test]
 fn chain_energy_matches_golden() {
-    let scene = stiff_chain(&ChainOptions { n: 6, stiffness: 1e3, ..ChainOptions::default() });
+    let scene = stiff_chain(&ChainOptions::default().n(6).stiffness(1e3));
     let (mut sys, _) = scene.build::<3>().unwrap();
     let mut integrator = IntegratorKind::SymplecticEuler.build::<3>();
     let (series, stats) = EnergySeries::record(&mut sys, integrator.as_mut(), 1e-3, 0.2, 10).unwrap();

@@ -12,7 +12,7 @@ use stiff::system::ParticleSystem;
 /// n = 8 keeps L-BFGS (about 7000 iterations) and the dynamic run (80 000 steps) fast; total
 /// drag 10 kg/s on the 1 kg cloth damps its slow swinging modes at about 1/s.
 fn cloth_options() -> ClothOptions {
-    ClothOptions { n: 8, drag: 10.0, damping: 0.0, ..ClothOptions::default() }
+    ClothOptions::default().n(8).drag(10.0).damping(0.0)
 }
 
 fn cloth() -> ParticleSystem<3> {

@@ -63,7 +63,7 @@ fn parse_vtp(path: &Path, array: &str) -> (Vec<f64>, Vec<f64>, usize) {
 #[test]
 fn frames_of_a_small_cloth_parse_back_with_the_positions_written() {
     let n = 5;
-    let scene = hanging_cloth(&ClothOptions { n, ..Default::default() });
+    let scene = hanging_cloth(&ClothOptions::default().n(n));
     let topology = FrameTopology::of_scene(&scene);
     assert_eq!(topology.faces.len(), (n - 1) * (n - 1), "the grid's cells are found");
     let (mut sys, run) = scene.build::<3>().unwrap();
@@ -136,7 +136,7 @@ fn sys_kinetic(scene: &stiff::scene::SceneFile, v: &[[f64; 3]]) -> f64 {
 
 #[test]
 fn obstacles_are_written_with_the_frames() {
-    let scene = cloth_drape(&DrapeOptions { n: 3, ..Default::default() });
+    let scene = cloth_drape(&DrapeOptions::default().n(3));
     let topology = FrameTopology::of_scene(&scene);
     assert_eq!(topology.obstacles.len(), 2, "ground and sphere");
     let (sys, _) = scene.build::<3>().unwrap();

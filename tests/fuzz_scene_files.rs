@@ -85,11 +85,11 @@ fn seeds() -> Vec<String> {
     };
     vec![
         HANDWRITTEN.to_string(),
-        short(hanging_cloth(&ClothOptions { n: 4, damping: 0.1, ..Default::default() })),
-        short(stiff_chain(&ChainOptions { n: 6, ..Default::default() })),
-        short(stiff_chain(&ChainOptions { n: 5, dimension: 2, ..Default::default() })),
-        short(jelly_cube(&JellyOptions { m: 2, ..Default::default() })),
-        short(oscillator_bank(&BankOptions { n: 4, dimension: 2, ..Default::default() })),
+        short(hanging_cloth(&ClothOptions::default().n(4).damping(0.1))),
+        short(stiff_chain(&ChainOptions::default().n(6))),
+        short(stiff_chain(&ChainOptions::default().n(5).dimension(2))),
+        short(jelly_cube(&JellyOptions::default().m(2))),
+        short(oscillator_bank(&BankOptions::default().n(4).dimension(2))),
     ]
 }
 

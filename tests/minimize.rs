@@ -185,7 +185,7 @@ fn non_convergence_reports_iterations_and_residual() {
     // L-BFGS on the anchors with one iteration; Newton on a sagging cloth with one iteration
     // (its first step from the flat cloth cannot reach 1e-12 N).
     let (anchors, _) = anchored();
-    let cloth = hanging_cloth(&ClothOptions { n: 4, ..ClothOptions::default() }).build::<3>().unwrap().0;
+    let cloth = hanging_cloth(&ClothOptions::default().n(4)).build::<3>().unwrap().0;
     for (mut sys, method) in [(anchors, EquilibriumMethod::Lbfgs), (cloth, EquilibriumMethod::Newton)] {
         let before = sys.positions().to_vec();
         let options = EquilibriumOptions::default().method(method).max_iterations(1).force_tolerance(1e-12);

@@ -38,7 +38,7 @@ fn allocations_during(f: impl FnOnce()) -> usize {
 }
 
 fn damped_cloth() -> stiff::system::ParticleSystem<3> {
-    let opts = ClothOptions { n: 8, damping: 0.5, ..ClothOptions::default() };
+    let opts = ClothOptions::default().n(8).damping(0.5);
     hanging_cloth(&opts).build::<3>().unwrap().0
 }
 
@@ -75,7 +75,7 @@ fn explicit_steps_do_not_allocate_in_steady_state() {
     // Energy tracking on (the ledger's fused evaluation handed to the next step, the rollback
     // buffers swapped) and off, on the damped cloth and on the conservative chain (whose
     // ledger evaluates nothing).
-    let chain = || stiff_chain(&ChainOptions { n: 30, ..ChainOptions::default() }).build::<3>().unwrap().0;
+    let chain = || stiff_chain(&ChainOptions::default().n(30)).build::<3>().unwrap().0;
     for kind in IntegratorKind::ALL.iter().filter(|k| !k.is_implicit()) {
         for (scene, track) in [("cloth", true), ("cloth", false), ("chain", true)] {
             let mut sys = if scene == "cloth" { damped_cloth() } else { chain() };
@@ -120,7 +120,7 @@ fn a_failed_step_does_not_allocate() {
 fn parallel_spring_forces_do_not_allocate() {
     // The 48×48 cloth has 13 346 springs: above the parallel threshold, so its springs are
     // evaluated on rayon's pool (the packed copy and its block plan are built once, then reused).
-    let opts = ClothOptions { n: 48, damping: 0.5, ..ClothOptions::default() };
+    let opts = ClothOptions::default().n(48).damping(0.5);
     let mut sys = hanging_cloth(&opts).build::<3>().unwrap().0;
     let mut integrator = IntegratorKind::SymplecticEuler.build::<3>();
     sys.step(integrator.as_mut(), 1e-6).unwrap();

@@ -61,12 +61,12 @@ fn assert_at(err: &SceneError, path: &str, line: Option<usize>) {
 
 fn small_scenes() -> Vec<(&'static str, SceneFile)> {
     vec![
-        ("cloth", hanging_cloth(&ClothOptions { n: 5, ..Default::default() })),
-        ("chain 3D", stiff_chain(&ChainOptions { n: 6, ..Default::default() })),
-        ("chain 2D", stiff_chain(&ChainOptions { n: 6, dimension: 2, ..Default::default() })),
-        ("jelly", jelly_cube(&JellyOptions { m: 3, ..Default::default() })),
-        ("bank 3D", oscillator_bank(&BankOptions { n: 5, ..Default::default() })),
-        ("bank 2D", oscillator_bank(&BankOptions { n: 5, dimension: 2, ..Default::default() })),
+        ("cloth", hanging_cloth(&ClothOptions::default().n(5))),
+        ("chain 3D", stiff_chain(&ChainOptions::default().n(6))),
+        ("chain 2D", stiff_chain(&ChainOptions::default().n(6).dimension(2))),
+        ("jelly", jelly_cube(&JellyOptions::default().m(3))),
+        ("bank 3D", oscillator_bank(&BankOptions::default().n(5))),
+        ("bank 2D", oscillator_bank(&BankOptions::default().n(5).dimension(2))),
     ]
 }
 
@@ -109,7 +109,7 @@ fn every_standard_scene_builds() {
 #[test]
 fn cloth_has_the_expected_particles_springs_and_masses() {
     let n = 8;
-    let scene = hanging_cloth(&ClothOptions { n, ..Default::default() });
+    let scene = hanging_cloth(&ClothOptions::default().n(n));
     assert_eq!(springs_of(&scene), 2 * n * (n - 1) + 2 * (n - 1) * (n - 1) + 2 * n * (n - 2));
     let (mut sys, run) = scene.build::<3>().unwrap();
     assert_eq!(sys.len(), n * n);
@@ -130,7 +130,7 @@ fn cloth_has_the_expected_particles_springs_and_masses() {
 
 #[test]
 fn chain_jelly_and_bank_have_the_expected_structure() {
-    let (chain, _) = stiff_chain(&ChainOptions { n: 10, ..Default::default() }).build::<3>().unwrap();
+    let (chain, _) = stiff_chain(&ChainOptions::default().n(10)).build::<3>().unwrap();
     assert_eq!(chain.len(), 10);
     assert!(matches!(chain.model().kinds()[0], ParticleKind::Pinned));
     assert_eq!(chain.model().kinds().iter().filter(|k| k.is_free()).count(), 9);
@@ -138,7 +138,7 @@ fn chain_jelly_and_bank_have_the_expected_structure() {
     assert_eq!(chain.positions()[9], [1.0, 0.0, 0.0]);
 
     let m = 3;
-    let jelly_scene = jelly_cube(&JellyOptions { m, ..Default::default() });
+    let jelly_scene = jelly_cube(&JellyOptions::default().m(m));
     assert_eq!(springs_of(&jelly_scene), 3 * m * m * (m - 1) + 6 * m * (m - 1) * (m - 1) + 4 * (m - 1).pow(3));
     let (jelly, _) = jelly_scene.build::<3>().unwrap();
     assert_eq!(jelly.len(), m * m * m);
@@ -147,7 +147,7 @@ fn chain_jelly_and_bank_have_the_expected_structure() {
     assert!(jelly.momentum().iter().all(|p| p.abs() < 1e-15), "{:?}", jelly.momentum());
     assert!(jelly.velocities().iter().any(|v| v.iter().any(|&c| c != 0.0)), "the jelly spins");
 
-    let (bank, run) = oscillator_bank(&BankOptions { n: 7, dimension: 2, ..Default::default() }).build::<2>().unwrap();
+    let (bank, run) = oscillator_bank(&BankOptions::default().n(7).dimension(2)).build::<2>().unwrap();
     assert_eq!(bank.len(), 7);
     assert_eq!(bank.model().forces().len(), 1);
     assert_eq!(run.integrator, IntegratorKind::Rk4);

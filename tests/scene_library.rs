@@ -41,7 +41,7 @@ fn highest_frequency(sys: &mut ParticleSystem<3>, m: f64) -> f64 {
 #[test]
 fn oscillator_bank_matches_its_exact_solution_with_rk4() {
     for (dimension, t_end) in [(3, 0.2), (2, 0.1)] {
-        let bank = OscillatorBank::new(&BankOptions { dimension, ..Default::default() });
+        let bank = OscillatorBank::new(&BankOptions::default().dimension(dimension));
         let scene = bank.scene();
         let h = 1e-5;
         let err_x;
@@ -88,7 +88,7 @@ fn oscillator_bank_exact_solution_starts_at_the_scene_and_spans_the_frequencies(
 #[test]
 fn cloth_pinned_corners_never_move() {
     let n = 8;
-    let scene = hanging_cloth(&ClothOptions { n, ..Default::default() });
+    let scene = hanging_cloth(&ClothOptions::default().n(n));
     for kind in [IntegratorKind::SymplecticEuler, IntegratorKind::Rk4, IntegratorKind::VelocityVerlet] {
         let (mut sys, run) = scene.build::<3>().unwrap();
         // The corners of the edge y = 1.
@@ -119,7 +119,7 @@ fn generated_scenes_weigh_one_kilogram() {
 
 #[test]
 fn chain_highest_frequency_matches_its_stiffness_matrix() {
-    let opts = ChainOptions { n: 12, ..Default::default() };
+    let opts = ChainOptions::default().n(12);
     let (mut sys, _) = stiff_chain(&opts).build::<3>().unwrap();
     let measured = highest_frequency(&mut sys, opts.mass / opts.n as f64);
     let formula = chain_highest_frequency(&opts);
@@ -131,7 +131,7 @@ fn chain_highest_frequency_matches_its_stiffness_matrix() {
 
 #[test]
 fn frequency_bound_bounds_the_cloth_spectrum() {
-    let opts = ClothOptions { n: 6, ..Default::default() };
+    let opts = ClothOptions::default().n(6);
     let scene = hanging_cloth(&opts);
     let (mut sys, run) = scene.build::<3>().unwrap();
     let measured = highest_frequency(&mut sys, opts.mass / 36.0);
@@ -143,7 +143,7 @@ fn frequency_bound_bounds_the_cloth_spectrum() {
 
 #[test]
 fn jelly_momentum_changes_only_by_gravity() {
-    let opts = JellyOptions { m: 3, ..Default::default() };
+    let opts = JellyOptions::default().m(3);
     let (mut sys, run) = jelly_cube(&opts).build::<3>().unwrap();
     assert!(sys.momentum().iter().all(|p| p.abs() < 1e-15));
     let mut integrator = run.integrator.build::<3>();

@@ -44,7 +44,7 @@ fn limits_count_steps_and_samples() {
 
 #[test]
 fn a_complete_run_samples_every_interval_and_lands_on_t_end() {
-    let scene = oscillator_bank(&BankOptions { n: 4, ..Default::default() });
+    let scene = oscillator_bank(&BankOptions::default().n(4));
     let (mut sys, _) = scene.build::<3>().unwrap();
     let run = settings(IntegratorKind::Rk4, 1e-3, 0.05, Some(0.01));
     let mut stepping = Stepping::Fixed(run.integrator.build::<3>());

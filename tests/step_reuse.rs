@@ -10,7 +10,7 @@ use stiff::scene::library::{hanging_cloth, stiff_chain, ChainOptions, ClothOptio
 use stiff::system::ParticleSystem;
 
 fn damped_cloth() -> ParticleSystem<3> {
-    let opts = ClothOptions { n: 8, damping: 0.5, ..ClothOptions::default() };
+    let opts = ClothOptions::default().n(8).damping(0.5);
     let mut sys = hanging_cloth(&opts).build::<3>().unwrap().0;
     // Moving, so that dampers and drag do work from the first step on.
     for (i, v) in sys.state_mut().velocities_mut().iter_mut().enumerate() {
@@ -108,7 +108,7 @@ fn a_conservative_scene_tracks_energy_without_evaluating() {
     // The undamped chain under gravity: every power is zero, so the ledger evaluates nothing
     // and velocity Verlet keeps its one evaluation per step.
     for (kind, want) in [(IntegratorKind::SymplecticEuler, 1), (IntegratorKind::VelocityVerlet, 1)] {
-        let mut sys = stiff_chain(&ChainOptions { n: 20, ..ChainOptions::default() }).build::<3>().unwrap().0;
+        let mut sys = stiff_chain(&ChainOptions::default().n(20)).build::<3>().unwrap().0;
         assert!(sys.model().power_is_zero());
         let mut integ = kind.build::<3>();
         assert_eq!(evaluations_per_step(&mut sys, integ.as_mut()), want, "{kind}");

@@ -6,7 +6,7 @@ use stiff::scene::library::{hanging_cloth, ClothOptions};
 #[test]
 fn combined_assembly_equals_the_combination_of_k_and_d() {
     for (damping, drag, project) in [(0.0, 0.0, false), (0.0, 0.1, false), (0.7, 0.1, false), (0.7, 0.0, true)] {
-        let opts = ClothOptions { n: 6, damping, drag, ..ClothOptions::default() };
+        let opts = ClothOptions::default().n(6).damping(damping).drag(drag);
         let mut sys = hanging_cloth(&opts).build::<3>().unwrap().0;
         // A compressed, moving state so that every term (cross term, damping) is nonzero.
         let x: Vec<f64> =

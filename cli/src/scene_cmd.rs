@@ -174,11 +174,11 @@ struct BankArgs {
 fn size(kind: &SceneKind) -> Result<SceneSize, SizeError> {
     let overflow = |what, value| SizeError::Overflow { what, parameter: "--n", value };
     match kind {
-        SceneKind::Cloth(a) => ClothOptions { n: a.n, ..ClothOptions::default() }.size().ok_or(overflow("cloth", a.n)),
-        SceneKind::Chain(a) => ChainOptions { n: a.n, ..ChainOptions::default() }.size().ok_or(overflow("chain", a.n)),
-        SceneKind::Jelly(a) => JellyOptions { m: a.n, ..JellyOptions::default() }.size().ok_or(overflow("jelly", a.n)),
-        SceneKind::Bank(a) => BankOptions { n: a.n, ..BankOptions::default() }.size().ok_or(overflow("bank", a.n)),
-        SceneKind::Drape(a) => ClothOptions { n: a.n, ..ClothOptions::default() }.size().ok_or(overflow("drape", a.n)),
+        SceneKind::Cloth(a) => ClothOptions::default().n(a.n).size().ok_or(overflow("cloth", a.n)),
+        SceneKind::Chain(a) => ChainOptions::default().n(a.n).size().ok_or(overflow("chain", a.n)),
+        SceneKind::Jelly(a) => JellyOptions::default().m(a.n).size().ok_or(overflow("jelly", a.n)),
+        SceneKind::Bank(a) => BankOptions::default().n(a.n).size().ok_or(overflow("bank", a.n)),
+        SceneKind::Drape(a) => ClothOptions::default().n(a.n).size().ok_or(overflow("drape", a.n)),
     }
 }
 
@@ -186,53 +186,38 @@ fn size(kind: &SceneKind) -> Result<SceneSize, SizeError> {
 fn generate(kind: &SceneKind) -> SceneFile {
     let (mut scene, run) = match kind {
         SceneKind::Cloth(a) => {
-            let opts = ClothOptions {
-                n: a.n,
-                stiffness: a.stiffness,
-                damping: a.damping,
-                drag: a.drag,
-                mass: a.mass,
-                ..ClothOptions::default()
-            };
+            let opts =
+                ClothOptions::default().n(a.n).stiffness(a.stiffness).damping(a.damping).drag(a.drag).mass(a.mass);
             (hanging_cloth(&opts), &a.run)
         }
         SceneKind::Chain(a) => {
-            let opts = ChainOptions {
-                n: a.n,
-                stiffness: a.stiffness,
-                damping: a.damping,
-                length: a.length,
-                mass: a.mass,
-                dimension: a.dimension,
-                ..ChainOptions::default()
-            };
+            let opts = ChainOptions::default()
+                .n(a.n)
+                .stiffness(a.stiffness)
+                .damping(a.damping)
+                .length(a.length)
+                .mass(a.mass)
+                .dimension(a.dimension);
             (stiff_chain(&opts), &a.run)
         }
         SceneKind::Jelly(a) => {
             let d = JellyOptions::default();
             let spin = a.spin.unwrap_or(d.spin);
-            let opts = JellyOptions { m: a.n, stiffness: a.stiffness, damping: a.damping, spin, ..d };
+            let opts = d.m(a.n).stiffness(a.stiffness).damping(a.damping).spin(spin);
             (jelly_cube(&opts), &a.run)
         }
         SceneKind::Bank(a) => {
-            let opts = BankOptions {
-                n: a.n,
-                dimension: a.dimension,
-                omega_min: a.omega_min,
-                omega_max: a.omega_max,
-                ..BankOptions::default()
-            };
+            let opts =
+                BankOptions::default().n(a.n).dimension(a.dimension).omega_min(a.omega_min).omega_max(a.omega_max);
             (oscillator_bank(&opts), &a.run)
         }
         SceneKind::Drape(a) => {
-            let opts = DrapeOptions {
-                n: a.n,
-                stiffness: a.stiffness,
-                sphere_radius: a.sphere_radius,
-                height: a.height,
-                contact_stiffness: a.contact_stiffness,
-                ..DrapeOptions::default()
-            };
+            let opts = DrapeOptions::default()
+                .n(a.n)
+                .stiffness(a.stiffness)
+                .sphere_radius(a.sphere_radius)
+                .height(a.height)
+                .contact_stiffness(a.contact_stiffness);
             (cloth_drape(&opts), &a.run)
         }
     };

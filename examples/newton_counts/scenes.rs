@@ -31,7 +31,7 @@ pub fn with_damping_jacobian(sys: &mut ParticleSystem<3>, scene: &SceneFile, mod
 /// The damped chain: 100 particles of 0.01 kg (the first pinned), 1 m, springs of k = 1e5 N/m
 /// with along-spring damping k_d = 100 N·s/m, released horizontally under gravity.
 pub fn damped_chain(mode: Option<DampingJacobian>) -> ParticleSystem<3> {
-    let scene = stiff_chain(&ChainOptions { stiffness: 1e5, damping: 100.0, ..ChainOptions::default() });
+    let scene = stiff_chain(&ChainOptions::default().stiffness(1e5).damping(100.0));
     let (mut sys, _) = scene.build::<3>().unwrap();
     if let Some(mode) = mode {
         with_damping_jacobian(&mut sys, &scene, mode);
@@ -50,7 +50,7 @@ pub fn damped_cloth(n: usize, k: f64, mode: Option<DampingJacobian>) -> Particle
 /// The n×n hanging cloth of [`damped_cloth`] with k_d = `damping_time` × each spring's stiffness
 /// (0: undamped).
 pub fn cloth(n: usize, k: f64, damping_time: f64, mode: Option<DampingJacobian>) -> ParticleSystem<3> {
-    let opts = ClothOptions { n, stiffness: k, bend_stiffness: Some(0.01 * k), ..ClothOptions::default() };
+    let opts = ClothOptions::default().n(n).stiffness(k).bend_stiffness(Some(0.01 * k));
     let mut scene = hanging_cloth(&opts);
     let ForceSpec::Springs(spec) = &mut scene.forces[0] else { panic!("force 0 is not a spring set") };
     for s in &mut spec.springs {

@@ -17,7 +17,7 @@
 //! use stiff::frames::{FrameFormats, FrameTopology, FrameWriter};
 //! use stiff::prelude::*;
 //! use stiff::scene::library::{hanging_cloth, ClothOptions};
-//! let scene = hanging_cloth(&ClothOptions { n: 4, ..Default::default() });
+//! let scene = hanging_cloth(&ClothOptions::default().n(4));
 //! let (mut sys, run) = scene.build::<3>().unwrap();
 //! let dir = std::env::temp_dir().join(format!("stiff-frames-doc-{}", std::process::id()));
 //! let mut frames = FrameWriter::create(&dir, FrameFormats::ALL, FrameTopology::of_scene(&scene)).unwrap();

@@ -44,7 +44,7 @@
 //!
 //! ```
 //! use stiff::scene::{SceneFile, library};
-//! let text = library::hanging_cloth(&library::ClothOptions { n: 4, ..Default::default() }).to_json_string();
+//! let text = library::hanging_cloth(&library::ClothOptions::default().n(4)).to_json_string();
 //! let (mut cloth, run) = SceneFile::from_json_str(&text).unwrap().build::<3>().unwrap();
 //! assert_eq!(cloth.len(), 16);
 //! let mut integrator = run.integrator.build::<3>();

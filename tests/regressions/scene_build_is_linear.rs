@@ -66,7 +66,7 @@ fn ratio(small: &SceneFile, large: &SceneFile) -> f64 {
 
 #[test]
 fn a_chain_costs_linear_memory_traffic() {
-    let chain = |n| stiff_chain(&ChainOptions { n, ..Default::default() });
+    let chain = |n| stiff_chain(&ChainOptions::default().n(n));
     let r = ratio(&chain(4000), &chain(8000));
     // Linear up to sorting in the pattern build (n log n would give 2·log(8000)/log(4000) = 2.17).
     assert!(r < 2.2, "bytes allocated grow by {r:.2}× when n doubles");
@@ -74,7 +74,7 @@ fn a_chain_costs_linear_memory_traffic() {
 
 #[test]
 fn a_cloth_costs_linear_memory_traffic() {
-    let cloth = |n| hanging_cloth(&ClothOptions { n, ..Default::default() });
+    let cloth = |n| hanging_cloth(&ClothOptions::default().n(n));
     // n² particles: 32² to 45² doubles the size (2025/1024 = 1.98). The factorization's fill
     // grows faster than linearly (nnz(L) ~ N log N with AMD on a grid), hence the looser bound.
     let r = ratio(&cloth(32), &cloth(45));

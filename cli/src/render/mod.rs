@@ -328,7 +328,7 @@ mod tests {
     /// the strain colour map's, and the cloth's faces and the background are there too.
     #[test]
     fn png_of_a_small_cloth_has_spring_colours_where_springs_project() {
-        let scene = hanging_cloth(&ClothOptions { n: 4, ..Default::default() });
+        let scene = hanging_cloth(&ClothOptions::default().n(4));
         let topology = FrameTopology::of_scene(&scene);
         let (sys, _) = scene.build::<3>().unwrap();
         let frame = Frame::of_system(&sys, &topology);

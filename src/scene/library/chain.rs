@@ -2,10 +2,15 @@ use super::{last_axis, BuildError, RunOptions};
 use crate::scene::file::{ParticleSpec, RunSpec, SceneFile};
 use crate::scene::forces::{ForceSpec, GravitySpec, SpringSpec, SpringsSpec};
 use crate::scene::SceneSize;
+use crate::setters::chainable_setters;
 use crate::system::ParticleSystem;
 
 /// Options of [`stiff_chain`].
+///
+/// `#[non_exhaustive]`: start from `ChainOptions::default()` and set fields with the chainable
+/// setters of the same name, or assign them.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct ChainOptions {
     /// Number of particles N, the pinned one included (default 100; below 2 is taken as 2).
     pub n: usize,
@@ -24,6 +29,17 @@ pub struct ChainOptions {
     /// Run section (default [`RunOptions::default`]).
     pub run: RunOptions,
 }
+
+chainable_setters!(ChainOptions {
+    n: usize,
+    length: f64,
+    mass: f64,
+    stiffness: f64,
+    damping: f64,
+    dimension: usize,
+    gravity: f64,
+    run: RunOptions
+});
 
 impl Default for ChainOptions {
     fn default() -> Self {

@@ -2,6 +2,7 @@ use super::{last_axis, BuildError, RunOptions};
 use crate::scene::file::{ParticleSpec, RunSpec, SceneFile};
 use crate::scene::forces::{DragSpec, ForceSpec, GravitySpec, SpringSpec, SpringsSpec};
 use crate::scene::SceneSize;
+use crate::setters::chainable_setters;
 use crate::system::ParticleSystem;
 
 /// Which particles of the [`hanging_cloth`] are pinned.
@@ -18,7 +19,11 @@ pub enum ClothPins {
 }
 
 /// Options of [`hanging_cloth`] and [`Cloth`].
+///
+/// `#[non_exhaustive]`: start from `ClothOptions::default()` and set fields with the chainable
+/// setters of the same name, or assign them.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct ClothOptions {
     /// Particles per side n (default 32; values below 2 are taken as 2 by [`hanging_cloth`],
     /// and are an error of [`Cloth::build`]).
@@ -45,6 +50,8 @@ pub struct ClothOptions {
     /// stable step, 1 s).
     pub run: RunOptions,
 }
+
+chainable_setters!(ClothOptions { n: usize, stiffness: f64, bend_stiffness: Option<f64>, damping: f64, drag: f64, mass: f64, gravity: f64, pins: ClothPins, rest_length_scale: f64, run: RunOptions });
 
 impl Default for ClothOptions {
     fn default() -> Self {

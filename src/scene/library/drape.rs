@@ -3,10 +3,15 @@ use crate::integrator::IntegratorKind;
 use crate::scene::contact::{ContactSpec, ObstacleSpec, PlaneSpec, SphereSpec};
 use crate::scene::file::SceneFile;
 use crate::scene::forces::ForceSpec;
+use crate::setters::chainable_setters;
 use crate::system::ParticleSystem;
 
 /// Options of [`cloth_drape`].
+///
+/// `#[non_exhaustive]`: start from `DrapeOptions::default()` and set fields with the chainable
+/// setters of the same name, or assign them.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct DrapeOptions {
     /// Particles per side n (default 16: 256 particles, a drape of seconds in a release build).
     pub n: usize,
@@ -33,6 +38,20 @@ pub struct DrapeOptions {
     /// Run section (default backward Euler, h = 1/30 s, 4 s, energy every 1/30 s).
     pub run: RunOptions,
 }
+
+chainable_setters!(DrapeOptions {
+    n: usize,
+    stiffness: f64,
+    damping: f64,
+    drag: f64,
+    mass: f64,
+    height: f64,
+    sphere_radius: f64,
+    contact_stiffness: f64,
+    contact_thickness: f64,
+    friction: f64,
+    run: RunOptions
+});
 
 impl Default for DrapeOptions {
     fn default() -> Self {

@@ -2,10 +2,15 @@ use super::{last_axis, BuildError, RunOptions};
 use crate::scene::file::{ParticleSpec, RunSpec, SceneFile};
 use crate::scene::forces::{ForceSpec, GravitySpec, SpringSpec, SpringsSpec};
 use crate::scene::SceneSize;
+use crate::setters::chainable_setters;
 use crate::system::ParticleSystem;
 
 /// Options of [`jelly_cube`].
+///
+/// `#[non_exhaustive]`: start from `JellyOptions::default()` and set fields with the chainable
+/// setters of the same name, or assign them.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct JellyOptions {
     /// Particles per edge m (default 5; below 2 is taken as 2).
     pub m: usize,
@@ -26,6 +31,17 @@ pub struct JellyOptions {
     /// Run section (default [`RunOptions::default`]).
     pub run: RunOptions,
 }
+
+chainable_setters!(JellyOptions {
+    m: usize,
+    side: f64,
+    mass: f64,
+    stiffness: f64,
+    damping: f64,
+    spin: [f64; 3],
+    gravity: f64,
+    run: RunOptions
+});
 
 impl Default for JellyOptions {
     fn default() -> Self {

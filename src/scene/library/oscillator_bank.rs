@@ -3,10 +3,15 @@ use crate::integrator::IntegratorKind;
 use crate::scene::file::{ParticleSpec, RunSpec, SceneFile};
 use crate::scene::forces::{AnchorSpec, AnchorsSpec, ForceSpec};
 use crate::scene::SceneSize;
+use crate::setters::chainable_setters;
 use crate::system::ParticleSystem;
 
 /// Options of [`oscillator_bank`].
+///
+/// `#[non_exhaustive]`: start from `BankOptions::default()` and set fields with the chainable
+/// setters of the same name, or assign them.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct BankOptions {
     /// Number of oscillators N (default 16).
     pub n: usize,
@@ -24,6 +29,16 @@ pub struct BankOptions {
     /// Run section (default: RK4 at hω_max ≤ 1, 1 s).
     pub run: RunOptions,
 }
+
+chainable_setters!(BankOptions {
+    n: usize,
+    dimension: usize,
+    omega_min: f64,
+    omega_max: f64,
+    mass: f64,
+    velocity_amplitude: f64,
+    run: RunOptions
+});
 
 impl Default for BankOptions {
     fn default() -> Self {

@@ -1,8 +1,13 @@
 use crate::integrator::IntegratorKind;
 use crate::scene::file::{RunSpec, SceneFile};
+use crate::setters::chainable_setters;
 
 /// The `run` section a generator writes.
+///
+/// `#[non_exhaustive]`: start from `RunOptions::default()` and set fields with the chainable
+/// setters of the same name, or assign them.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct RunOptions {
     /// Integrator (default [`IntegratorKind::SymplecticEuler`]: one force evaluation per step,
     /// bounded energy error below its limit hω < 2).
@@ -17,6 +22,8 @@ pub struct RunOptions {
     /// Interval at which runs record energy (default `None`: start and end only).
     pub output_interval: Option<f64>,
 }
+
+chainable_setters!(RunOptions { integrator: IntegratorKind, dt: Option<f64>, t_end: f64, output_interval: Option<f64> });
 
 impl Default for RunOptions {
     fn default() -> Self {
