@@ -77,6 +77,17 @@ pub struct BenchArgs {
     /// Also copy the README's files (the table and two plots) into this directory.
     #[arg(long, value_name = "DIR")]
     pub docs: Option<PathBuf>,
+    /// When stderr is not a terminal: a progress line at most every S seconds while a phase
+    /// runs (besides its start and end lines; 0: after every run).
+    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = non_negative)]
+    pub progress_every: f64,
+}
+
+fn non_negative(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v >= 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("expected a number of seconds >= 0, got '{s}'")),
+    }
 }
 
 impl Default for BenchArgs {
@@ -92,22 +103,62 @@ impl Default for BenchArgs {
             quiet: false,
             jobs: 0,
             docs: None,
+            progress_every: 10.0,
         }
     }
 }
 
 /// Progress on stderr: a bar per phase on a terminal, plain lines otherwise (one when a phase
-/// of a case starts and one when it ends, with its time and capped runs).
+/// of a case starts, one when it ends, with its time and capped runs, and while it runs one at
+/// most every `every` seconds with the runs done so far, after a run finishes or, when none
+/// has for `every` seconds, from a heartbeat, so a log shows a long phase moving).
 struct Bar {
     bar: Mutex<Option<ProgressBar>>,
+    plain: Mutex<PlainPhase>,
     quiet: bool,
     terminal: bool,
+    every: f64,
     start: Instant,
 }
 
+/// The phase running, for the plain lines.
+struct PlainPhase {
+    label: String,
+    total: usize,
+    done: usize,
+    last_line: Instant,
+}
+
 impl Bar {
-    fn new(quiet: bool) -> Self {
-        Self { bar: Mutex::new(None), quiet, terminal: std::io::stderr().is_terminal(), start: Instant::now() }
+    fn new(quiet: bool, every: f64) -> Self {
+        let plain = PlainPhase { label: String::new(), total: 0, done: 0, last_line: Instant::now() };
+        Self {
+            bar: Mutex::new(None),
+            plain: Mutex::new(plain),
+            quiet,
+            terminal: std::io::stderr().is_terminal(),
+            every,
+            start: Instant::now(),
+        }
+    }
+
+    /// Called about once a second while the suite runs: in plain mode, a line when a phase has
+    /// printed nothing for `every` seconds (its runs may each take minutes).
+    fn heartbeat(&self) {
+        if self.quiet || self.terminal || self.every <= 0.0 {
+            return;
+        }
+        let mut plain = self.plain.lock().expect("not poisoned");
+        if plain.done < plain.total && plain.last_line.elapsed().as_secs_f64() >= self.every {
+            plain.last_line = Instant::now();
+            eprintln!(
+                "{:>7.1}s    {}: {}/{} runs, still running",
+                self.start.elapsed().as_secs_f64(),
+                plain.label,
+                plain.done,
+                plain.total
+            );
+        }
     }
 
     fn finish(&self) {
@@ -136,6 +187,8 @@ impl Progress for Bar {
         }
         if !self.terminal {
             eprintln!("{:>7.1}s  {text} ({total} runs)", self.start.elapsed().as_secs_f64());
+            let mut plain = self.plain.lock().expect("not poisoned");
+            *plain = PlainPhase { label: text, total, done: 0, last_line: Instant::now() };
             return;
         }
         let bar = ProgressBar::new(total as u64);
@@ -148,6 +201,25 @@ impl Progress for Bar {
     }
 
     fn tick(&self, what: &str) {
+        if self.quiet {
+            return;
+        }
+        if !self.terminal {
+            let mut plain = self.plain.lock().expect("not poisoned");
+            plain.done += 1;
+            // The last run's line would repeat the phase's end line.
+            if plain.done < plain.total && plain.last_line.elapsed().as_secs_f64() >= self.every {
+                plain.last_line = Instant::now();
+                eprintln!(
+                    "{:>7.1}s    {}: {}/{} runs ({what} done)",
+                    self.start.elapsed().as_secs_f64(),
+                    plain.label,
+                    plain.done,
+                    plain.total
+                );
+            }
+            return;
+        }
         if let Some(bar) = self.bar.lock().expect("not poisoned").as_ref() {
             bar.set_message(what.to_string());
             bar.inc(1);
@@ -190,8 +262,19 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     opts.out_dir = args.out.clone();
     opts.use_cache = !args.no_cache;
     opts.jobs = args.jobs;
-    let bar = Bar::new(args.quiet);
-    let report = bench::run_suite(&opts, &bar)?;
+    let bar = Bar::new(args.quiet, args.progress_every);
+    let running = std::sync::atomic::AtomicBool::new(true);
+    let report = std::thread::scope(|s| {
+        s.spawn(|| {
+            while running.load(std::sync::atomic::Ordering::Relaxed) {
+                std::thread::sleep(std::time::Duration::from_millis(250));
+                bar.heartbeat();
+            }
+        });
+        let report = bench::run_suite(&opts, &bar);
+        running.store(false, std::sync::atomic::Ordering::Relaxed);
+        report
+    })?;
     bar.finish();
     let mut files = bench::output::write_all(&report, &opts.out_dir)?;
     files.extend(crate::plots::write_plots(&report, &opts.out_dir)?);

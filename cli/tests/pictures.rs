@@ -147,3 +147,23 @@ fn an_interrupted_bench_leaves_parseable_results() {
         }
     }
 }
+
+#[test]
+fn bench_on_a_pipe_prints_progress_while_a_phase_runs() {
+    let dir = scratch("bench-progress");
+    let out = dir.join("out");
+    let args = ["bench", "--case", "oscillator", "--no-cache", "--progress-every", "0", "--out", out.to_str().unwrap()];
+    let kinds = ["--integrator", "forward-euler", "--integrator", "rk4", "--integrator", "backward-euler"];
+    let run = stiff(&[&args[..], &kinds[..]].concat());
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let log = text(&run.stderr);
+    // stderr is a pipe here: plain lines, not a bar. With --progress-every 0 every run of a
+    // phase but its last prints a line with the count so far (the last one is the end line).
+    for k in 1..3 {
+        let line = format!("[1/1] oscillator · largest stable step: {k}/3 runs (");
+        assert!(log.contains(&line), "no line '{line}' in\n{log}");
+    }
+    assert!(!log.contains("largest stable step: 3/3 runs"), "{log}");
+    assert!(log.contains("[1/1] oscillator · largest stable step (3 runs)"), "{log}");
+    assert!(log.contains("done in"), "{log}");
+}

@@ -42,8 +42,8 @@ impl SweepFamily {
 pub enum ReferenceKind {
     /// The closed-form solution of a linear scene.
     Exact,
-    /// A converged small-step RK4 run (see [`super::reference`]).
-    Rk4Richardson,
+    /// An error-controlled DOP853 run checked by a looser one (see [`super::reference`]).
+    Dop853Pair,
 }
 
 /// One benchmark case: a scene, a horizon and how to judge a run of it.
@@ -79,7 +79,7 @@ impl BenchCase {
         if self.scene.exact.is_some() {
             ReferenceKind::Exact
         } else {
-            ReferenceKind::Rk4Richardson
+            ReferenceKind::Dop853Pair
         }
     }
 

@@ -27,6 +27,9 @@ fn l_stable_at_h_max(cases: &[CaseReport]) -> Vec<Check> {
             let mut seen = 0;
             for c in cases {
                 if let Some(r) = c.results.iter().find(|r| r.integrator == name) {
+                    if r.stability.capped && r.stability.limit == StableStep::NotMeasured {
+                        continue;
+                    }
                     seen += 1;
                     if !matches!(r.stability.limit, StableStep::AtLeast { .. }) {
                         failed.push(format!("{} ({})", c.name, r.stability.limit.display()));
@@ -34,7 +37,9 @@ fn l_stable_at_h_max(cases: &[CaseReport]) -> Vec<Check> {
                 }
             }
             let claim = format!("{name} is stable at the largest h tried (≥ 0.1 s) on every case");
-            if failed.is_empty() {
+            if failed.is_empty() && seen == 0 {
+                Check { claim, passed: None, detail: "every search was capped before its first trial".into() }
+            } else if failed.is_empty() {
                 Check { claim, passed: Some(true), detail: format!("{seen} cases") }
             } else {
                 Check { claim, passed: Some(false), detail: format!("unstable on: {}", failed.join(", ")) }
@@ -53,6 +58,8 @@ fn chain_limits_match_theory(cases: &[CaseReport]) -> Check {
         for r in &c.results {
             if let Some(AnalyticLimit::Step { h, .. }) = r.analytic_limit {
                 match r.stability.limit {
+                    // Capped before any trial: nothing to compare.
+                    StableStep::NotMeasured => {}
                     StableStep::Between { stable, .. } => {
                         count += 1;
                         let dev = (stable / h - 1.0).abs();
@@ -86,6 +93,12 @@ fn implicit_beats_forward_euler(cases: &[CaseReport]) -> Check {
     let implicit: Vec<_> = case.results.iter().filter(|r| r.implicit).collect();
     if implicit.is_empty() {
         return Check { claim, passed: None, detail: "no implicit scheme is registered or selected".into() };
+    }
+    let not_measured = |r: &&super::report::IntegratorReport| r.stability.limit == StableStep::NotMeasured;
+    if case.results.iter().any(|r| r.integrator == "forward-euler" && not_measured(&r))
+        || implicit.iter().any(not_measured)
+    {
+        return Check { claim, passed: None, detail: "a search was capped before its first trial".into() };
     }
     let mut ok = true;
     let mut parts = Vec::new();

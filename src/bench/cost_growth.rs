@@ -40,8 +40,10 @@ pub struct CostGrowth {
 }
 
 /// Times `steps` steps of size `h` (after `warmup` untimed ones, which include the symbolic
-/// analysis) on the damped cloth n×n for every n in `sizes`. Once one size has taken more than
-/// `limit` s in all, the larger ones are skipped (marked [`CostPoint::capped`]).
+/// analysis) on the damped cloth n×n for every n in `sizes`. A size is skipped (marked
+/// [`CostPoint::capped`], and so are the larger ones) when the one before it, scaled by the
+/// ratio of particle counts (the cost of a step grows at least linearly), would take more than
+/// `limit` s.
 pub fn cost_growth(
     kind: IntegratorKind,
     sizes: &[usize],
@@ -51,8 +53,10 @@ pub fn cost_growth(
     limit: f64,
 ) -> Result<CostGrowth, BenchError> {
     let mut points = Vec::new();
+    let mut previous: Option<(usize, f64)> = None;
     let mut over = false;
     for &n in sizes {
+        over = over || previous.is_some_and(|(particles, time)| time * (n * n) as f64 / particles as f64 > limit);
         if over {
             let capped = CostPoint {
                 n,
@@ -93,7 +97,7 @@ pub fn cost_growth(
         let time_per_step = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
         let newton_per_step = if times.is_empty() { f64::NAN } else { newton as f64 / times.len() as f64 };
         points.push(CostPoint { n, particles: n * n, time_per_step, newton_per_step, failure, capped: false });
-        over = size_start.elapsed().as_secs_f64() > limit;
+        previous = Some((n * n, size_start.elapsed().as_secs_f64()));
     }
     let data: Vec<(f64, f64)> = points
         .iter()

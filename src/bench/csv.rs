@@ -22,6 +22,7 @@ pub fn render(report: &SuiteReport) -> String {
                 super::stability::StableStep::AtLeast { h } => (Some(h), None, "at-least"),
                 super::stability::StableStep::Between { stable, unstable } => (Some(stable), Some(unstable), "between"),
                 super::stability::StableStep::Below { h } => (None, Some(h), "below"),
+                super::stability::StableStep::NotMeasured => (None, None, "not-measured"),
             };
             let analytic = match r.analytic_limit {
                 Some(super::report::AnalyticLimit::Step { h, .. }) => Some(h),

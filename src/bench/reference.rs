@@ -1,29 +1,56 @@
 //! Reference positions at the horizon T.
 //!
-//! Exact for linear scenes with a closed form. Otherwise classical RK4 with N and 2N steps,
-//! starting from θ = h·(ω_max + damping rate) = 0.5 (power-iteration estimate at t = 0) and
-//! doubling N until the Richardson estimate of the finer run's error,
-//! max_i |x_i^{(2N)} − x_i^{(N)}| / (2⁴ − 1), is below [`REFERENCE_TOLERANCE`] (at most
-//! [`MAX_REFINEMENTS`] doublings; the estimate is reported either way). Results are cached as
-//! JSON under `<cache_dir>/ref-<key>.json`, keyed by a hash of the scene JSON, T and the method.
+//! Exact for linear scenes with a closed form. Otherwise a pair of error-controlled DOP853 runs
+//! (Dormand & Prince's 8th-order explicit Runge–Kutta; Hairer, Nørsett & Wanner, *Solving ODEs
+//! I*, §II.10) to T: the reference at rtol = atol = [`FINE_TOLERANCE`], checked by a run at
+//! [`CHECK_TOLERANCE`]. The estimate is the distance between the two,
+//! max_i |x_i^{fine} − x_i^{check}|: it measures the looser run's error (the global error of a
+//! tolerance-proportional method scales with the tolerance, so the fine run's is about
+//! 100× smaller), which makes it an upper bound of the reference's error. The reference is
+//! *converged* when the estimate is at most [`REFERENCE_TOLERANCE`]; it is used and reported
+//! with its estimate either way.
+//!
+//! Why DOP853 and not small-step RK4 (the suite's reference before): RK4 at θ = h·ω_max = 0.5,
+//! doubled until its Richardson estimate met 10⁻⁸ m, took 92 s for the undamped 16×16 cloth
+//! (four doublings), where DOP853 at 1e-10 took 4.9 s (one run each, load ≈ 11, release). On the
+//! chain at k = 10² N/m, the damped chain, the 8×8 cloth at k = 10⁴ N/m and the 5×5×5 jelly,
+//! the DOP853 run at 1e-12 lies from the RK4 reference at the distance RK4's own estimate
+//! predicts (6.2e-9 and 6.2e-9, 5.1e-9 and 4.9e-9, 6.0e-11 and 6.1e-11, 3.5e-10 and 3.5e-10 m).
+//! Where the steps are held by stability alone (the chain at k = 10⁸ N/m) RK4 was cheaper:
+//! 21.6 s against 15 s + 24 s for the pair. Scenes that are chaotic over T (the undamped chain
+//! released horizontally, the undamped 32×32 cloth) are not converged by either method: their
+//! estimate is reported with the tables.
+//!
+//! Results are cached as JSON under `<cache_dir>/ref-<key>.json`, keyed by a hash of the crate
+//! version, the scene JSON, T and [`METHOD`] ([`super::cache_key`]), so the suite computes each
+//! reference once per machine and version.
 
 use std::path::Path;
+use std::time::Instant;
 
 use super::cache_key::reference_key;
 use super::case::{BenchCase, ReferenceKind};
 use super::error::BenchError;
-use crate::analysis::SpectralBound;
-use crate::integrator::explicit::Rk4;
-use crate::system::ParticleSystem;
+use crate::driver::AdaptiveStepper;
+use crate::integrator::adaptive::{embedded_scheme, reached, AdaptiveOptions};
+use crate::integrator::IntegratorKind;
 
-/// Accepted Richardson estimate of the reference's position error, in metres.
+/// Largest accepted estimate of the reference's position error, in metres: below the smallest
+/// errors the suite reports meaningfully (the tolerance sweeps end at 10⁻⁸).
 pub const REFERENCE_TOLERANCE: f64 = 1e-8;
 
-/// Largest number of step doublings of the RK4 reference.
-pub const MAX_REFINEMENTS: usize = 6;
+/// rtol = atol of the reference run (positions in m, velocities in m/s).
+pub const FINE_TOLERANCE: f64 = 1e-12;
 
-/// θ = h·rate of the first RK4 reference run (RK4 is stable up to 2.78 on the real axis).
-const START_THETA: f64 = 0.5;
+/// rtol = atol of the check run.
+pub const CHECK_TOLERANCE: f64 = 1e-10;
+
+/// Most accepted steps of one reference run (the stiffest case, the 8×8 cloth at k = 10⁸ N/m,
+/// needs about 10⁵).
+pub const MAX_REFERENCE_STEPS: usize = 20_000_000;
+
+/// The method's description, part of the cache key: a change of method recomputes the cache.
+pub const METHOD: &str = "dop853-pair-1e-12-1e-10-v2";
 
 /// Positions of every particle at T, with how they were obtained.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -34,12 +61,20 @@ pub struct ReferenceSolution {
     pub horizon: f64,
     /// Positions of every particle at T.
     pub positions: Vec<[f64; 3]>,
-    /// RK4 step of the finer run (numerical references).
-    pub rk4_h: Option<f64>,
-    /// Richardson estimate of the max position error (m) (numerical references).
-    pub richardson_error: Option<f64>,
+    /// Accepted steps of the reference run (numerical references).
+    pub steps: Option<usize>,
+    /// Estimate of the max position error (m): the distance to the check run (numerical
+    /// references).
+    pub error_estimate: Option<f64>,
     /// The estimate met [`REFERENCE_TOLERANCE`] (always true for exact references).
     pub converged: bool,
+    /// Stopped by the suite's time budget: without `positions` (empty) when the reference run
+    /// was stopped, without `error_estimate` when the check run was. Never cached.
+    #[serde(default)]
+    pub capped: bool,
+    /// Wall time of both runs in s when computed (not read from the cache).
+    #[serde(default)]
+    pub compute_time: f64,
     /// Cache key (numerical references).
     pub key: Option<String>,
     /// Read from the cache rather than computed in this run.
@@ -47,35 +82,56 @@ pub struct ReferenceSolution {
     pub from_cache: bool,
 }
 
-const METHOD: &str = "rk4-richardson-theta0.5-tol1e-8-v1";
+/// Positions at T and accepted steps of one run.
+type RunEnd = (Vec<[f64; 3]>, usize);
 
-fn rk4_positions(case: &BenchCase, sys0: &ParticleSystem<3>, n: usize) -> Result<Vec<[f64; 3]>, BenchError> {
+/// Positions at T and accepted steps of one DOP853 run at rtol = atol = `tol`; `None` when
+/// stopped at `deadline`.
+fn dop853_positions(case: &BenchCase, tol: f64, deadline: Option<Instant>) -> Result<Option<RunEnd>, BenchError> {
     let mut sys = case.scene.build().map_err(|source| BenchError::Scene { case: case.name.clone(), source })?;
-    debug_assert_eq!(sys.len(), sys0.len());
     sys.set_energy_tracking(false);
-    let h = case.horizon / n as f64;
-    let mut rk4 = Rk4::default();
-    for _ in 0..n {
-        sys.step(&mut rk4, h).map_err(|source| BenchError::ReferenceStep { case: case.name.clone(), h, source })?;
+    let mut options = AdaptiveOptions::with_tolerances(tol, tol);
+    options.max_steps = MAX_REFERENCE_STEPS;
+    let adaptive = |source| BenchError::Adaptive { case: case.name.clone(), source };
+    let mut stepper =
+        AdaptiveStepper::new(embedded_scheme::<3>(IntegratorKind::Dop853, &options), options).map_err(adaptive)?;
+    while !reached(sys.time(), case.horizon) {
+        if deadline.is_some_and(|d| Instant::now() > d) {
+            return Ok(None);
+        }
+        stepper.step(&mut sys, case.horizon).map_err(adaptive)?;
     }
-    Ok(sys.positions().to_vec())
+    Ok(Some((sys.positions().to_vec(), stepper.stats().accepted)))
 }
 
-fn max_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+/// max_i |a_i − b_i| (Euclidean per particle).
+pub fn max_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     a.iter().zip(b).map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).powi(2)).sum::<f64>().sqrt()).fold(0.0, f64::max)
 }
 
 /// The reference of `case`, from the cache in `cache_dir` when present (and written there
 /// after computing it).
 pub fn reference(case: &BenchCase, cache_dir: Option<&Path>) -> Result<ReferenceSolution, BenchError> {
+    reference_until(case, cache_dir, None)
+}
+
+/// [`reference`], its runs stopped at `deadline` (the result is then marked
+/// [`ReferenceSolution::capped`] and not cached).
+pub fn reference_until(
+    case: &BenchCase,
+    cache_dir: Option<&Path>,
+    deadline: Option<Instant>,
+) -> Result<ReferenceSolution, BenchError> {
     if let Some(positions) = case.scene.exact_positions(case.horizon) {
         return Ok(ReferenceSolution {
             kind: ReferenceKind::Exact,
             horizon: case.horizon,
             positions,
-            rk4_h: None,
-            richardson_error: None,
+            steps: None,
+            error_estimate: None,
             converged: true,
+            capped: false,
+            compute_time: 0.0,
             key: None,
             from_cache: false,
         });
@@ -86,44 +142,57 @@ pub fn reference(case: &BenchCase, cache_dir: Option<&Path>) -> Result<Reference
         if let Ok(text) = std::fs::read_to_string(path) {
             // An unreadable or stale cache file is recomputed, not trusted.
             if let Ok(mut r) = serde_json::from_str::<ReferenceSolution>(&text) {
-                if r.key.as_deref() == Some(key.as_str()) {
+                if r.key.as_deref() == Some(key.as_str()) && r.positions.len() == case.scene.n_particles() {
                     r.from_cache = true;
                     return Ok(r);
                 }
             }
         }
     }
-    let mut sys0 = case.scene.build().map_err(|source| BenchError::Scene { case: case.name.clone(), source })?;
-    let rate = SpectralBound::estimate(&mut sys0, 100).rate().max(1e-12);
-    let mut n = ((case.horizon * rate / START_THETA).ceil() as usize).max(8);
-    let mut coarse = rk4_positions(case, &sys0, n)?;
-    let mut result = None;
-    for _ in 0..=MAX_REFINEMENTS {
-        let fine = rk4_positions(case, &sys0, 2 * n)?;
-        let estimate = max_distance(&fine, &coarse) / 15.0;
-        let done = estimate <= REFERENCE_TOLERANCE;
-        result = Some((fine.clone(), estimate, 2 * n, done));
-        if done {
-            break;
-        }
-        coarse = fine;
-        n *= 2;
-    }
-    let (positions, estimate, steps, converged) = result.expect("loop runs at least once");
-    let r = ReferenceSolution {
-        kind: ReferenceKind::Rk4Richardson,
-        horizon: case.horizon,
-        positions,
-        rk4_h: Some(case.horizon / steps as f64),
-        richardson_error: Some(estimate),
-        converged,
-        key: Some(key),
-        from_cache: false,
-    };
-    if let Some(path) = &path {
+    let r = dop853_pair(case, deadline)?;
+    if let (Some(path), false) = (&path, r.capped) {
+        let r = ReferenceSolution { key: Some(key), ..r.clone() };
         let io = |source| BenchError::Io { path: path.clone(), source };
         std::fs::create_dir_all(path.parent().expect("joined to a directory")).map_err(io)?;
         std::fs::write(path, serde_json::to_string(&r).expect("plain data serializes")).map_err(io)?;
+        return Ok(r);
     }
-    Ok(r)
+    Ok(ReferenceSolution { key: (!r.capped).then_some(key), ..r })
+}
+
+/// The DOP853 pair of the module docs for `case` (also for a case with an exact solution: the
+/// tests check the pair against it), its runs stopped at `deadline`; not cached, no key.
+pub fn dop853_pair(case: &BenchCase, deadline: Option<Instant>) -> Result<ReferenceSolution, BenchError> {
+    let start = Instant::now();
+    let capped = |positions: Vec<[f64; 3]>, steps: Option<usize>| ReferenceSolution {
+        kind: ReferenceKind::Dop853Pair,
+        horizon: case.horizon,
+        positions,
+        steps,
+        error_estimate: None,
+        converged: false,
+        capped: true,
+        compute_time: start.elapsed().as_secs_f64(),
+        key: None,
+        from_cache: false,
+    };
+    let Some((positions, steps)) = dop853_positions(case, FINE_TOLERANCE, deadline)? else {
+        return Ok(capped(Vec::new(), None));
+    };
+    let Some((check, _)) = dop853_positions(case, CHECK_TOLERANCE, deadline)? else {
+        return Ok(capped(positions, Some(steps)));
+    };
+    let estimate = max_distance(&positions, &check);
+    Ok(ReferenceSolution {
+        kind: ReferenceKind::Dop853Pair,
+        horizon: case.horizon,
+        positions,
+        steps: Some(steps),
+        error_estimate: Some(estimate),
+        converged: estimate <= REFERENCE_TOLERANCE,
+        capped: false,
+        compute_time: start.elapsed().as_secs_f64(),
+        key: None,
+        from_cache: false,
+    })
 }

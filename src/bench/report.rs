@@ -35,6 +35,7 @@ impl StepRatio {
     pub fn of(a: &StableStep, b: &StableStep) -> Self {
         use StableStep::*;
         let bound = match (a, b) {
+            (NotMeasured, _) | (_, NotMeasured) => Bound::Unknown,
             (Between { .. }, Between { .. }) => Bound::Measured,
             (AtLeast { .. }, AtLeast { .. }) | (Below { .. }, Below { .. }) => Bound::Unknown,
             (AtLeast { .. }, _) | (_, Below { .. }) => Bound::AtLeast,
@@ -75,26 +76,34 @@ pub enum AnalyticLimit {
 /// How the reference was obtained.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ReferenceSummary {
-    /// Exact or RK4.
+    /// Exact or DOP853.
     pub kind: ReferenceKind,
-    /// RK4 step.
-    pub rk4_h: Option<f64>,
-    /// Richardson estimate of its max position error (m).
-    pub richardson_error: Option<f64>,
+    /// Accepted steps of the reference run.
+    pub steps: Option<usize>,
+    /// Estimate of its max position error (m): the distance to the check run.
+    pub error_estimate: Option<f64>,
     /// Met the tolerance.
     pub converged: bool,
+    /// Stopped by the suite's time budget (see [`ReferenceSolution::capped`]).
+    #[serde(default)]
+    pub capped: bool,
     /// Read from the cache.
     pub from_cache: bool,
+    /// Wall time of the reference runs in s (0 when read from the cache).
+    #[serde(default)]
+    pub compute_time: f64,
 }
 
 impl From<&ReferenceSolution> for ReferenceSummary {
     fn from(r: &ReferenceSolution) -> Self {
         Self {
             kind: r.kind,
-            rk4_h: r.rk4_h,
-            richardson_error: r.richardson_error,
+            steps: r.steps,
+            error_estimate: r.error_estimate,
             converged: r.converged,
+            capped: r.capped,
             from_cache: r.from_cache,
+            compute_time: if r.from_cache { 0.0 } else { r.compute_time },
         }
     }
 }

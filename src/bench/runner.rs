@@ -8,12 +8,14 @@
 //! ([`super::stream`]), so an interrupted suite keeps what it measured.
 //!
 //! **Caps.** Wall-time caps keep the full suite within its budget ([`SuiteOptions::new`] has
-//! the numbers): each timed run ([`SuiteOptions::run_time_limit`],
-//! [`SuiteOptions::adaptive_time_limit`]), each stability search
-//! ([`StabilityOptions::time_limit`]), each case ([`SuiteOptions::case_time_limit`]: once a
-//! case has used it, its remaining runs are skipped) and each cost-growth size. A run stopped
-//! by a cap is marked `capped` (`WorkPoint::capped`, `StabilityResult::capped`) and reported
-//! as such, never as failed: it says nothing about the scheme.
+//! the numbers): the suite ([`SuiteOptions::time_budget`]), each case
+//! ([`SuiteOptions::case_time_limit`], and never more than its share of what is left of the
+//! budget: once a case has used its cap, its remaining runs are skipped), each timed run
+//! ([`SuiteOptions::run_time_limit`], [`SuiteOptions::adaptive_time_limit`]), each stability
+//! search ([`StabilityOptions::time_limit`], and never past the case's cap) and each
+//! cost-growth integrator. A run stopped by a cap is marked `capped` (`WorkPoint::capped`,
+//! `StabilityResult::capped`) and reported as such, never as failed: it says nothing about the
+//! scheme. The references are not capped (a case without one has no errors); they are cached.
 //!
 //! **Parallelism.** [`SuiteOptions::jobs`] threads (rayon) run the untimed searches and
 //! series; timed runs always go one at a time, so that they do not compete for the cores.
@@ -26,7 +28,7 @@ use super::checks;
 use super::cost_growth::{cost_growth, CostGrowth};
 use super::energy_decay::{energy_decay, EnergyDecay};
 use super::error::BenchError;
-use super::reference::{reference, ReferenceSolution, REFERENCE_TOLERANCE};
+use super::reference::{reference_until, ReferenceSolution, CHECK_TOLERANCE, FINE_TOLERANCE, REFERENCE_TOLERANCE};
 use super::report::{AdaptiveReport, AnalyticLimit, CaseReport, IntegratorReport, StepRatio, SuiteReport};
 use super::stability::{largest_stable_step, StabilityOptions, StabilityResult};
 use super::stream::ResultStream;
@@ -36,6 +38,16 @@ use super::tolerance_sweep::{
 use super::work_precision::{mark_pareto, measure, sweep_steps, TimingOptions, WorkPoint};
 use crate::analysis::StabilityModel;
 use crate::integrator::IntegratorKind;
+
+/// Wall-time budget of the full suite in s (18 minutes; the target is 20 on two cores).
+pub const FULL_SUITE_BUDGET: f64 = 18.0 * 60.0;
+
+/// Share of [`SuiteOptions::time_budget`] the references may take (they are cached, so this
+/// binds only on a machine's first run): a reference unfinished by then is marked capped.
+pub const REFERENCE_SHARE: f64 = 0.3;
+
+/// Share of [`SuiteOptions::time_budget`] kept for the cost-growth measurement.
+pub const COST_GROWTH_SHARE: f64 = 0.1;
 
 /// What to run and how hard.
 #[derive(Clone, Debug, PartialEq)]
@@ -75,6 +87,9 @@ pub struct SuiteOptions {
     pub case_time_limit: f64,
     /// Wall-time cap of one cost-growth size (s): larger sizes of that integrator are skipped.
     pub cost_time_limit: f64,
+    /// Wall-time budget of the whole suite (s), references included: each case gets at most
+    /// its share of what is left ([`COST_GROWTH_SHARE`] of the budget is kept for cost growth).
+    pub time_budget: f64,
     /// Threads for the parallel phases (0: rayon's default, one per core).
     pub jobs: usize,
 }
@@ -83,9 +98,9 @@ impl SuiteOptions {
     /// The settings of the quick or the full suite, writing to `bench-out/`.
     ///
     /// Caps: quick — 0.5 s per error-controlled run, 30 s per fixed-step run and per stability
-    /// search, no case cap; full — 5 s per timed run, 20 s per stability search, 60 s per case,
-    /// 30 s per cost-growth size (so its 26 cases stay within the 20 minutes of the issue on
-    /// two cores: at most 26 × 60 s plus references and cost growth, far less in practice).
+    /// search, no case cap, no budget; full — a budget of 18 minutes (the issue's bound is 20 on
+    /// two cores), 5 s per timed run, 20 s per stability search, 60 s per case but never more
+    /// than its share of the budget left, 30 s per cost-growth size.
     pub fn new(suite: Suite) -> Self {
         let quick = suite == Suite::Quick;
         Self {
@@ -108,6 +123,7 @@ impl SuiteOptions {
             run_time_limit: if quick { 30.0 } else { 5.0 },
             case_time_limit: if quick { f64::INFINITY } else { 60.0 },
             cost_time_limit: if quick { f64::INFINITY } else { 30.0 },
+            time_budget: if quick { f64::INFINITY } else { FULL_SUITE_BUDGET },
             jobs: 0,
         }
     }
@@ -181,8 +197,9 @@ pub fn definitions(opts: &SuiteOptions) -> Vec<String> {
          max = max_i |x_i - x_i_ref|, rms = sqrt(mean_i |x_i - x_i_ref|^2)"
             .into(),
         format!(
-            "reference: exact closed form for linear scenes; else RK4 with N and 2N steps from h*rate = 0.5, \
-             doubled until the Richardson estimate |x_2N - x_N|/15 <= {REFERENCE_TOLERANCE:e} m"
+            "reference: exact closed form for linear scenes; else DOP853 at rtol = atol = {FINE_TOLERANCE:e}, \
+             error estimate max_i |x_i - x_i_check| against a run at {CHECK_TOLERANCE:e}, converged when <= \
+             {REFERENCE_TOLERANCE:e} m"
         ),
         format!(
             "stable: every step succeeds and (K+U)(t_n) - W(t_n) <= (K+U)(0) + {}*S for all n, \
@@ -200,11 +217,16 @@ pub fn definitions(opts: &SuiteOptions) -> Vec<String> {
             .into(),
         format!(
             "capped: stopped by a wall-time cap, not measured (not a failure): {} s per fixed-step run, {} s per \
-             error-controlled run, {} per stability search, {} per case",
+             error-controlled run, {} per stability search, {} per case, suite budget {}",
             opts.run_time_limit,
             opts.adaptive_time_limit,
             opts.stability.time_limit.map_or("none".into(), |l| format!("{l} s")),
-            if opts.case_time_limit.is_finite() { format!("{} s", opts.case_time_limit) } else { "none".into() }
+            if opts.case_time_limit.is_finite() { format!("{} s", opts.case_time_limit) } else { "none".into() },
+            if opts.time_budget.is_finite() {
+                format!("{} s (a case gets at most its share of what is left)", opts.time_budget)
+            } else {
+                "none".into()
+            }
         ),
     ]
 }
@@ -254,6 +276,11 @@ struct CaseClock {
 }
 
 impl CaseClock {
+    /// The clock of a case started now, capped at `case_cap` s and at an equal share of what is
+    /// left of the budget (`left` s) among `cases_left` cases (this one included).
+    fn new(case_cap: f64, left: f64, cases_left: usize) -> Self {
+        Self { start: Instant::now(), limit: case_cap.min(left.max(0.0) / cases_left.max(1) as f64) }
+    }
     fn spent(&self) -> bool {
         self.start.elapsed().as_secs_f64() > self.limit
     }
@@ -272,8 +299,12 @@ fn run(opts: &SuiteOptions, progress: &dyn Progress) -> Result<SuiteReport, Benc
 
     progress.phase(None, "references", cases.len());
     let phase_start = Instant::now();
+    let deadline = opts
+        .time_budget
+        .is_finite()
+        .then(|| start + std::time::Duration::from_secs_f64(REFERENCE_SHARE * opts.time_budget));
     let references: Vec<ReferenceSolution> = par_map(&cases, |c| {
-        let r = reference(c, cache.as_deref());
+        let r = reference_until(c, cache.as_deref(), deadline);
         if let Ok(r) = &r {
             let summary: super::report::ReferenceSummary = r.into();
             let _ = stream.record("reference", Some(&c.name), None, &summary);
@@ -283,23 +314,33 @@ fn run(opts: &SuiteOptions, progress: &dyn Progress) -> Result<SuiteReport, Benc
     })
     .into_iter()
     .collect::<Result<_, _>>()?;
-    progress.phase_done(phase_start.elapsed().as_secs_f64(), 0);
+    progress.phase_done(phase_start.elapsed().as_secs_f64(), references.iter().filter(|r| r.capped).count());
 
     let adaptive_kinds = opts.adaptive_kinds();
+    let growth_runs = !opts.cost_sizes.is_empty() && opts.case.is_none();
+    let cases_budget = opts.time_budget * if growth_runs { 1.0 - COST_GROWTH_SHARE } else { 1.0 };
     let mut measured = Vec::with_capacity(cases.len());
     for (i, c) in cases.iter().enumerate() {
         let tag = CaseTag { index: i, count: cases.len(), name: &c.name };
-        let clock = CaseClock { start: Instant::now(), limit: opts.case_time_limit };
+        let left = cases_budget - start.elapsed().as_secs_f64();
+        let mut clock = CaseClock::new(opts.case_time_limit, left, cases.len() - i);
+        if references[i].positions.is_empty() {
+            // No reference within the budget: no errors to measure, every run is skipped.
+            clock.limit = 0.0;
+        }
         measured.push(run_case(opts, c, tag, &kinds, &adaptive_kinds, &references[i], &clock, &stream, progress)?);
     }
 
     let implicit: Vec<IntegratorKind> = kinds.iter().copied().filter(|k| k.is_implicit()).collect();
     let mut growth: Vec<CostGrowth> = Vec::new();
-    if !opts.cost_sizes.is_empty() && opts.case.is_none() {
+    if growth_runs {
         progress.phase(None, "cost growth", implicit.len());
         let phase_start = Instant::now();
-        for &kind in &implicit {
-            let g = cost_growth(kind, &opts.cost_sizes, 1e-2, 2, opts.cost_steps, opts.cost_time_limit)?;
+        for (i, &kind) in implicit.iter().enumerate() {
+            // An equal share of what is left of the budget per integrator, split over its sizes.
+            let left = (opts.time_budget - start.elapsed().as_secs_f64()).max(0.0);
+            let share = left / ((implicit.len() - i) * opts.cost_sizes.len()) as f64;
+            let g = cost_growth(kind, &opts.cost_sizes, 1e-2, 2, opts.cost_steps, opts.cost_time_limit.min(share))?;
             stream.record("cost-growth", None, Some(kind.name()), &g)?;
             growth.push(g);
             progress.tick(kind.name());
@@ -343,8 +384,14 @@ fn run_case(
     progress.phase(Some(tag), "largest stable step", kinds.len());
     let phase_start = Instant::now();
     let stability: Vec<StabilityResult> = par_map(kinds, |&kind| {
+        if clock.spent() {
+            // Not even a first trial: one implicit step of a large cloth can take seconds.
+            return Ok(StabilityResult::not_measured());
+        }
         let build = || c.scene.build().map_err(|source| BenchError::Scene { case: c.name.clone(), source });
-        let r = largest_stable_step::<3>(&build, kind, c.horizon, c.h_max, &opts.stability);
+        let mut stability = opts.stability;
+        stability.time_limit = Some(clock.run_limit(stability.time_limit.unwrap_or(f64::INFINITY)));
+        let r = largest_stable_step::<3>(&build, kind, c.horizon, c.h_max, &stability);
         if let Ok(r) = &r {
             let _ = record("stability", kind, r);
         }

@@ -43,9 +43,9 @@ pub struct StabilityOptions {
     pub shrink: f64,
     /// Largest number of steps of one trial run (default 200 000).
     pub max_steps: usize,
-    /// Wall-time cap of one search in s (default none). The first trial (at h_max) always
-    /// runs to its end; a later trial still running when the cap is reached is abandoned and
-    /// the search reports the bracket found so far, marked [`StabilityResult::capped`].
+    /// Wall-time cap of one search in s (default none). A trial still running when the cap is
+    /// reached is abandoned and the search reports the bracket found so far (nothing,
+    /// [`StableStep::NotMeasured`], if it was the first), marked [`StabilityResult::capped`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_limit: Option<f64>,
 }
@@ -175,6 +175,9 @@ pub enum StableStep {
         /// Smallest h tried (unstable).
         h: f64,
     },
+    /// Nothing established: the search's time cap ran out before its first trial finished
+    /// (always with [`StabilityResult::capped`]).
+    NotMeasured,
 }
 
 impl StableStep {
@@ -183,6 +186,7 @@ impl StableStep {
         match *self {
             Self::AtLeast { h } | Self::Below { h } => h,
             Self::Between { stable, .. } => stable,
+            Self::NotMeasured => f64::NAN,
         }
     }
 
@@ -191,7 +195,7 @@ impl StableStep {
         match *self {
             Self::AtLeast { h } => Some(h),
             Self::Between { stable, .. } => Some(stable),
-            Self::Below { .. } => None,
+            Self::Below { .. } | Self::NotMeasured => None,
         }
     }
 
@@ -201,6 +205,7 @@ impl StableStep {
             Self::AtLeast { h } => format!("≥{h:.3}"),
             Self::Between { stable, .. } => format!("{stable:.3e}"),
             Self::Below { h } => format!("<{h:.1e}"),
+            Self::NotMeasured => "capped".into(),
         }
     }
 }
@@ -218,6 +223,14 @@ pub struct StabilityResult {
     /// the bracket known by then (wider than the requested tolerance).
     #[serde(default)]
     pub capped: bool,
+}
+
+impl StabilityResult {
+    /// A search skipped by a time cap: [`StableStep::NotMeasured`], no trials, marked capped
+    /// (the energy scale, never computed, is 0).
+    pub fn not_measured() -> Self {
+        Self { limit: StableStep::NotMeasured, trials: Vec::new(), energy_scale: 0.0, capped: true }
+    }
 }
 
 /// Runs one trial: a fresh scene from `build`, a fresh `kind` integrator, steps of h over T.
@@ -285,9 +298,8 @@ pub fn largest_stable_step<const D: usize>(
     let start = std::time::Instant::now();
     let deadline = opts.time_limit.map(|l| start + std::time::Duration::from_secs_f64(l.clamp(0.0, 1e9)));
     // Some(stable?) for a finished trial, None for one abandoned at the deadline.
-    let mut run = |h: f64, trials: &mut Vec<Trial>, first: bool| -> Result<Option<bool>, BenchError> {
-        let ((t, s), abandoned) =
-            trial_until(build, kind, horizon, h, opts.growth_factor, if first { None } else { deadline })?;
+    let mut run = |h: f64, trials: &mut Vec<Trial>| -> Result<Option<bool>, BenchError> {
+        let ((t, s), abandoned) = trial_until(build, kind, horizon, h, opts.growth_factor, deadline)?;
         scale = s;
         if abandoned {
             return Ok(None);
@@ -298,15 +310,17 @@ pub fn largest_stable_step<const D: usize>(
     };
     let (limit, capped) = 'search: {
         let mut hi = h_max;
-        if run(hi, &mut trials, true)? == Some(true) {
-            break 'search (StableStep::AtLeast { h: h_max }, false);
+        match run(hi, &mut trials)? {
+            Some(true) => break 'search (StableStep::AtLeast { h: h_max }, false),
+            Some(false) => {}
+            None => break 'search (StableStep::NotMeasured, true),
         }
         let mut lo = loop {
             let h = hi / opts.shrink;
             if h < floor {
                 break 'search (StableStep::Below { h: hi }, false);
             }
-            match run(h, &mut trials, false)? {
+            match run(h, &mut trials)? {
                 Some(true) => break h,
                 Some(false) => hi = h,
                 // Unstable at hi, not known below it.
@@ -315,7 +329,7 @@ pub fn largest_stable_step<const D: usize>(
         };
         while hi / lo > 1.0 + opts.rel_tol {
             let mid = (lo * hi).sqrt();
-            match run(mid, &mut trials, false)? {
+            match run(mid, &mut trials)? {
                 Some(true) => lo = mid,
                 Some(false) => hi = mid,
                 None => break 'search (StableStep::Between { stable: lo, unstable: hi }, true),

@@ -38,11 +38,21 @@ fn case_header(c: &CaseReport) -> String {
         c.name, c.description, c.particles, c.horizon, c.default_h
     );
     let r = &c.reference;
-    match (r.rk4_h, r.richardson_error) {
-        (Some(h), Some(e)) => {
+    match (r.steps, r.error_estimate) {
+        _ if r.capped => {
             let _ = write!(
                 s,
-                "\n   reference: RK4 h = {h:.2e} s, Richardson error ≈ {e:.1e} m{}{}",
+                "\n   reference: capped by the suite's time budget{}",
+                match r.steps {
+                    Some(n) => format!(" before its check (DOP853, {n} steps, error not estimated)"),
+                    None => " (not computed): the case's runs are skipped".into(),
+                }
+            );
+        }
+        (Some(steps), Some(e)) => {
+            let _ = write!(
+                s,
+                "\n   reference: DOP853, {steps} steps, error ≤ {e:.1e} m{}{}",
                 if r.converged { "" } else { " (NOT CONVERGED)" },
                 if r.from_cache { " [cached]" } else { "" }
             );

@@ -1,7 +1,7 @@
 //! stiff's error-controlled schemes beside diffsol's BDF, TR-BDF2 and ESDIRK34 on the benchmark
 //! registry's damped scenes: for each scheme a tolerance sweep (rtol = atol from 1e-1 down by
 //! √10), and the wall time to reach max position error 1e-3 m and 1e-5 m at T = 1 s
-//! ([`time_to_error`]), against the suite's reference (RK4, Richardson-checked to 1e-8 m) or a
+//! ([`time_to_error`]), against the suite's reference (DOP853 at 1e-12, checked at 1e-10 to 1e-8 m) or a
 //! tighter one where that did not converge ([`reference`]).
 //!
 //! ```text

@@ -1,4 +1,4 @@
-//! Reference positions at T: the suite's (RK4 with a Richardson check, cached under
+//! Reference positions at T: the suite's (DOP853 at 1e-12 checked at 1e-10, cached under
 //! `bench-out/cache/`) when it converged to its 1e-8 m target; otherwise DOP853 at
 //! rtol = atol = 1e-13, with its error estimated by the distance to the run at 1e-12 (cached
 //! as text under `bench-out/cache/compare-ref-<key>.txt`: it takes minutes on the 32×32 cloth).
@@ -64,12 +64,12 @@ fn dop853(case: &BenchCase, tol: f64) -> Result<Vec<[f64; 3]>, String> {
 /// The reference of `case` (see the module doc).
 pub fn reference(case: &BenchCase) -> Result<Reference, String> {
     let r = suite_reference(case, Some(Path::new("bench-out/cache"))).map_err(|e| e.to_string())?;
-    let rk4 = r.richardson_error.unwrap_or(0.0);
+    let suite = r.error_estimate.unwrap_or(0.0);
     if r.converged {
         return Ok(Reference {
             positions: r.positions,
-            error: rk4,
-            what: format!("RK4, Richardson estimate {rk4:.1e} m"),
+            error: suite,
+            what: format!("DOP853 at 1e-12, {suite:.1e} m from the run at 1e-10"),
         });
     }
     let path = Path::new("bench-out/cache")
@@ -81,8 +81,8 @@ pub fn reference(case: &BenchCase) -> Result<Reference, String> {
     let fine = dop853(case, 1e-13)?;
     let error = max_distance(&fine, &coarse);
     let what = format!(
-        "DOP853 at rtol = atol = 1e-13, {error:.1e} m from the run at 1e-12; the suite's RK4 reference did not reach \
-         {REFERENCE_TOLERANCE:.0e} m (Richardson estimate {rk4:.1e} m) and is {:.1e} m away",
+        "DOP853 at rtol = atol = 1e-13, {error:.1e} m from the run at 1e-12; the suite's reference did not reach \
+         {REFERENCE_TOLERANCE:.0e} m (estimate {suite:.1e} m) and is {:.1e} m away",
         max_distance(&fine, &r.positions)
     );
     let r = Reference { positions: fine, error, what };
