@@ -65,6 +65,40 @@ pub enum CliError {
         /// What failed, with the file.
         message: String,
     },
+    /// A recorded motion (`stiff fit --target`) that cannot be read or does not fit the scene.
+    #[error("--target: {source}")]
+    Target {
+        /// What is wrong.
+        source: Box<stiff::fit::TargetError>,
+    },
+    /// `stiff fit --params` names a parameter the scene does not have.
+    #[error("--params: {source}\n  valid names for this scene: {valid} (append [] for one value per element)")]
+    Params {
+        /// What is wrong.
+        source: Box<stiff::gradient::GradientError>,
+        /// The scene's valid parameter names, comma-separated.
+        valid: String,
+    },
+    /// `stiff fit` with an integrator that has no discrete adjoint.
+    #[error("integrator `{integrator}` has no discrete adjoint: pass --integrator backward-euler, bdf2 or implicit-midpoint")]
+    NotDifferentiable {
+        /// The scene's integrator.
+        integrator: String,
+    },
+    /// A fit whose simulation or minimization failed.
+    #[error("fit: {source}")]
+    Fit {
+        /// What failed.
+        source: Box<stiff::fit::FitError>,
+    },
+    /// A fit that used all its iterations (the values printed are the best found).
+    #[error("the fit did not converge in {iterations} L-BFGS iterations ({termination}); raise --max-iterations")]
+    FitNotConverged {
+        /// Iterations used.
+        iterations: u64,
+        /// argmin's termination reason.
+        termination: String,
+    },
     /// stdout was closed by its reader (e.g. `stiff scene cloth | head`): not an error.
     #[error("broken pipe")]
     BrokenPipe,

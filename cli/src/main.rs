@@ -9,6 +9,7 @@
 //! stiff bench --list
 //! stiff stability SCENE.json --integrator NAME [--t-end T] [--h-max H]
 //! stiff run SCENE.json --frames DIR [--fps 30] --plot energy.svg
+//! stiff fit SCENE.json --target FRAMES_DIR --params springs.stiffness,springs.damping [--integrator NAME] [--dt H] [--json]
 //! stiff render DIR|SCENE.json [--out PNG_DIR] [--gif anim.gif] [--compare NAME] [--plot energy.svg]
 //! stiff
 //! ```
@@ -20,6 +21,7 @@
 mod bench;
 mod energy_plot;
 mod error;
+mod fit;
 mod output;
 mod plots;
 mod progress;
@@ -57,6 +59,8 @@ enum Command {
     Stability(bench::StabilityArgs),
     /// Draw frames (a directory from `run --frames`, or a scene file) to PNG and GIF.
     Render(render::RenderArgs),
+    /// Fit parameters of a scene (springs.stiffness, …) to a recorded motion (`run --frames`).
+    Fit(fit::FitArgs),
 }
 
 fn main() -> ExitCode {
@@ -67,6 +71,7 @@ fn main() -> ExitCode {
         Some(Command::Bench(args)) => bench::run(&args),
         Some(Command::Stability(args)) => bench::stability(&args),
         Some(Command::Render(args)) => render::render(&args),
+        Some(Command::Fit(args)) => fit::run(&args),
         None => bench::run(&bench::BenchArgs::default()),
     };
     match result {

@@ -8,8 +8,10 @@ use super::{FitError, Transform};
 use crate::gradient::{adjoint_gradient, GradientError, GradientRun, GradientStats, Parameters, TrajectoryLoss};
 use crate::system::ParticleSystem;
 
-/// Options of [`fit`]. Plain data; every field has a documented default.
+/// Options of [`fit`]. Plain data; every field has a documented default and a chainable setter
+/// of its name (`FitOptions::default().max_iterations(200)`).
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct FitOptions {
     /// L-BFGS iterations at most (default 100).
     pub max_iterations: u64,
@@ -31,6 +33,14 @@ impl Default for FitOptions {
         Self { max_iterations: 100, memory: 7, gradient_tolerance: 1e-9, cost_tolerance: 1e-15, transforms: None }
     }
 }
+
+crate::setters::chainable_setters!(FitOptions {
+    max_iterations: u64,
+    memory: usize,
+    gradient_tolerance: f64,
+    cost_tolerance: f64,
+    transforms: Option<Vec<Transform>>,
+});
 
 /// What a fit found.
 #[derive(Clone, Debug, PartialEq)]

@@ -8,14 +8,19 @@
 //! within a few standard errors of the truth, which is the bound the noisy fits are tested
 //! against.
 //!
+//! [`RecordedMotion`] reads the frames of a recorded run (`stiff run --frames DIR`, PLY) as the
+//! targets of a fit, which is what `stiff fit SCENE --target DIR --params …` does.
+//!
 //! [`Parameters`]: crate::gradient::Parameters
 
 mod error;
 mod minimize;
 mod statistics;
+mod target;
 mod transform;
 
-pub use error::FitError;
+pub use error::{FitError, TargetError};
 pub use minimize::{fit, FitOptions, FitReport};
 pub use statistics::{standard_errors, Uncertainty};
+pub use target::{RecordedFrame, RecordedMotion, TargetLimits};
 pub use transform::Transform;

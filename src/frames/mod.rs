@@ -48,6 +48,7 @@ mod writer;
 pub use error::FrameError;
 pub use frame::{Frame, KIND_FREE, KIND_KINEMATIC, KIND_PINNED};
 pub use obj::write_obstacles_obj;
+pub(crate) use ply::parse_ply;
 pub use ply::{read_ply, write_ply};
 pub use pvd::{read_pvd, write_pvd, PvdEntry};
 pub use topology::{Edge, FrameTopology, ObstacleShape};

@@ -65,6 +65,12 @@ struct Element {
 /// topology. Properties it does not know are skipped.
 pub fn read_ply(path: &Path) -> Result<(Frame, FrameTopology), FrameError> {
     let text = std::fs::read_to_string(path).map_err(FrameError::io(path))?;
+    parse_ply(path, &text)
+}
+
+/// Parses the text of a PLY file as [`read_ply`] does (`path` names it in errors), for callers
+/// that read the file themselves (with a bound on its size: `crate::fit::RecordedMotion`).
+pub(crate) fn parse_ply(path: &Path, text: &str) -> Result<(Frame, FrameTopology), FrameError> {
     let mut lines = text.lines().enumerate().map(|(k, l)| (k + 1, l));
     let bad = |line: usize, m: &str| FrameError::parse(path, line, m);
     match lines.next() {

@@ -54,7 +54,7 @@ pub use error::GradientError;
 pub use forward::{forward_gradient, forward_sensitivities, Tangents};
 pub use linearization::LinearizationStats;
 pub use loss::{Gradients, TargetFrame, TrajectoryLoss, TrajectoryTargets};
-pub use parameters::{force_label, Parameter, Parameters, Quantity};
+pub use parameters::{force_label, parameter_paths, Parameter, Parameters, Quantity};
 pub use rule::{GradientScheme, StepRule};
 pub use run::{run_loss, run_states, Gradient, GradientRun, GradientStats};
 pub use tape::Checkpointing;

@@ -125,6 +125,29 @@ impl Parameter {
     }
 }
 
+/// Every parameter path [`Parameter::parse`] accepts for `sys`, in force order:
+/// `LABEL.FAMILY` for each family of each force that has some (`LABEL#k.FAMILY` where several
+/// forces share a label), then `mass` (unless a force reads the masses without a derivative),
+/// `x0` and `v0`. A force family or `mass` with `[]` appended is one scalar per element.
+pub fn parameter_paths<const D: usize>(sys: &ParticleSystem<D>) -> Vec<String> {
+    let forces = sys.model().forces();
+    let mut out = Vec::new();
+    for (i, f) in forces.iter().enumerate() {
+        let label = force_label(f.as_ref());
+        let same: Vec<usize> = (0..forces.len()).filter(|&j| force_label(forces[j].as_ref()) == label).collect();
+        let label = match same.iter().position(|&j| j == i) {
+            Some(k) if same.len() > 1 => format!("{label}#{k}"),
+            _ => label.to_string(),
+        };
+        out.extend(f.parameters().iter().map(|q| format!("{label}.{}", q.name)));
+    }
+    if forces.iter().all(|f| f.mass_dependence() != MassDependence::NotDifferentiable) {
+        out.push("mass".into());
+    }
+    out.extend(["x0".to_string(), "v0".to_string()]);
+    out
+}
+
 /// The short label of a force in parameter paths: the last word of its name.
 pub fn force_label<const D: usize>(force: &dyn Force<D>) -> &str {
     force.name().rsplit(' ').next().unwrap_or("")
