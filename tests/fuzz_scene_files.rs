@@ -85,11 +85,11 @@ fn seeds() -> Vec<String> {
     };
     vec![
         HANDWRITTEN.to_string(),
-        short(hanging_cloth(&ClothOptions { n: 4, damping: 0.1, ..Default::default() })),
-        short(stiff_chain(&ChainOptions { n: 6, ..Default::default() })),
-        short(stiff_chain(&ChainOptions { n: 5, dimension: 2, ..Default::default() })),
-        short(jelly_cube(&JellyOptions { m: 2, ..Default::default() })),
-        short(oscillator_bank(&BankOptions { n: 4, dimension: 2, ..Default::default() })),
+        short(hanging_cloth(&ClothOptions::default().n(4).damping(0.1))),
+        short(stiff_chain(&ChainOptions::default().n(6))),
+        short(stiff_chain(&ChainOptions::default().n(5).dimension(2))),
+        short(jelly_cube(&JellyOptions::default().m(2))),
+        short(oscillator_bank(&BankOptions::default().n(4).dimension(2))),
     ]
 }
 
@@ -272,7 +272,9 @@ fn apply(text: &mut Vec<u8>, m: &Mutation) {
 }
 
 /// Limits of a fuzzed run: small, so that the worst case stays cheap.
-const LIMITS: RunLimits = RunLimits { max_steps: 3000, max_samples: 200, energy_tolerance: 0.25, check_interval: 100 };
+static LIMITS: std::sync::LazyLock<RunLimits> = std::sync::LazyLock::new(|| {
+    RunLimits::default().max_steps(3000).max_samples(200).energy_tolerance(0.25).check_interval(100)
+});
 
 /// What one case ended in: the bytes are written to a file and read back as `stiff run` does.
 fn outcome(bytes: &[u8], adaptive: bool) -> String {
@@ -302,7 +304,7 @@ fn kind_name(debug: &str) -> String {
 
 fn run_case<const D: usize>(mut sys: ParticleSystem<D>, run: RunSettings, adaptive: bool) -> String {
     let mut stepping = if adaptive {
-        let options = AdaptiveOptions { max_steps: LIMITS.max_steps as usize, ..AdaptiveOptions::default() };
+        let options = AdaptiveOptions::default().max_steps(LIMITS.max_steps as usize);
         match AdaptiveStepper::new(embedded_scheme::<D>(run.integrator, &options), options) {
             Ok(s) => Stepping::Adaptive(Box::new(s)),
             Err(e) => return format!("adaptive options: {e}"),

@@ -69,12 +69,10 @@ pub struct LimitArgs {
 
 impl LimitArgs {
     fn limits(&self) -> RunLimits {
-        RunLimits {
-            max_steps: self.max_steps,
-            max_samples: self.max_samples,
-            energy_tolerance: self.energy_tolerance,
-            ..RunLimits::default()
-        }
+        RunLimits::default()
+            .max_steps(self.max_steps)
+            .max_samples(self.max_samples)
+            .energy_tolerance(self.energy_tolerance)
     }
 }
 
@@ -98,7 +96,7 @@ impl Tolerances {
             return None;
         }
         let d = AdaptiveOptions::default();
-        Some(AdaptiveOptions { rtol: self.rtol.unwrap_or(d.rtol), atol: self.atol.unwrap_or(d.atol), ..d })
+        Some(d.rtol(self.rtol.unwrap_or(d.rtol)).atol(self.atol.unwrap_or(d.atol)))
     }
 }
 
@@ -217,10 +215,8 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     }
     let setup = Setup {
         label: file.display().to_string(),
-        tolerances: args.tolerances.options().map(|o| AdaptiveOptions {
-            initial_step: args.overrides.dt,
-            max_steps: usize::try_from(args.limits.max_steps).unwrap_or(usize::MAX),
-            ..o
+        tolerances: args.tolerances.options().map(|o| {
+            o.initial_step(args.overrides.dt).max_steps(usize::try_from(args.limits.max_steps).unwrap_or(usize::MAX))
         }),
         newton,
         limits: recorder.limits(args.limits.limits(), &run_settings, args.tolerances.options().is_some()),
