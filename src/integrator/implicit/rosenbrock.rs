@@ -88,10 +88,66 @@ impl RosenbrockMethod for Ros34pw2Method {
 
 /// Rodas5P (Steinebach 2023): Rosenbrock, order 5 with an embedded 4th-order estimate,
 /// L-stable, one factorization and 8 solves per step, no Newton iteration.
+///
+/// ```
+/// use stiff::integrator::implicit::Rodas5p;
+/// use stiff::prelude::*;
+/// // x'' = −x from x = 1 at rest, fixed steps to t = 1 against x = cos t: halving h divides
+/// // the error by at least 2⁵ (order 5; measured 2^5.95), and one step of hω = 10⁴ leaves
+/// // almost no energy (L-stable).
+/// fn oscillator() -> ParticleSystem<2> {
+///     let mut sys = ParticleSystem::<2>::new();
+///     let p = sys.add_particle([1.0, 0.0], [0.0; 2], 1.0).unwrap();
+///     let spring = AnchorSpring { particle: p, anchor: [0.0; 2], stiffness: 1.0 };
+///     sys.add_force(Box::new(AnchorSprings::from_springs(vec![spring]))).unwrap();
+///     sys
+/// }
+/// let error = |steps: usize| {
+///     let (mut sys, mut scheme) = (oscillator(), Rodas5p::rodas5p());
+///     for _ in 0..steps {
+///         sys.step(&mut scheme, 1.0 / steps as f64).unwrap();
+///     }
+///     (sys.positions()[0][0] - 1f64.cos()).abs()
+/// };
+/// let order = (error(10) / error(20)).log2();
+/// assert!(order > 4.7, "measured order {order}");
+/// let mut sys = oscillator();
+/// let e0 = sys.energy().mechanical();
+/// sys.step(&mut Rodas5p::rodas5p(), 1e4).unwrap();
+/// assert!(sys.energy().mechanical() < 1e-5 * e0); // measured 1.6e-6
+/// ```
 pub type Rodas5p = Rosenbrock<Rodas5pMethod>;
 
 /// ROS34PW2 (Rang & Angermann 2005): Rosenbrock W-method, order 3 with an embedded 2nd-order
 /// estimate, L-stable, one factorization and 4 solves per step, no Newton iteration.
+///
+/// ```
+/// use stiff::integrator::implicit::Ros34pw2;
+/// use stiff::prelude::*;
+/// // x'' = −x from x = 1 at rest, fixed steps to t = 1 against x = cos t: halving h divides
+/// // the error by about 2³ = 8 (order 3; measured 2^2.92), and one step of hω = 10⁴ leaves
+/// // almost no energy (L-stable).
+/// fn oscillator() -> ParticleSystem<2> {
+///     let mut sys = ParticleSystem::<2>::new();
+///     let p = sys.add_particle([1.0, 0.0], [0.0; 2], 1.0).unwrap();
+///     let spring = AnchorSpring { particle: p, anchor: [0.0; 2], stiffness: 1.0 };
+///     sys.add_force(Box::new(AnchorSprings::from_springs(vec![spring]))).unwrap();
+///     sys
+/// }
+/// let error = |steps: usize| {
+///     let (mut sys, mut scheme) = (oscillator(), Ros34pw2::ros34pw2());
+///     for _ in 0..steps {
+///         sys.step(&mut scheme, 1.0 / steps as f64).unwrap();
+///     }
+///     (sys.positions()[0][0] - 1f64.cos()).abs()
+/// };
+/// let order = (error(10) / error(20)).log2();
+/// assert!((order - 3.0).abs() < 0.3, "measured order {order}");
+/// let mut sys = oscillator();
+/// let e0 = sys.energy().mechanical();
+/// sys.step(&mut Ros34pw2::ros34pw2(), 1e4).unwrap();
+/// assert!(sys.energy().mechanical() < 1e-6 * e0); // measured 8.2e-8
+/// ```
 pub type Ros34pw2 = Rosenbrock<Ros34pw2Method>;
 
 const fn rosenbrock_info(t: &RosenbrockTableau) -> SchemeInfo {
