@@ -53,7 +53,20 @@ pub struct AdaptiveOptions {
     pub max_steps: usize,
 }
 
-chainable_setters!(AdaptiveOptions { rtol: f64, atol: f64, atol_velocity: Option<f64>, initial_step: Option<f64>, min_step: f64, max_step: f64, safety: f64, fac_min: f64, fac_max: f64, failure_shrink: f64, pi_control: bool, max_steps: usize });
+chainable_setters!(AdaptiveOptions {
+    rtol: f64,
+    atol: f64,
+    atol_velocity: Option<f64>,
+    initial_step: Option<f64>,
+    min_step: f64,
+    max_step: f64,
+    safety: f64,
+    fac_min: f64,
+    fac_max: f64,
+    failure_shrink: f64,
+    pi_control: bool,
+    max_steps: usize,
+});
 
 impl Default for AdaptiveOptions {
     fn default() -> Self {

@@ -51,7 +51,18 @@ pub struct ClothOptions {
     pub run: RunOptions,
 }
 
-chainable_setters!(ClothOptions { n: usize, stiffness: f64, bend_stiffness: Option<f64>, damping: f64, drag: f64, mass: f64, gravity: f64, pins: ClothPins, rest_length_scale: f64, run: RunOptions });
+chainable_setters!(ClothOptions {
+    n: usize,
+    stiffness: f64,
+    bend_stiffness: Option<f64>,
+    damping: f64,
+    drag: f64,
+    mass: f64,
+    gravity: f64,
+    pins: ClothPins,
+    rest_length_scale: f64,
+    run: RunOptions,
+});
 
 impl Default for ClothOptions {
     fn default() -> Self {

@@ -23,7 +23,12 @@ pub struct RunOptions {
     pub output_interval: Option<f64>,
 }
 
-chainable_setters!(RunOptions { integrator: IntegratorKind, dt: Option<f64>, t_end: f64, output_interval: Option<f64> });
+chainable_setters!(RunOptions {
+    integrator: IntegratorKind,
+    dt: Option<f64>,
+    t_end: f64,
+    output_interval: Option<f64>,
+});
 
 impl Default for RunOptions {
     fn default() -> Self {
