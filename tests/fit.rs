@@ -108,7 +108,7 @@ fn fit_errors_are_typed() {
     let run = GradientRun::new(GradientScheme::BackwardEuler, 1.0 / 60.0, 5);
     let targets = record(&run_states(&mut sys, &run).unwrap());
     let p = params(&sys);
-    let options = FitOptions { transforms: Some(vec![stiff::fit::Transform::Log]), ..FitOptions::default() };
+    let options = FitOptions::default().transforms(Some(vec![stiff::fit::Transform::Log]));
     assert!(matches!(fit(&mut sys, &p, &run, &targets, &options), Err(stiff::fit::FitError::TransformCount { .. })));
     // Already at the minimum: returns at once with the values unchanged.
     let report = fit(&mut sys, &p, &run, &targets, &FitOptions::default()).unwrap();

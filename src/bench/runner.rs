@@ -18,6 +18,7 @@
 //! **Parallelism.** [`SuiteOptions::jobs`] threads (rayon) run the untimed searches and
 //! series; timed runs always go one at a time, so that they do not compete for the cores.
 
+use crate::setters::chainable_setters;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -38,7 +39,11 @@ use crate::analysis::StabilityModel;
 use crate::integrator::IntegratorKind;
 
 /// What to run and how hard.
+///
+/// `#[non_exhaustive]`: start from `SuiteOptions::new(Suite::Quick)` and set fields with the chainable setters of
+/// the same name, or assign them.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct SuiteOptions {
     /// Which suite's cases (ignored when `case` is given).
     pub suite: Suite,
@@ -78,6 +83,26 @@ pub struct SuiteOptions {
     /// Threads for the parallel phases (0: rayon's default, one per core).
     pub jobs: usize,
 }
+
+chainable_setters!(SuiteOptions {
+    suite: Suite,
+    case: Option<String>,
+    integrators: Option<Vec<IntegratorKind>>,
+    out_dir: PathBuf,
+    stability: StabilityOptions,
+    timing: TimingOptions,
+    sweep_points: usize,
+    sweep_max_steps: usize,
+    cost_sizes: Vec<usize>,
+    cost_steps: usize,
+    use_cache: bool,
+    tolerances: Vec<f64>,
+    adaptive_time_limit: f64,
+    run_time_limit: f64,
+    case_time_limit: f64,
+    cost_time_limit: f64,
+    jobs: usize,
+});
 
 impl SuiteOptions {
     /// The settings of the quick or the full suite, writing to `bench-out/`.

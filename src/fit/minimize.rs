@@ -1,3 +1,4 @@
+use crate::setters::chainable_setters;
 use std::cell::RefCell;
 
 use argmin::core::{CostFunction, Executor, Gradient as ArgminGradient, State};
@@ -9,7 +10,11 @@ use crate::gradient::{adjoint_gradient, GradientError, GradientRun, GradientStat
 use crate::system::ParticleSystem;
 
 /// Options of [`fit`]. Plain data; every field has a documented default.
+///
+/// `#[non_exhaustive]`: start from `FitOptions::default()` and set fields with the chainable setters of
+/// the same name, or assign them.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct FitOptions {
     /// L-BFGS iterations at most (default 100).
     pub max_iterations: u64,
@@ -25,6 +30,14 @@ pub struct FitOptions {
     /// must stay positive ([`Parameters::positive`]), [`Transform::Identity`] for the others.
     pub transforms: Option<Vec<Transform>>,
 }
+
+chainable_setters!(FitOptions {
+    max_iterations: u64,
+    memory: usize,
+    gradient_tolerance: f64,
+    cost_tolerance: f64,
+    transforms: Option<Vec<Transform>>,
+});
 
 impl Default for FitOptions {
     fn default() -> Self {
