@@ -1,8 +1,9 @@
 //! Every documentation link points inside the repository: relative links in the Markdown files
 //! (README, CHANGELOG, docs/, the workspace members' READMEs) name files that exist under the
 //! repository root, and no doc comment or Markdown file refers to a file outside it (such as
-//! the `../shared` folder the project was started from). Web links (`http…`) and anchors are
-//! not checked. Intra-doc links in doc comments are checked by `cargo doc` (`.ci/run` denies
+//! the `../shared` folder the project was started from), and no doc comment or Markdown file
+//! links to the web: sources are cited as text (authors, title, year), so the docs stand on
+//! their own offline. Anchors are not checked. Intra-doc links in doc comments are checked by `cargo doc` (`.ci/run` denies
 //! rustdoc warnings).
 
 use std::path::{Path, PathBuf};
@@ -82,4 +83,27 @@ fn no_file_refers_outside_the_repository() {
         }
     }
     assert!(outside.is_empty(), "references to files outside the repository:\n{}", outside.join("\n"));
+}
+
+#[test]
+fn no_doc_links_to_the_web() {
+    let root = root();
+    let mut files = Vec::new();
+    for ext in [".rs", ".md"] {
+        files_with(&root, ext, &mut files);
+    }
+    let this = Path::new(file!()).file_name().unwrap();
+    let mut web = Vec::new();
+    for file in files.iter().filter(|f| f.file_name() != Some(this)) {
+        let text = std::fs::read_to_string(file).unwrap();
+        let markdown = file.extension().is_some_and(|e| e == "md");
+        for (n, line) in text.lines().enumerate() {
+            let t = line.trim_start();
+            let doc = markdown || t.starts_with("///") || t.starts_with("//!");
+            if doc && (line.contains("http://") || line.contains("https://")) {
+                web.push(format!("{}:{}: {line}", file.strip_prefix(&root).unwrap().display(), n + 1));
+            }
+        }
+    }
+    assert!(web.is_empty(), "doc links that leave the repository:\n{}", web.join("\n"));
 }

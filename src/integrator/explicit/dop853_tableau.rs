@@ -1,6 +1,6 @@
 //! Coefficients of DOP853 (Dormand & Prince 8(5,3)), as published in E. Hairer's `dop853.f`
-//! (Hairer, Nørsett & Wanner, *Solving ODEs I*, 2nd ed., §II.10; code at
-//! <http://www.unige.ch/~hairer/software.html>). Stages are numbered 1 … 12; stage 12 is at
+//! (Hairer, Nørsett & Wanner, *Solving ODEs I*, 2nd ed., §II.10; the Fortran code is on
+//! Hairer's software page at the University of Geneva). Stages are numbered 1 … 12; stage 12 is at
 //! c = 1. Rounded to f64 from the 30-digit values.
 #![allow(clippy::excessive_precision)]
 
