@@ -52,6 +52,10 @@
 //!   [`lifecycle`], [`advection`], [`sampling`], [`nbody`], [`ode`]).
 //!
 //! The exact results the tests assert are collected in `docs/oracles.md` in the repository.
+//! The intended public surface (what is API, what is public only for the workspace's own
+//! members) is `docs/public-api.md`. Options structs are `#[non_exhaustive]`: build them from
+//! `Default::default()` (or their constructor) with the chainable setters of the same name as
+//! each field, e.g. `NewtonOptions::default().max_iterations(20)`.
 //!
 //! # Cargo features
 //!

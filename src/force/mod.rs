@@ -15,7 +15,7 @@ mod math;
 mod oscillating_anchor;
 mod pairwise;
 mod parameter;
-pub mod serde_array;
+pub(crate) mod serde_array;
 mod spring_kernel;
 mod spring_parameters;
 mod user;

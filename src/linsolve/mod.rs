@@ -17,7 +17,10 @@ mod pcg;
 mod preconditioner;
 
 pub use dense::{DenseDirectSolver, DenseFactor};
-pub use direct::{cholesky_symbolic_params, Factorization, SparseDirectSolver, DEFAULT_DENSE_FRACTION, DENSE_MIN_DIM};
+// The solver's symbolic parameters, for the benchmark of bare faer beside a step (not part of the API).
+#[doc(hidden)]
+pub use direct::cholesky_symbolic_params;
+pub use direct::{Factorization, SparseDirectSolver, DEFAULT_DENSE_FRACTION, DENSE_MIN_DIM};
 pub use error::LinearSolveError;
 pub use gmres::{Gmres, GmresOutcome};
 pub use matrix::CscRef;

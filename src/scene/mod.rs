@@ -68,7 +68,10 @@ mod size;
 mod tagged;
 
 pub use build::{DynScene, RunSettings, MIN_MASS};
-pub use echo::{elide, Num, MAX_ECHO_CHARS, MAX_MESSAGE_CHARS};
+pub use echo::{MAX_ECHO_CHARS, MAX_MESSAGE_CHARS};
+// Formatting of numbers in messages, shared with the command line (not part of the API).
+#[doc(hidden)]
+pub use echo::{elide, Num};
 pub use error::{SceneError, SceneErrorKind};
 pub use file::{ParticleSpec, PathSpec, RunSpec, SceneFile};
 pub use forces::{

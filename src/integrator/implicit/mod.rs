@@ -23,6 +23,8 @@
 
 mod backward_euler;
 mod bdf2;
+// The Shampine–Reichelt difference history behind `VariableBdf` (not part of the API).
+#[doc(hidden)]
 pub mod bdf_history;
 mod common;
 mod esdirk;

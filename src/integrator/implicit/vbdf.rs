@@ -33,8 +33,9 @@ pub enum BdfFamily {
 }
 
 /// Variable-order (1–5), variable-step BDF or NDF in the quasi-constant-step form of Shampine &
-/// Reichelt (*The MATLAB ODE Suite*, 1997; [`super::bdf_history`]), each step solved by the
-/// velocity-level Newton of [`crate::integrator::implicit`].
+/// Reichelt (*The MATLAB ODE Suite*, 1997; the difference history is in
+/// `src/integrator/implicit/bdf_history.rs`), each step solved by the velocity-level Newton of
+/// [`crate::integrator::implicit`].
 ///
 /// With y = (x, v) the corrector d = (h/α_q)·F(y⁽⁰⁾ + d) − ψ has the position rows
 /// x = x⁽⁰⁾ − ψ_x + c·v (c = h/α_q), so it is the Newton problem in the end velocities
