@@ -1,3 +1,4 @@
+use crate::setters::chainable_setters;
 use std::cell::RefCell;
 
 use argmin::core::{CostFunction, Executor, Gradient as ArgminGradient, State};
@@ -8,8 +9,10 @@ use super::{FitError, Transform};
 use crate::gradient::{adjoint_gradient, GradientError, GradientRun, GradientStats, Parameters, TrajectoryLoss};
 use crate::system::ParticleSystem;
 
-/// Options of [`fit`]. Plain data; every field has a documented default and a chainable setter
-/// of its name (`FitOptions::default().max_iterations(200)`).
+/// Options of [`fit`]. Plain data; every field has a documented default.
+///
+/// `#[non_exhaustive]`: start from `FitOptions::default()` and set fields with the chainable setters of
+/// the same name, or assign them.
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub struct FitOptions {
@@ -28,19 +31,19 @@ pub struct FitOptions {
     pub transforms: Option<Vec<Transform>>,
 }
 
-impl Default for FitOptions {
-    fn default() -> Self {
-        Self { max_iterations: 100, memory: 7, gradient_tolerance: 1e-9, cost_tolerance: 1e-15, transforms: None }
-    }
-}
-
-crate::setters::chainable_setters!(FitOptions {
+chainable_setters!(FitOptions {
     max_iterations: u64,
     memory: usize,
     gradient_tolerance: f64,
     cost_tolerance: f64,
     transforms: Option<Vec<Transform>>,
 });
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        Self { max_iterations: 100, memory: 7, gradient_tolerance: 1e-9, cost_tolerance: 1e-15, transforms: None }
+    }
+}
 
 /// What a fit found.
 #[derive(Clone, Debug, PartialEq)]
