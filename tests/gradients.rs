@@ -249,3 +249,28 @@ fn the_differentiated_run_is_the_integrators_trajectory() {
         }
     }
 }
+
+/// The 16×16 cloth hanging from two corners folds at t ≈ 0.35 s; session 2's differentiated
+/// run failed there at h = 1/30 s (a step whose Newton did not reach the gradients' 1e-12
+/// tolerance, `GradientError::Step`). Since the Newton changes of session 3 (Krylov forcing
+/// without a floor at the tolerance, line search) every step of the fold converges (measured:
+/// 6–8 iterations, at most 8 of the 60 allowed). A fixed-step adjoint over the fold must work.
+#[test]
+fn cloth_hanging_from_two_corners_differentiates_through_its_fold() {
+    let build = || -> ParticleSystem<3> { Cloth::new(16).stiffness(1e3).damping(1.0).build().unwrap() };
+    let run = GradientRun::new(GradientScheme::BackwardEuler, 1.0 / 30.0, 18);
+    let targets = TrajectoryTargets::new(
+        run_states(&mut build(), &run)
+            .unwrap()
+            .iter()
+            .enumerate()
+            .map(|(step, s)| TargetFrame { step, positions: s.positions().to_vec(), velocities: None })
+            .collect(),
+    );
+    let mut sys = Cloth::new(16).stiffness(1.2e3).damping(1.0).build().unwrap();
+    let params = Parameters::new(&sys, &parse(&sys, &["springs.stiffness"])).unwrap();
+    let g = adjoint_gradient(&mut sys, &params, &run, &targets).unwrap();
+    assert_eq!(g.stats.steps, 18);
+    // Stiffer than the record: the loss falls as k decreases toward the truth.
+    assert!(g.loss > 0.0 && g.gradient[0] > 0.0, "loss {}, dL/dk {}", g.loss, g.gradient[0]);
+}
