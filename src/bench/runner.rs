@@ -116,6 +116,7 @@ chainable_setters!(SuiteOptions {
     run_time_limit: f64,
     case_time_limit: f64,
     cost_time_limit: f64,
+    time_budget: f64,
     jobs: usize,
 });
 
