@@ -5,6 +5,8 @@
 //! cargo run --release --example newton_counts -- [chain|cloth16|cloth32|all] [modes=sym,lu,gmres]
 //! cargo run --release --example newton_counts -- guard
 //! ```
+//! With `NEWTON_TRACE=1` every step's iterations, backtracks, halvings and residual history are
+//! printed; `NEWTON_DAMPING_TIME=0` runs the cloths undamped (k_d = that time × k).
 //! `guard` runs linearized backward Euler (one Newton step, checked) for 1 s at h = 1/30 on the
 //! undamped 32×32 cloth (k = 1e4) and on a 16×16 cloth with k = 1e12, and prints its halvings,
 //! the energy balance change K + U + dissipated − W over the run and the largest position
@@ -33,7 +35,18 @@ fn run(name: &str, mut sys: ParticleSystem<3>, h: f64, t_end: f64, options: Newt
     let start = Instant::now();
     for s in 0..steps {
         match sys.step(&mut be, h) {
-            Ok(st) => total.accumulate(&st),
+            Ok(st) => {
+                if std::env::var_os("NEWTON_TRACE").is_some() {
+                    println!(
+                        "  step {s:3}: {:3} it, {:4} backtracks, {} halvings, residuals {:?}",
+                        st.newton_iterations,
+                        st.line_search_backtracks,
+                        st.step_halvings,
+                        st.residuals.as_slice().iter().map(|r| format!("{r:.1e}")).collect::<Vec<_>>()
+                    );
+                }
+                total.accumulate(&st)
+            }
             Err(e) => {
                 println!("{name:24} h = {h:.4}: step {s} failed: {e}");
                 return;
@@ -80,7 +93,10 @@ fn main() {
         }
         for n in [16, 32] {
             if which == "all" || which == format!("cloth{n}") {
-                let sys = scenes::damped_cloth(n, 1e4, Some(jacobian));
+                let sys = match std::env::var("NEWTON_DAMPING_TIME").ok().and_then(|d| d.parse().ok()) {
+                    Some(damping_time) => scenes::cloth(n, 1e4, damping_time, Some(jacobian)),
+                    None => scenes::damped_cloth(n, 1e4, Some(jacobian)),
+                };
                 run(&format!("cloth {n}x{n} {mode}"), sys, 1.0 / 30.0, 1.0, options);
             }
         }

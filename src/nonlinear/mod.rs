@@ -19,7 +19,7 @@ mod settings;
 mod stats;
 
 pub use error::{CheckedQuantity, NonFiniteQuantity, NonlinearError};
-pub use newton::{Newton, STEP_CHECK_RTOL};
+pub use newton::{Newton, CRAWL_LIMIT, STEP_CHECK_RTOL};
 pub use problem::{AssembledMatrix, MatrixKey, MatrixPattern, NonlinearProblem};
 pub use settings::{Globalization, LinearSolverChoice, NewtonSettings, PcgOptions};
 pub use stats::{ResidualHistory, SolveStats};

@@ -1,6 +1,6 @@
 use std::time::Instant;
 
-use super::line_search::{search_descent, search_potential, search_residual, Descent};
+use super::line_search::{search_descent, search_potential, search_residual, Descent, ARMIJO_C1};
 use super::linear_system::LinearSystem;
 use super::{
     CheckedQuantity, Globalization, LinearSolverChoice, NewtonSettings, NonFiniteQuantity, NonlinearError,
@@ -8,10 +8,24 @@ use super::{
 };
 use crate::linsolve::{CscRef, LinearSolveError, SparseDirectSolver};
 
-/// A full Newton step that shrinks the residual norm by this factor is accepted without a
-/// line search (Newton's local phase; cf. the natural-monotonicity test of Deuflhard,
-/// *Newton Methods for Nonlinear Problems*, 2004, §3.1).
-const LOCAL_CONTRACTION: f64 = 0.5;
+/// A full Newton step is accepted without a line search when it decreases the residual norm
+/// sufficiently, ‖g(v + Δv)‖ ≤ (1 − c₁)·‖g(v)‖ (Armijo on ‖g‖, for which the exact Newton
+/// direction always descends; c₁ = [`ARMIJO_C1`]). The potential is searched only when the
+/// full step raises the residual: where the problem's Φ is only approximately the potential
+/// of g (dampers whose dissipation depends on x), Φ's minimizer along Δv is not g's root, and
+/// a Φ search that trims a residual-decreasing step stalled Newton for ten iterations at a time
+/// (damped cloth, h = 1/30: 11.4 → 10.9 iterations per step, `examples/newton_counts`).
+const LOCAL_CONTRACTION: f64 = 1.0 - ARMIJO_C1;
+
+/// Consecutive iterations that crawl — the full step raised the residual and the residual
+/// search along Δv reduced it by less than [`CRAWL_CONTRACTION`] — after which Newton gives up
+/// (`NotConverged`) instead of spending its remaining iterations: the Newton direction is then
+/// huge (A near singular, e.g. a buckling spring), and a halved time step (with
+/// `adaptive_halving`) converges in a few iterations where the crawl needed 40 and failed.
+pub const CRAWL_LIMIT: usize = 5;
+
+/// Contraction ‖g_{k+1}‖/‖g_k‖ above which a residual-searched iteration counts as a crawl.
+const CRAWL_CONTRACTION: f64 = 0.9;
 
 /// Diagonal shifts tried in definite mode, in multiples of the largest diagonal entry, when
 /// even the projected matrix is not positive definite: Nocedal & Wright's "Cholesky with added
@@ -186,6 +200,7 @@ impl Newton {
         }
         let r_first = r;
         let max_iterations = if s.single_iteration { 1 } else { s.max_iterations };
+        let mut crawls = 0;
         for iteration in 1..=max_iterations {
             if s.definite {
                 let projected = self.factor_definite(problem, s, iteration, stats)?;
@@ -218,8 +233,8 @@ impl Newton {
                 }
                 return Ok(());
             }
-            let r_new = match s.globalization {
-                Globalization::Descent => self.descend(problem, s, r, tolerance, iteration, stats)?,
+            let (r_new, searched_residual) = match s.globalization {
+                Globalization::Descent => (self.descend(problem, s, r, tolerance, iteration, stats)?, false),
                 _ => self.update(problem, s, linear, r, target, iteration, stats)?,
             };
             stats.residuals.push(r_new);
@@ -228,6 +243,7 @@ impl Newton {
                 return Err(non_finite(NonFiniteQuantity::Residual, iteration, r_new));
             }
             let contraction = r_new / r;
+            crawls = if searched_residual && contraction > CRAWL_CONTRACTION { crawls + 1 } else { 0 };
             if s.modified_newton {
                 // A fresh matrix that contracts poorly is far from the root, not stale;
                 // refactoring at the next iterate is then what full Newton would do anyway.
@@ -244,6 +260,9 @@ impl Newton {
             if (exact || update) && (r <= tolerance || r <= self.roundoff_floor(problem)) {
                 self.verified = exact && iteration == 1;
                 return Ok(());
+            }
+            if crawls >= CRAWL_LIMIT {
+                return Err(NonlinearError::NotConverged { iterations: iteration, residual: r, tolerance });
             }
         }
         Err(NonlinearError::NotConverged { iterations: max_iterations, residual: r, tolerance })
@@ -481,11 +500,12 @@ impl Newton {
     }
 
     /// Moves v along dir, globalized as [`Globalization::Merit`] says; leaves the previous
-    /// iterate in `trial`, the residual at the new v in `g`, and returns its norm.
+    /// iterate in `trial`, the residual at the new v in `g`, and returns its norm and whether the
+    /// step was found by the search on ‖g‖ after the full step failed.
     ///
-    /// The full step is evaluated first and accepted when it contracts the residual by
-    /// [`LOCAL_CONTRACTION`]: Newton is then in its local phase, where merit tests only slow it
-    /// down. Otherwise, when the problem has a potential Φ, an Armijo search on Φ runs along a
+    /// The full step is evaluated first and accepted when it decreases the residual
+    /// sufficiently ([`LOCAL_CONTRACTION`]): merit tests on Φ would only slow it down. Otherwise,
+    /// when the problem has a potential Φ, an Armijo search on Φ runs along a
     /// direction that descends Φ — the Newton direction, or, when A is indefinite and that
     /// direction ascends Φ, the direction of the projected (definite) matrix. Everywhere else,
     /// and when Φ cannot resolve the decrease, the search is on ‖g‖.
@@ -499,13 +519,14 @@ impl Newton {
         cg_target: f64,
         iteration: usize,
         stats: &mut SolveStats,
-    ) -> Result<f64, NonlinearError> {
+    ) -> Result<(f64, bool), NonlinearError> {
         for ((t, vk), dk) in self.trial.iter_mut().zip(&self.v).zip(&self.dir) {
             *t = vk + dk;
         }
         let r_full = problem.residual(&self.trial, &mut self.g_trial);
         stats.residual_evaluations += 1;
         let mut r_new = r_full;
+        let mut searched_residual = false;
         let local_phase = r_full <= LOCAL_CONTRACTION * r;
         if s.globalization == Globalization::Merit && !linear && !local_phase {
             let mut full_step = Some(r_full);
@@ -541,6 +562,7 @@ impl Newton {
                     );
                 }
             }
+            searched_residual = accepted.is_none();
             r_new = match accepted {
                 Some(r_accepted) => r_accepted,
                 None => search_residual(
@@ -558,7 +580,7 @@ impl Newton {
         }
         std::mem::swap(&mut self.v, &mut self.trial);
         std::mem::swap(&mut self.g, &mut self.g_trial);
-        Ok(r_new)
+        Ok((r_new, searched_residual))
     }
 }
 
