@@ -18,18 +18,20 @@
 //! `NewtonOptions`. Modes: `sym` = `DampingJacobian::Symmetric` (Cholesky, linear
 //! convergence), `lu` = `DampingJacobian::Full` with `LinearSolverChoice::Lu`, `gmres` =
 //! `DampingJacobian::Full` with the default `LinearSolverChoice::Direct` (GMRES on the exact
-//! matrix, preconditioned by the Cholesky factor of its symmetric part).
+//! matrix, preconditioned by the Cholesky factor of its symmetric part), `extrap` = `gmres` with
+//! `Predictor::LINEAR` (Newton starts from v₀ + h·ā, the last step's mean acceleration),
+//! `extrap-half` = the same with θ = ½.
 
 mod scenes;
 
 use std::time::Instant;
 
 use stiff::force::DampingJacobian;
-use stiff::integrator::implicit::LinearSolverChoice;
+use stiff::integrator::implicit::{LinearSolverChoice, Predictor};
 use stiff::prelude::*;
 
-fn run(name: &str, mut sys: ParticleSystem<3>, h: f64, t_end: f64, options: NewtonOptions) {
-    let mut be = BackwardEuler::new(options);
+fn run(name: &str, mut sys: ParticleSystem<3>, h: f64, t_end: f64, options: NewtonOptions, predictor: Predictor) {
+    let mut be = BackwardEuler::new(options).with_predictor(predictor);
     let steps = (t_end / h).round() as usize;
     let mut total = StepStats::default();
     let start = Instant::now();
@@ -76,19 +78,21 @@ fn main() {
     }
     let modes = args.get(1).map(String::as_str).unwrap_or("sym,lu,gmres");
     for mode in modes.split(',') {
-        let (jacobian, solver) = match mode {
-            "sym" => (DampingJacobian::Symmetric, LinearSolverChoice::Direct),
-            "lu" => (DampingJacobian::Full, LinearSolverChoice::Lu),
-            "gmres" => (DampingJacobian::Full, LinearSolverChoice::Direct),
+        let (jacobian, solver, predictor) = match mode {
+            "sym" => (DampingJacobian::Symmetric, LinearSolverChoice::Direct, Predictor::Start),
+            "lu" => (DampingJacobian::Full, LinearSolverChoice::Lu, Predictor::Start),
+            "gmres" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start),
+            "extrap" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::LINEAR),
+            "extrap-half" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Extrapolate { theta: 0.5 }),
             other => {
-                eprintln!("unknown mode '{other}' (sym, lu, gmres)");
+                eprintln!("unknown mode '{other}' (sym, lu, gmres, extrap, extrap-half)");
                 std::process::exit(2);
             }
         };
         let options = NewtonOptions::default().linear_solver(solver);
         if which == "all" || which == "chain" {
             for h in [0.1, 1.0 / 30.0, 0.01] {
-                run(&format!("chain {mode}"), scenes::damped_chain(Some(jacobian)), h, 1.0, options);
+                run(&format!("chain {mode}"), scenes::damped_chain(Some(jacobian)), h, 1.0, options, predictor);
             }
         }
         for n in [16, 32] {
@@ -97,7 +101,7 @@ fn main() {
                     Some(damping_time) => scenes::cloth(n, 1e4, damping_time, Some(jacobian)),
                     None => scenes::damped_cloth(n, 1e4, Some(jacobian)),
                 };
-                run(&format!("cloth {n}x{n} {mode}"), sys, 1.0 / 30.0, 1.0, options);
+                run(&format!("cloth {n}x{n} {mode}"), sys, 1.0 / 30.0, 1.0, options, predictor);
             }
         }
     }

@@ -1,7 +1,7 @@
 use super::common::{
     end_derivative, fit, free_accelerations, velocity_stage, write_end, write_estimate, ImplicitSolver, StartPoint,
 };
-use super::{NewtonOptions, NewtonSolver};
+use super::{NewtonOptions, NewtonSolver, Predictor};
 use crate::integrator::adaptive::AdaptiveOptions;
 use crate::integrator::{
     Implicitness, Scheme, SchemeInfo, SchemeType, Stability, StabilityModel, StepError, StepStats,
@@ -57,6 +57,12 @@ pub struct BackwardEuler {
     attempted: bool,
     end: Vec<f64>,
     has_end: bool,
+    predictor: Predictor,
+    /// The end of the last accepted step and its mean acceleration (v₁ − v₀)/h, for the
+    /// extrapolating predictor.
+    previous: StartPoint,
+    a_previous: Vec<f64>,
+    guess: Vec<f64>,
 }
 
 impl Default for BackwardEuler {
@@ -83,7 +89,27 @@ impl BackwardEuler {
             attempted: false,
             end: Vec::new(),
             has_end: false,
+            predictor: Predictor::Start,
+            previous: StartPoint::default(),
+            a_previous: Vec::new(),
+            guess: Vec::new(),
         }
+    }
+
+    /// The integrator with Newton's initial guess given by `predictor` (see [`Predictor`]).
+    pub fn with_predictor(mut self, predictor: Predictor) -> Self {
+        self.predictor = predictor;
+        self
+    }
+
+    /// Newton's initial guess.
+    pub fn predictor(&self) -> Predictor {
+        self.predictor
+    }
+
+    /// Sets Newton's initial guess for the next steps.
+    pub fn set_predictor(&mut self, predictor: Predictor) {
+        self.predictor = predictor;
     }
 
     /// The Newton options.
@@ -151,7 +177,18 @@ impl<const D: usize> Scheme<D> for BackwardEuler {
             self.start.set(t, &self.x0, &self.v0);
         }
         let problem = velocity_stage(t, h, t + h, &self.x0, h, &self.v0);
-        newton.solve(model, &problem, &self.v0, stats)?;
+        let guess = match self.predictor {
+            Predictor::Extrapolate { theta } if self.previous.holds(t, &self.x0, &self.v0) => {
+                fit(n, [&mut self.guess]);
+                let theta = theta.clamp(0.0, 1.0);
+                for k in 0..n {
+                    self.guess[k] = self.v0[k] + theta * h * self.a_previous[k];
+                }
+                &self.guess
+            }
+            _ => &self.v0,
+        };
+        newton.solve(model, &problem, guess, stats)?;
         let v1 = newton.solution();
         for k in 0..n {
             self.x1[k] = self.x0[k] + h * v1[k];
@@ -177,6 +214,11 @@ impl<const D: usize> Scheme<D> for BackwardEuler {
             return;
         }
         self.start.set(state.t, &self.x1, self.solver.newton.solution());
+        if self.predictor != Predictor::Start {
+            self.previous.set(state.t, &self.x1, self.solver.newton.solution());
+            self.a_previous.clear();
+            self.a_previous.extend_from_slice(&self.a1);
+        }
         std::mem::swap(&mut self.a0, &mut self.a1);
         self.attempted = false;
     }
@@ -188,6 +230,7 @@ impl<const D: usize> Scheme<D> for BackwardEuler {
 
     fn reset(&mut self) {
         self.start.clear();
+        self.previous.clear();
         self.has_end = false;
         self.attempted = false;
         self.solver.newton.reset();

@@ -51,7 +51,8 @@ pub struct NewtonOptions {
     pub update_rtol: f64,
     /// Absolute tolerance of the estimated velocity error in m/s (default 1e-8).
     pub update_atol: f64,
-    /// Newton iterations (linear solves) per step before giving up (default 40).
+    /// Newton iterations (linear solves) per step before giving up (default 40; a solve whose
+    /// residual search crawls stops after [`crate::nonlinear::CRAWL_LIMIT`] such iterations).
     pub max_iterations: usize,
     /// Globalize with a line search (default true): on the incremental potential when the
     /// scene is variational and the direction descends, otherwise on the residual norm.

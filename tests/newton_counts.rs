@@ -1,0 +1,82 @@
+//! Newton iteration counts of fully converged backward Euler on the scenes of issue 10, as
+//! regression tests of the globalization and the predictor.
+//!
+//! Oracle: the counts are deterministic (no timing, no threads in the solve), so each figure
+//! measured by `examples/newton_counts` (docs/newton-counts.txt) is asserted with a margin of
+//! about one iteration per step over 1 s: enough for a platform's rounding to flip one
+//! line-search decision, far below the regressions these tests exist for (the damped cloth
+//! took 11.4 iterations per step before the full step was accepted on a sufficient residual
+//! decrease and crawls were cut short, 8.7 after; 7.2 with the extrapolating predictor).
+
+#[path = "../examples/newton_counts/scenes.rs"]
+#[allow(dead_code)]
+mod scenes;
+
+use stiff::integrator::implicit::Predictor;
+use stiff::prelude::*;
+
+/// Newton iterations per step of backward Euler over `t_end` at step `h` (every step must
+/// succeed; halvings count their sub-steps' iterations).
+fn iterations_per_step(mut sys: ParticleSystem<3>, mut be: BackwardEuler, h: f64, t_end: f64) -> f64 {
+    let steps = (t_end / h).round() as usize;
+    let mut total = StepStats::default();
+    for s in 0..steps {
+        let st = sys.step(&mut be, h).unwrap_or_else(|e| panic!("step {s}: {e}"));
+        total.accumulate(&st);
+    }
+    total.newton_iterations as f64 / steps as f64
+}
+
+#[test]
+fn damped_cloth_at_animation_steps_needs_few_newton_iterations() {
+    // 16×16 damped cloth, h = 1/30, 1 s, default options: 8.70 measured (11.4 before).
+    let sys = scenes::damped_cloth(16, 1e4, None);
+    let per_step = iterations_per_step(sys, BackwardEuler::default(), 1.0 / 30.0, 1.0);
+    assert!(per_step <= 9.7, "{per_step:.2} Newton iterations per step (8.70 measured)");
+}
+
+#[test]
+fn extrapolating_predictor_saves_iterations_on_the_damped_cloth() {
+    // The same cloth with Newton started from v₀ + h·ā: 7.20 measured, no halving.
+    let sys = scenes::damped_cloth(16, 1e4, None);
+    let be = BackwardEuler::default().with_predictor(Predictor::LINEAR);
+    let per_step = iterations_per_step(sys, be, 1.0 / 30.0, 1.0);
+    assert!(per_step <= 8.2, "{per_step:.2} Newton iterations per step (7.20 measured)");
+}
+
+#[test]
+fn damped_chain_counts_stay_at_their_targets() {
+    // The damped chain (k = 1e5, k_d = 100, 0.01 kg): 5.90 at h = 1/30 and 3.60 at h = 0.01
+    // measured (issue targets 6 and 4; 46 and 14 with the symmetric damper Jacobian).
+    for (h, measured, bound) in [(1.0 / 30.0, 5.90, 6.5), (0.01, 3.60, 4.0)] {
+        let per_step = iterations_per_step(scenes::damped_chain(None), BackwardEuler::default(), h, 1.0);
+        assert!(per_step <= bound, "h = {h}: {per_step:.2} Newton iterations per step ({measured} measured)");
+    }
+}
+
+#[test]
+fn a_crawling_newton_solve_gives_up_early_and_the_step_is_halved() {
+    // The 16×16 cloth at h = 1/30 meets two steps where the Newton direction is huge and the
+    // residual search crawls; the solve stops after CRAWL_LIMIT crawling iterations instead of
+    // its 40, and halving finishes the step. Without halving, that step fails early.
+    let mut options = NewtonOptions::default();
+    options.adaptive_halving = false;
+    let mut be = BackwardEuler::new(options);
+    let mut sys = scenes::damped_cloth(16, 1e4, None);
+    let h = 1.0 / 30.0;
+    let failure = (0..30).find_map(|_| {
+        let before = sys.positions().to_vec();
+        match sys.step(&mut be, h) {
+            Ok(_) => None,
+            Err(e) => Some((e, before)),
+        }
+    });
+    let Some((error, before)) = failure else { panic!("no step crawled: the scene no longer tests the crawl") };
+    match error {
+        StepError::NewtonNotConverged { iterations, .. } => {
+            assert!(iterations < options.max_iterations, "gave up after {iterations} iterations, not early");
+        }
+        other => panic!("expected NewtonNotConverged, got {other}"),
+    }
+    assert_eq!(sys.positions(), &before[..], "the failed step left the state as it was");
+}
