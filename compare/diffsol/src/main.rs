@@ -79,9 +79,10 @@ fn parse_args() -> Result<Args, String> {
     Ok(args)
 }
 
-/// rtol = atol values of the sweep: 1e-1, 10^-1.5, …, 1e-10.
+/// rtol = atol values of the sweep: 1e-1, 10^-1.5, …, 1e-12 (the BDFs of both libraries need
+/// rtol ≈ 1e-10 for 1e-5 m on the damped chain).
 fn tolerances() -> Vec<f64> {
-    (2..=20).map(|j| 10f64.powf(-0.5 * j as f64)).collect()
+    (2..=24).map(|j| 10f64.powf(-0.5 * j as f64)).collect()
 }
 
 /// A level is measured only where the reference's estimated error is at most this fraction of it.
@@ -152,6 +153,7 @@ fn main() {
         IntegratorKind::Vbdf,
         IntegratorKind::Ros34pw2,
         IntegratorKind::Rodas5p,
+        IntegratorKind::Auto,
     ]
     .into_iter()
     .map(Scheme::Stiff)
