@@ -70,6 +70,7 @@ pub mod assembly;
 pub mod bench;
 pub mod fit;
 pub mod force;
+pub mod frames;
 pub mod gradient;
 pub mod integrator;
 pub mod lifecycle;
