@@ -6,8 +6,9 @@ mod common;
 
 use stiff::assembly::JacobianWriter;
 use stiff::bench::case_scene::damped_oscillator;
+use stiff::driver::AdaptiveStepper;
 use stiff::force::{ForceProperties, UserForce};
-use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions, AdaptiveStepper};
+use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions};
 use stiff::prelude::*;
 
 /// ω² of the spring and the damping c(t): light outside [ON, OFF), overdamped inside (the

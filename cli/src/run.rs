@@ -9,7 +9,8 @@ use std::time::Instant;
 
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::Args;
-use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions, AdaptiveStepper};
+use stiff::driver::AdaptiveStepper;
+use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions};
 use stiff::integrator::implicit::{LinearSolverChoice, NewtonOptions};
 use stiff::integrator::IntegratorKind;
 use stiff::scene::{
@@ -331,7 +332,7 @@ fn simulate<const D: usize>(
             work.steps = a.accepted;
             work.force_evaluations += a.extra_force_evaluations;
             let options = stepper.options();
-            (stepper.scheme().name().to_string(), Some(AdaptiveSummary::new(options, &a)), work)
+            (stepper.scheme().info().name.to_string(), Some(AdaptiveSummary::new(options, &a)), work)
         }
     };
     let start = record.start.expect("a run records its start");

@@ -185,6 +185,9 @@ impl SparseDirectSolver {
         self.factored = None;
         self.expect_indefinite = false;
         self.lu_symbolic = None;
+        // faer's numeric LU keeps the previous pattern's column pointers: a factor of another
+        // dimension must start from a fresh one (else its solve indexes the old layout).
+        self.lu_numeric = NumericLu::new();
         self.dim = dim;
         self.col_offsets.clear();
         self.col_offsets.extend_from_slice(col_offsets);
@@ -389,7 +392,7 @@ impl SparseDirectSolver {
             LinearSolverKind::Dense => {
                 return self.dense.as_mut().expect("dense pattern").solve_in_place(rhs);
             }
-            LinearSolverKind::Pcg => unreachable!("not produced by this solver"),
+            LinearSolverKind::Pcg | LinearSolverKind::Gmres => unreachable!("not produced by this solver"),
         }
         if rhs.iter().all(|v| v.is_finite()) {
             Ok(())

@@ -20,7 +20,8 @@ use std::fmt;
 
 use super::build::RunSettings;
 use super::echo::Num;
-use crate::integrator::adaptive::{AdaptiveError, AdaptiveStepper};
+use crate::driver::AdaptiveStepper;
+use crate::integrator::adaptive::AdaptiveError;
 use crate::integrator::{Integrator, StepError, StepStats};
 use crate::state::State;
 use crate::system::{EnergyReport, ParticleSystem};

@@ -3,7 +3,8 @@
 use diffsol::{FaerSparseLU, FaerSparseMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use stiff::bench::error_metric::position_error;
 use stiff::bench::BenchCase;
-use stiff::integrator::adaptive::{embedded_scheme, reached, AdaptiveOptions, AdaptiveStepper};
+use stiff::driver::AdaptiveStepper;
+use stiff::integrator::adaptive::{embedded_scheme, reached, AdaptiveOptions};
 use stiff::integrator::IntegratorKind;
 
 use crate::cpu_clock::CpuClock;

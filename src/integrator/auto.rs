@@ -1,10 +1,9 @@
 use std::time::Instant;
 
+use super::adaptive::{AdaptiveOptions, ErrorNorm};
 use super::explicit::{Dop853, Dopri5};
-use super::implicit::{BdfFamily, Rosenbrock, StiffnessEstimate, VariableBdf};
-use super::{AdaptiveOptions, EmbeddedScheme, ErrorNorm};
-use crate::integrator::implicit::NewtonOptions;
-use crate::integrator::{Integrator, StepError, StepStats};
+use super::implicit::{BdfFamily, NewtonOptions, Rodas5p, StiffnessEstimate, VariableBdf};
+use super::{Implicitness, Scheme, SchemeInfo, SchemeType, Stability, StepError, StepStats};
 use crate::model::Model;
 use crate::state::State;
 
@@ -110,32 +109,32 @@ enum Phase {
 }
 
 /// The automatic choice between an explicit pair (DOP853 at rtol ≤ 10⁻³, DOPRI5 above) and two
-/// implicit schemes — Rodas5P ([`Rosenbrock`], L-stable, the better on oscillatory stiffness)
+/// implicit schemes — Rodas5P (`Rosenbrock`, L-stable, the better on oscillatory stiffness)
 /// and the variable-order NDF ([`VariableBdf`], the better on damped stiffness) — switching
 /// during the run: LSODA's idea (Petzold, *SIAM J. Sci. Stat. Comput.* 4, 1983) with measured
 /// costs in place of estimated ones.
 ///
-/// - **Stiffness test.** Every [`CHECK_EVERY_EXPLICIT`] accepted explicit steps the spectral
+/// - **Stiffness test.** Every `CHECK_EVERY_EXPLICIT` accepted explicit steps the spectral
 ///   radius ρ of the Jacobian is estimated ([`StiffnessEstimate`]). When the mean step has
-///   h·ρ ≥ [`LIMITED_H_RHO`], the pair is limited by stability rather than accuracy, and an
+///   h·ρ ≥ `LIMITED_H_RHO`, the pair is limited by stability rather than accuracy, and an
 ///   implicit scheme may take larger steps.
-/// - **Trials.** A stiff verdict runs Rodas5P, then the NDF, for [`TRIAL_STEPS`] steps each, and
+/// - **Trials.** A stiff verdict runs Rodas5P, then the NDF, for `TRIAL_STEPS` steps each, and
 ///   keeps the cheapest of the three per simulated second (wall time of every attempt over the
 ///   time covered, implicit ones on the second half of their trial), an implicit one only when
-///   [`GAIN`]× cheaper than the explicit pair. After a failed trial the next waits until the
-///   explicit pair has spent [`TRIAL_SPACING`]× (then twice that, …) the trials' cost.
-/// - **Back to explicit.** While implicit, ρ is checked every [`CHECK_EVERY_IMPLICIT`] steps: the
+///   `GAIN`× cheaper than the explicit pair. After a failed trial the next waits until the
+///   explicit pair has spent `TRIAL_SPACING`× (then twice that, …) the trials' cost.
+/// - **Back to explicit.** While implicit, ρ is checked every `CHECK_EVERY_IMPLICIT` steps: the
 ///   explicit pair's stability-limited step is predicted as its last measured one scaled by the
 ///   change of ρ, and the run switches back when that step reaches the implicit scheme's, or
-///   when its predicted cost is [`GAIN`]× below the implicit one's recent cost.
+///   when its predicted cost is `GAIN`× below the implicit one's recent cost.
 ///
 /// Every switch is counted in [`StepStats::scheme_switches`], and
-/// [`EmbeddedScheme::active_scheme`] names the scheme of the last step. The decisions use
+/// [`Scheme::active_scheme`] names the scheme of the last step. The decisions use
 /// measured wall time, so the switching points of two runs can differ on a busy machine; every
 /// step meets the tolerance either way.
 pub struct Auto {
     explicit: ExplicitPair,
-    rosenbrock: Rosenbrock,
+    rosenbrock: Rodas5p,
     bdf: VariableBdf,
     mode: AutoMode,
     phase: Phase,
@@ -179,7 +178,7 @@ impl Auto {
     pub fn new(options: &AdaptiveOptions, newton: NewtonOptions) -> Self {
         Self {
             explicit: Self::pair_for(options.rtol),
-            rosenbrock: Rosenbrock::rodas5p(),
+            rosenbrock: Rodas5p::rodas5p(),
             bdf: VariableBdf::new(BdfFamily::Ndf, newton),
             mode: AutoMode::Explicit,
             phase: Phase::Running,
@@ -229,7 +228,7 @@ impl Auto {
         self.rho
     }
 
-    fn current<const D: usize>(&mut self) -> &mut dyn EmbeddedScheme<D> {
+    fn current<const D: usize>(&mut self) -> &mut dyn Scheme<D> {
         match (self.mode, &mut self.explicit) {
             (AutoMode::Explicit, ExplicitPair::Dopri5(s)) => s,
             (AutoMode::Explicit, ExplicitPair::Dop853(s)) => s,
@@ -238,7 +237,7 @@ impl Auto {
         }
     }
 
-    fn current_ref<const D: usize>(&self) -> &dyn EmbeddedScheme<D> {
+    fn current_ref<const D: usize>(&self) -> &dyn Scheme<D> {
         match (self.mode, &self.explicit) {
             (AutoMode::Explicit, ExplicitPair::Dopri5(s)) => s,
             (AutoMode::Explicit, ExplicitPair::Dop853(s)) => s,
@@ -393,34 +392,78 @@ impl Auto {
     }
 }
 
-impl<const D: usize> EmbeddedScheme<D> for Auto {
-    fn name(&self) -> &'static str {
-        "auto"
+/// The facts of its stiff mode (the NDF's): while explicit, [`Scheme::info`] gives the
+/// explicit pair's order and estimate.
+impl SchemeType for Auto {
+    const INFO: SchemeInfo = SchemeInfo {
+        name: "auto",
+        order: 5,
+        estimate_order: Some(6),
+        implicitness: Implicitness::Implicit,
+        stability: Stability::LStable,
+        linear_model: None,
+        made_for_error_control: true,
+    };
+
+    fn with_options(newton: NewtonOptions) -> Self {
+        Self::new(&AdaptiveOptions::default(), newton)
+    }
+}
+
+/// Under error control the choice described on [`Auto`]. A fixed step h (`error` `None`): the
+/// explicit pair's fixed step (its higher-order formula) while h·ρ < `FIXED_STEP_H_RHO`, the
+/// NDF's otherwise, ρ re-estimated every `CHECK_EVERY_EXPLICIT` steps: stiffness switching
+/// without error control.
+impl<const D: usize> Scheme<D> for Auto {
+    /// "auto" with the current partner's order and estimate order.
+    fn info(&self) -> SchemeInfo {
+        let current = self.current_ref::<D>().info();
+        SchemeInfo {
+            order: current.order,
+            estimate_order: current.estimate_order,
+            implicitness: current.implicitness,
+            stability: current.stability,
+            ..<Self as SchemeType>::INFO
+        }
     }
     fn active_scheme(&self) -> &'static str {
-        self.current_ref::<D>().name()
-    }
-    fn order(&self) -> usize {
-        self.current_ref::<D>().order()
-    }
-    fn estimate_order(&self) -> usize {
-        self.current_ref::<D>().estimate_order()
+        self.current_ref::<D>().info().name
     }
     fn attempt(
         &mut self,
         model: &mut Model<D>,
         state: &mut State<D>,
         h: f64,
-        error: &mut [f64],
+        error: Option<&mut [f64]>,
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
+        let Some(error) = error else {
+            if self.since_check == 0 || self.since_check >= CHECK_EVERY_EXPLICIT {
+                self.since_check = 0;
+                self.rho = self.stiffness.spectral_radius(model, state, stats);
+                let mode = if h * self.rho < FIXED_STEP_H_RHO { AutoMode::Explicit } else { AutoMode::Bdf };
+                if mode != self.mode {
+                    self.switch_to(mode);
+                    self.switch_pending = false;
+                    stats.scheme_switches += 1;
+                }
+            }
+            self.since_check += 1;
+            // The partners see an error-controlled attempt (the estimate is computed and
+            // ignored), so the NDF keeps the order it has.
+            let mut error = std::mem::take(&mut self.error);
+            error.resize(state.y().len(), 0.0);
+            let result = self.current::<D>().attempt(model, state, h, Some(&mut error), stats);
+            self.error = error;
+            return result;
+        };
         if std::mem::take(&mut self.review_due) {
             self.review(model, state, stats);
         }
         if std::mem::take(&mut self.switch_pending) {
             stats.scheme_switches += 1;
         }
-        self.current::<D>().attempt(model, state, h, error, stats)
+        self.current::<D>().attempt(model, state, h, Some(error), stats)
     }
     fn error_norm(&self, norm: &ErrorNorm, error: &[f64], y0: &[f64], y1: &[f64]) -> f64 {
         self.current_ref::<D>().error_norm(norm, error, y0, y1)
@@ -451,11 +494,11 @@ impl<const D: usize> EmbeddedScheme<D> for Auto {
     }
     fn reset(&mut self) {
         match &mut self.explicit {
-            ExplicitPair::Dopri5(s) => EmbeddedScheme::<D>::reset(s),
-            ExplicitPair::Dop853(s) => EmbeddedScheme::<D>::reset(s),
+            ExplicitPair::Dopri5(s) => Scheme::<D>::reset(s),
+            ExplicitPair::Dop853(s) => Scheme::<D>::reset(s),
         }
-        EmbeddedScheme::<D>::reset(&mut self.rosenbrock);
-        EmbeddedScheme::<D>::reset(&mut self.bdf);
+        Scheme::<D>::reset(&mut self.rosenbrock);
+        Scheme::<D>::reset(&mut self.bdf);
         self.stiffness.reset();
     }
     fn max_step_ratio(&self) -> f64 {
@@ -471,53 +514,10 @@ impl<const D: usize> EmbeddedScheme<D> for Auto {
             self.explicit = Self::pair_for(options.rtol);
         }
         match &mut self.explicit {
-            ExplicitPair::Dopri5(s) => EmbeddedScheme::<D>::set_tolerances(s, options),
-            ExplicitPair::Dop853(s) => EmbeddedScheme::<D>::set_tolerances(s, options),
+            ExplicitPair::Dopri5(s) => Scheme::<D>::set_tolerances(s, options),
+            ExplicitPair::Dop853(s) => Scheme::<D>::set_tolerances(s, options),
         }
-        EmbeddedScheme::<D>::set_tolerances(&mut self.rosenbrock, options);
-        EmbeddedScheme::<D>::set_tolerances(&mut self.bdf, options);
-    }
-}
-
-/// A fixed step h: the explicit pair's fixed step (its higher-order formula) while
-/// h·ρ < [`FIXED_STEP_H_RHO`], the NDF's otherwise, ρ re-estimated every
-/// [`CHECK_EVERY_EXPLICIT`] steps: stiffness switching without error control.
-impl<const D: usize> Integrator<D> for Auto {
-    fn name(&self) -> &'static str {
-        "auto"
-    }
-
-    fn step(&mut self, model: &mut Model<D>, state: &mut State<D>, h: f64) -> Result<StepStats, StepError> {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(StepError::InvalidStepSize { h });
-        }
-        let mut stats = StepStats { steps: 1, ..StepStats::default() };
-        if self.since_check == 0 || self.since_check >= CHECK_EVERY_EXPLICIT {
-            self.since_check = 0;
-            self.rho = self.stiffness.spectral_radius(model, state, &mut stats);
-            let mode = if h * self.rho < FIXED_STEP_H_RHO { AutoMode::Explicit } else { AutoMode::Bdf };
-            if mode != self.mode {
-                self.switch_to(mode);
-                self.switch_pending = false;
-                stats.scheme_switches += 1;
-            }
-        }
-        self.since_check += 1;
-        let mut error = std::mem::take(&mut self.error);
-        error.resize(state.y().len(), 0.0);
-        let t = state.t;
-        let result = self.current::<D>().attempt(model, state, h, &mut error, &mut stats);
-        self.error = error;
-        result?;
-        // The scheme commits the end of the step, at t + h (the wrapper then sets that time
-        // itself and snaps kinematic particles, which neither scheme's history depends on).
-        state.t = t + h;
-        self.current::<D>().accept(state);
-        state.t = t;
-        Ok(stats)
-    }
-
-    fn reset(&mut self) {
-        EmbeddedScheme::<D>::reset(self);
+        Scheme::<D>::set_tolerances(&mut self.rosenbrock, options);
+        Scheme::<D>::set_tolerances(&mut self.bdf, options);
     }
 }

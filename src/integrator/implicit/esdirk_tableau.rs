@@ -1,8 +1,7 @@
-//! Butcher tableaux of the ESDIRK schemes: an explicit first stage, then implicit stages that
-//! all share the diagonal coefficient γ, stiffly accurate (b = last row of A) and L-stable.
-#![allow(clippy::excessive_precision)]
-
-use std::f64::consts::SQRT_2;
+//! The Butcher tableau of an ESDIRK scheme, as data: an explicit first stage, then implicit
+//! stages that all share the diagonal coefficient γ, stiffly accurate (b = last row of A). The
+//! tableaux themselves are in the schemes' files ([`super::TR_BDF2`], [`super::ESDIRK3`]); their
+//! order conditions and L-stability are checked here.
 
 use num_complex::Complex64;
 
@@ -34,72 +33,10 @@ pub struct EsdirkTableau {
     pub estimate_order: usize,
 }
 
-const TR_D: f64 = 1.0 - SQRT_2 / 2.0;
-const TR_W: f64 = SQRT_2 / 4.0;
-
-/// TR-BDF2 of Hosea & Shampine (*Appl. Numer. Math.* 20, 1996): a trapezoidal stage to
-/// t + γh with γ = 2 − √2, then a BDF2 stage to t + h, written as a three-stage ESDIRK with
-/// diagonal d = γ/2 = 1 − √2/2 and w = √2/4:
-///
-/// c = (0, 2d, 1), A = ((0), (d, d), (w, w, d)), b = (w, w, d),
-/// b̂ = ((1 − w)/3, (3w + 1)/3, d/3).
-///
-/// Order 2 (L-stable, stiffly accurate) with a third-order embedded formula: the estimate is
-/// O(h³). The propagated solution is the second-order one (no local extrapolation).
-pub const TR_BDF2: EsdirkTableau = EsdirkTableau {
-    name: "tr-bdf2",
-    stages: 3,
-    gamma: TR_D,
-    a: [[0.0; 4], [TR_D, TR_D, 0.0, 0.0], [TR_W, TR_W, TR_D, 0.0], [0.0; 4]],
-    b: [TR_W, TR_W, TR_D, 0.0],
-    b_hat: [(1.0 - TR_W) / 3.0, (3.0 * TR_W + 1.0) / 3.0, TR_D / 3.0, 0.0],
-    c: [0.0, 2.0 * TR_D, 1.0, 0.0],
-    order: 2,
-    embedded_order: 3,
-    estimate_order: 3,
-};
-
-const K_G: f64 = 1767732205903.0 / 4055673282236.0;
-
-/// ESDIRK3(2)4L\[2\]SA of Kennedy & Carpenter (*Appl. Numer. Math.* 44, 2003, the implicit part
-/// of ARK3(2)4L\[2\]SA; also in their 2016 review, NASA/TM-2016-219173): four stages,
-/// γ = 1767732205903/4055673282236 ≈ 0.43587, c = (0, 2γ, 3/5, 1), order 3, L-stable and
-/// stiffly accurate, with a second-order embedded formula: the estimate is O(h³).
-pub const ESDIRK3: EsdirkTableau = EsdirkTableau {
-    name: "esdirk3",
-    stages: 4,
-    gamma: K_G,
-    a: [
-        [0.0; 4],
-        [K_G, K_G, 0.0, 0.0],
-        [2746238789719.0 / 10658868560708.0, -640167445237.0 / 6845629431997.0, K_G, 0.0],
-        [
-            1471266399579.0 / 7840856788654.0,
-            -4482444167858.0 / 7529755066697.0,
-            11266239266428.0 / 11593286722821.0,
-            K_G,
-        ],
-    ],
-    b: [
-        1471266399579.0 / 7840856788654.0,
-        -4482444167858.0 / 7529755066697.0,
-        11266239266428.0 / 11593286722821.0,
-        K_G,
-    ],
-    b_hat: [
-        2756255671327.0 / 12835298489170.0,
-        -10771552573575.0 / 22201958757719.0,
-        9247589265047.0 / 10645013368117.0,
-        2193209047091.0 / 5459859503100.0,
-    ],
-    c: [0.0, 2.0 * K_G, 3.0 / 5.0, 1.0],
-    order: 3,
-    embedded_order: 2,
-    estimate_order: 3,
-};
-
 impl EsdirkTableau {
-    /// R(z) of the propagated (`embedded` false) or embedded formula on y' = λy, z = hλ.
+    /// R(z) of the propagated (`embedded` false) or embedded formula on y' = λy, z = hλ:
+    /// R(z) = 1 + z·Σ w_i·Y_i with the stage values Y_i = (1 + z·Σ_{j<i} a_ij·Y_j)/(1 − z·a_ii)
+    /// (Hairer & Wanner, *Solving ODEs II*, §IV.3).
     pub fn stability(&self, z: Complex64, embedded: bool) -> Complex64 {
         let one = Complex64::new(1.0, 0.0);
         let mut y = [Complex64::new(0.0, 0.0); MAX_STAGES];
@@ -123,7 +60,8 @@ impl EsdirkTableau {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use num_complex::Complex64 as Complex;
+    use crate::integrator::implicit::esdirk3::ESDIRK3;
+    use crate::integrator::implicit::tr_bdf2::TR_BDF2;
 
     /// The order conditions up to order 3 of weights `w`: Σw = 1, Σwc = 1/2, Σwc² = 1/3,
     /// ΣwAc = 1/6 (the last two only for order 3). Returns the largest defect.
@@ -160,11 +98,11 @@ mod tests {
             }
             // L-stable: R(−∞) = 0 (stiffly accurate with invertible implicit part); A-stable:
             // |R(iθ)| ≤ 1 on the imaginary axis.
-            let r_inf = t.stability(Complex::new(-1e9, 0.0), false).norm();
+            let r_inf = t.stability(Complex64::new(-1e9, 0.0), false).norm();
             assert!(r_inf < 1e-8, "{}: |R(-1e9)| = {r_inf}", t.name);
             for k in 1..200 {
                 let theta = 0.1 * k as f64;
-                let r = t.stability(Complex::new(0.0, theta), false).norm();
+                let r = t.stability(Complex64::new(0.0, theta), false).norm();
                 assert!(r <= 1.0 + 1e-12, "{}: |R({theta}i)| = {r}", t.name);
             }
         }

@@ -1,8 +1,10 @@
 use super::bdf_history::{coefficients, gamma, DifferenceHistory, MAX_ORDER, NDF_KAPPA};
-use super::common::{adaptive_newton_options, end_derivative, fit, free_accelerations, write_end, StartPoint};
-use crate::integrator::adaptive::{AdaptiveOptions, EmbeddedScheme};
+use super::common::{
+    adaptive_newton_options, end_derivative, fit, free_accelerations, write_end, write_estimate, StartPoint,
+};
+use crate::integrator::adaptive::AdaptiveOptions;
 use crate::integrator::implicit::{NewtonOptions, NewtonProblem, NewtonSolver};
-use crate::integrator::{Integrator, StepError, StepStats};
+use crate::integrator::{Implicitness, Scheme, SchemeInfo, SchemeType, Stability, StepError, StepStats};
 use crate::model::Model;
 use crate::state::State;
 
@@ -43,14 +45,14 @@ pub enum BdfFamily {
 /// **Factorizations** follow CVODE (Hindmarsh et al., *ACM TOMS* 31, 2005, §2.1): modified
 /// Newton keeps the factorization across iterations and steps while c changes by at most 30 %
 /// ([`NewtonOptions::reuse_step_ratio`]) and Newton contracts; it is refreshed after
-/// [`REFACTOR_STEPS`] steps on a nonlinear scene, and after a convergence failure with an old
+/// `REFACTOR_STEPS` steps on a nonlinear scene, and after a convergence failure with an old
 /// factorization the attempt is retried at once with a fresh one (the driver shrinks h only if
 /// that fails too). Linear scenes keep one factorization while c does not move.
 ///
 /// **Order and step** (Shampine & Reichelt §2.3): after q + 1 steps at the same h and order,
 /// the errors of orders q − 1, q, q + 1 (C_{q−1}·D_q, C_q·d, C_{q+1}·D_{q+2}) give step factors
-/// ‖e‖^(−1/(k+1)), and the order with the largest is taken (growth ≤ [`MAX_GROWTH`]). A
-/// rejection shrinks h by safety·err^(−1/(q+1)) ≥ [`MIN_SHRINK`] and, from the second in a row,
+/// ‖e‖^(−1/(k+1)), and the order with the largest is taken (growth ≤ `MAX_GROWTH`). A
+/// rejection shrinks h by safety·err^(−1/(q+1)) ≥ `MIN_SHRINK` and, from the second in a row,
 /// lowers the order. A fresh start is order 1 with D₁ = h·F(y₀).
 pub struct VariableBdf {
     family: BdfFamily,
@@ -333,7 +335,8 @@ impl VariableBdf {
             self.e_v[k] = ec * self.d[n + k];
         }
         let dofs = self.newton.dofs();
-        write_end(state, dofs, (&self.y1[..n], v1), (&self.e_x, &self.e_v), error);
+        write_end(state, dofs, &self.y1[..n], v1);
+        write_estimate(dofs, &self.e_x, &self.e_v, error);
         end_derivative(model, state, t + h, dofs, &self.a1, &mut self.end);
         self.has_end = true;
         self.pending = true;
@@ -398,28 +401,58 @@ impl VariableBdf {
     }
 }
 
-impl<const D: usize> EmbeddedScheme<D> for VariableBdf {
-    fn name(&self) -> &'static str {
-        match self.family {
+/// The NDF of orders 1–5 ([`BdfFamily::Ndf`]), the registry's `vbdf`. Its class is that of
+/// orders 1–2 (L-stable); orders 3–5 are only A(α)-stable (BDF: α ≈ 86°, 73°, 52°; Hairer &
+/// Wanner II, §V.2), and the order is chosen per step.
+impl SchemeType for VariableBdf {
+    const INFO: SchemeInfo = SchemeInfo {
+        name: "vbdf",
+        order: MAX_ORDER,
+        estimate_order: Some(MAX_ORDER + 1),
+        implicitness: Implicitness::Implicit,
+        stability: Stability::LStable,
+        linear_model: None,
+        made_for_error_control: true,
+    };
+
+    fn with_options(newton: NewtonOptions) -> Self {
+        Self::new(BdfFamily::Ndf, newton)
+    }
+}
+
+/// A fixed step (`error` `None`) runs at the current order, which climbs from 1 to the highest
+/// allowed, one per step after q + 1 equal steps, unless [`VariableBdf::seed_history`] seeded
+/// it; the estimate is computed and ignored.
+impl<const D: usize> Scheme<D> for VariableBdf {
+    /// The current order and its estimate order q + 1 (the controller's exponent).
+    fn info(&self) -> SchemeInfo {
+        let name = match self.family {
             BdfFamily::Bdf => "vbdf-bdf",
             BdfFamily::Ndf => "vbdf",
-        }
-    }
-    fn order(&self) -> usize {
-        self.order
-    }
-    fn estimate_order(&self) -> usize {
-        self.order + 1
+        };
+        SchemeInfo { name, order: self.order, estimate_order: Some(self.order + 1), ..<Self as SchemeType>::INFO }
     }
     fn attempt(
         &mut self,
         model: &mut Model<D>,
         state: &mut State<D>,
         h: f64,
-        error: &mut [f64],
+        error: Option<&mut [f64]>,
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
-        self.attempt_step(model, state, h, error, stats)
+        match error {
+            Some(error) => self.attempt_step(model, state, h, error, stats),
+            None => {
+                if self.order < self.max_order && self.equal_steps > self.order {
+                    self.order += 1;
+                }
+                let mut error = std::mem::take(&mut self.error_buf);
+                error.resize(state.y().len(), 0.0);
+                let result = self.attempt_step(model, state, h, &mut error, stats);
+                self.error_buf = error;
+                result
+            }
+        }
     }
     fn accept(&mut self, state: &State<D>) {
         self.commit(state.t);
@@ -450,34 +483,5 @@ impl<const D: usize> EmbeddedScheme<D> for VariableBdf {
         self.atol_v = options.velocity_atol();
         let newton = NewtonOptions { max_iterations: NEWTON_ITERATIONS, ..adaptive_newton_options(options, self.base) };
         self.newton.set_options(newton);
-    }
-}
-
-/// A fixed step at the current order (the order climbs from 1 to the highest allowed, one per
-/// step, unless [`VariableBdf::seed_history`] seeded it; the estimate is computed and ignored).
-impl<const D: usize> Integrator<D> for VariableBdf {
-    fn name(&self) -> &'static str {
-        EmbeddedScheme::<D>::name(self)
-    }
-
-    fn step(&mut self, model: &mut Model<D>, state: &mut State<D>, h: f64) -> Result<StepStats, StepError> {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(StepError::InvalidStepSize { h });
-        }
-        let mut stats = StepStats { steps: 1, ..StepStats::default() };
-        let mut error = std::mem::take(&mut self.error_buf);
-        error.resize(state.y().len(), 0.0);
-        let result = self.attempt_step(model, state, h, &mut error, &mut stats);
-        self.error_buf = error;
-        result?;
-        self.commit(state.t + h);
-        if self.order < self.max_order && self.equal_steps > self.order {
-            self.order += 1;
-        }
-        Ok(stats)
-    }
-
-    fn reset(&mut self) {
-        EmbeddedScheme::<D>::reset(self);
     }
 }

@@ -1,9 +1,10 @@
-use super::common::{fit, write_end, StartPoint};
+use super::common::{fit, write_end, write_estimate, StartPoint};
 use super::jacobian::AssembledJacobian;
 use super::rosenbrock_tableau::{RosenbrockTableau, MAX_STAGES, RODAS5P, ROS34PW2};
-use crate::integrator::adaptive::EmbeddedScheme;
-use crate::integrator::implicit::FreeDofs;
-use crate::integrator::{Integrator, StepError, StepStats};
+use std::marker::PhantomData;
+
+use crate::integrator::implicit::{FreeDofs, NewtonOptions};
+use crate::integrator::{Implicitness, Scheme, SchemeInfo, SchemeType, Stability, StepError, StepStats};
 use crate::model::Model;
 use crate::state::State;
 
@@ -28,8 +29,12 @@ use crate::state::State;
 /// tableau for any linear scene, whatever h (tested against the closed form). A W-method keeps
 /// its order with an approximate Jacobian (springs' symmetric damping Jacobian, see
 /// [`crate::force::DampingJacobian`]); Rodas5P needs the exact one for order 5.
-pub struct Rosenbrock {
+///
+/// One marker type per registry method makes each a scheme type of its own ([`Rodas5p`],
+/// [`Ros34pw2`]); `Rosenbrock` alone ([`RuntimeTableau`]) runs any tableau given at run time.
+pub struct Rosenbrock<M = RuntimeTableau> {
     tableau: RosenbrockTableau,
+    method: PhantomData<M>,
     dofs: FreeDofs,
     jacobian: AssembledJacobian,
     /// Where K and D were assembled (a retry from the same start reuses them).
@@ -55,11 +60,86 @@ pub struct Rosenbrock {
     error: Vec<f64>,
 }
 
+/// A Rosenbrock method as data: its tableau, whose facts make the scheme's [`SchemeInfo`].
+pub trait RosenbrockMethod {
+    /// The coefficients.
+    const TABLEAU: RosenbrockTableau;
+}
+
+/// The tableau of a [`Rosenbrock`] is the one handed to [`Rosenbrock::new`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RuntimeTableau;
+
+/// Rodas5P ([`RODAS5P`]) for [`Rosenbrock`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Rodas5pMethod;
+
+impl RosenbrockMethod for Rodas5pMethod {
+    const TABLEAU: RosenbrockTableau = RODAS5P;
+}
+
+/// ROS34PW2 ([`ROS34PW2`]) for [`Rosenbrock`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Ros34pw2Method;
+
+impl RosenbrockMethod for Ros34pw2Method {
+    const TABLEAU: RosenbrockTableau = ROS34PW2;
+}
+
+/// Rodas5P (Steinebach 2023): Rosenbrock, order 5 with an embedded 4th-order estimate,
+/// L-stable, one factorization and 8 solves per step, no Newton iteration.
+pub type Rodas5p = Rosenbrock<Rodas5pMethod>;
+
+/// ROS34PW2 (Rang & Angermann 2005): Rosenbrock W-method, order 3 with an embedded 2nd-order
+/// estimate, L-stable, one factorization and 4 solves per step, no Newton iteration.
+pub type Ros34pw2 = Rosenbrock<Ros34pw2Method>;
+
+const fn rosenbrock_info(t: &RosenbrockTableau) -> SchemeInfo {
+    SchemeInfo {
+        name: t.name,
+        order: t.order,
+        estimate_order: Some(t.estimate_order),
+        implicitness: Implicitness::LinearlyImplicit,
+        stability: Stability::LStable,
+        linear_model: None,
+        made_for_error_control: true,
+    }
+}
+
+impl<M: RosenbrockMethod> SchemeType for Rosenbrock<M> {
+    const INFO: SchemeInfo = rosenbrock_info(&M::TABLEAU);
+
+    fn with_options(_newton: NewtonOptions) -> Self {
+        Self::with_tableau(M::TABLEAU)
+    }
+}
+
 impl Rosenbrock {
     /// The method of `tableau`.
     pub fn new(tableau: RosenbrockTableau) -> Self {
+        Self::with_tableau(tableau)
+    }
+}
+
+impl Rosenbrock<Rodas5pMethod> {
+    /// Rodas5P ([`RODAS5P`]).
+    pub fn rodas5p() -> Self {
+        Self::with_tableau(RODAS5P)
+    }
+}
+
+impl Rosenbrock<Ros34pw2Method> {
+    /// ROS34PW2 ([`ROS34PW2`]).
+    pub fn ros34pw2() -> Self {
+        Self::with_tableau(ROS34PW2)
+    }
+}
+
+impl<M> Rosenbrock<M> {
+    fn with_tableau(tableau: RosenbrockTableau) -> Self {
         Self {
             tableau,
+            method: PhantomData,
             dofs: FreeDofs::default(),
             jacobian: AssembledJacobian::default(),
             assembled_at: StartPoint::default(),
@@ -82,16 +162,6 @@ impl Rosenbrock {
             e_v: Vec::new(),
             error: Vec::new(),
         }
-    }
-
-    /// Rodas5P ([`RODAS5P`]).
-    pub fn rodas5p() -> Self {
-        Self::new(RODAS5P)
-    }
-
-    /// ROS34PW2 ([`ROS34PW2`]).
-    pub fn ros34pw2() -> Self {
-        Self::new(ROS34PW2)
     }
 
     /// The tableau.
@@ -228,57 +298,39 @@ impl Rosenbrock {
             axpy(d, &self.ux[j], &mut self.e_x);
             axpy(d, &self.uv[j], &mut self.e_v);
         }
-        write_end(state, &self.dofs, (&self.x1, &self.v1), (&self.e_x, &self.e_v), error);
+        write_end(state, &self.dofs, &self.x1, &self.v1);
+        write_estimate(&self.dofs, &self.e_x, &self.e_v, error);
         Ok(())
     }
 }
 
-impl<const D: usize> EmbeddedScheme<D> for Rosenbrock {
-    fn name(&self) -> &'static str {
-        self.tableau.name
-    }
-    fn order(&self) -> usize {
-        self.tableau.order
-    }
-    fn estimate_order(&self) -> usize {
-        self.tableau.estimate_order
+/// A fixed step computes no estimate (`error` is `None`).
+impl<const D: usize, M> Scheme<D> for Rosenbrock<M> {
+    fn info(&self) -> SchemeInfo {
+        rosenbrock_info(&self.tableau)
     }
     fn attempt(
         &mut self,
         model: &mut Model<D>,
         state: &mut State<D>,
         h: f64,
-        error: &mut [f64],
+        error: Option<&mut [f64]>,
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
-        self.stages(model, state, h, error, stats)
+        match error {
+            Some(error) => self.stages(model, state, h, error, stats),
+            None => {
+                let mut error = std::mem::take(&mut self.error);
+                error.resize(state.y().len(), 0.0);
+                let result = self.stages(model, state, h, &mut error, stats);
+                self.error = error;
+                result
+            }
+        }
     }
     fn reset(&mut self) {
         self.assembled_at.clear();
         self.jacobian.invalidate();
-    }
-}
-
-/// A fixed step (the estimate is computed and ignored).
-impl<const D: usize> Integrator<D> for Rosenbrock {
-    fn name(&self) -> &'static str {
-        self.tableau.name
-    }
-
-    fn step(&mut self, model: &mut Model<D>, state: &mut State<D>, h: f64) -> Result<StepStats, StepError> {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(StepError::InvalidStepSize { h });
-        }
-        let mut stats = StepStats { steps: 1, ..StepStats::default() };
-        let mut error = std::mem::take(&mut self.error);
-        error.resize(state.y().len(), 0.0);
-        let result = self.stages(model, state, h, &mut error, &mut stats);
-        self.error = error;
-        result.map(|()| stats)
-    }
-
-    fn reset(&mut self) {
-        EmbeddedScheme::<D>::reset(self);
     }
 }
 
