@@ -12,7 +12,8 @@
 
 use std::time::Instant;
 
-use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions, AdaptiveStepper};
+use stiff::driver::AdaptiveStepper;
+use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions, AdaptiveStats};
 use stiff::integrator::IntegratorKind;
 use stiff::prelude::*;
 
@@ -22,7 +23,7 @@ fn run(
     kind: IntegratorKind,
     tol: f64,
     t_end: f64,
-) -> Result<(Vec<[f64; 2]>, stiff::integrator::adaptive::AdaptiveStats, f64), String> {
+) -> Result<(Vec<[f64; 2]>, AdaptiveStats, f64), String> {
     let mut sys: ParticleSystem<2> = chain.build().map_err(|e| e.to_string())?;
     sys.set_energy_tracking(false);
     let options = AdaptiveOptions::with_tolerances(tol, tol);
