@@ -77,7 +77,8 @@ impl LimitArgs {
 }
 
 /// Error control: either option selects adaptive stepping for any scheme (its own error
-/// estimate, or step doubling); the scene's dt is then not used (`--dt` sets the first step).
+/// estimate, or step doubling), by default `auto` unless `--integrator` names one; the scene's
+/// dt is then not used (`--dt` sets the first step).
 #[derive(Args, Clone, Copy, Debug, Default)]
 pub struct Tolerances {
     /// Relative tolerance of the local error, below 1 (default 1e-4 when --atol is given).
@@ -204,6 +205,11 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         let text = read_scene_text(file, args.limits.max_scene_bytes).map_err(scene_error)?;
         let mut scene = SceneFile::from_json_str(&text).map_err(scene_error)?;
         args.overrides.apply(&mut scene.run);
+        if args.overrides.integrator.is_none() && args.tolerances.options().is_some() {
+            // Error control without --integrator is the automatic choice (issue 11): the
+            // scene's integrator names its fixed-step scheme.
+            scene.run.integrator = IntegratorKind::Auto.name().to_string();
+        }
         let topology = args.record.frames.is_some().then(|| stiff::frames::FrameTopology::of_scene(&scene));
         (scene.build_dyn().map_err(|e| scene_error(e.locate_in(&text)))?, topology)
     };

@@ -371,6 +371,21 @@ fn an_adaptive_run_records_no_dt_and_takes_dt_as_its_first_step() {
 }
 
 #[test]
+fn tolerances_without_an_integrator_run_auto_and_an_integrator_given_is_kept() {
+    let scene = generated("auto-default.json", &["scene", "chain", "--n", "4"]);
+    let out = stiff(&["run", scene.to_str().unwrap(), "--rtol", "1e-5", "--t-end", "0.1"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).contains("integrator   auto"), "{}", text(&out.stdout));
+    let out = stiff(&["run", scene.to_str().unwrap(), "--integrator", "dopri5", "--rtol", "1e-5", "--t-end", "0.1"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).contains("integrator   dopri5"), "{}", text(&out.stdout));
+    // Without tolerances the scene's fixed-step scheme runs.
+    let out = stiff(&["run", scene.to_str().unwrap(), "--t-end", "0.1"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(!text(&out.stdout).contains("integrator   auto"), "{}", text(&out.stdout));
+}
+
+#[test]
 fn a_tolerance_below_the_representable_fails_with_the_minimum_step() {
     // `--rtol 0 --atol 1e-300` said "step size h = NaN must be positive".
     let scene = generated("tiny-atol.json", &["scene", "chain", "--n", "4"]);

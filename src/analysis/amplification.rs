@@ -180,6 +180,7 @@ mod tests {
                 Stability::AStable => assert!(a_stable && r_inf > 0.5, "{kind}"),
                 // BDF2's roots shrink like |z|^(−1/2): 2.2e-5 at z = −1e9.
                 Stability::LStable => assert!(a_stable && r_inf < 1e-4, "{kind}: {r_inf}"),
+                Stability::AAlpha { .. } => assert!(!a_stable, "{kind}"),
             }
         }
     }

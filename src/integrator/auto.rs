@@ -2,8 +2,8 @@ use std::time::Instant;
 
 use super::adaptive::{AdaptiveOptions, ErrorNorm};
 use super::explicit::{Dop853, Dopri5};
-use super::implicit::{BdfFamily, NewtonOptions, Rodas5p, StiffnessEstimate, VariableBdf};
-use super::{Implicitness, Scheme, SchemeInfo, SchemeType, Stability, StepError, StepStats};
+use super::implicit::{bdf_stability, BdfFamily, NewtonOptions, Rodas5p, StiffnessEstimate, VariableBdf};
+use super::{Implicitness, Scheme, SchemeInfo, SchemeType, StepError, StepStats};
 use crate::model::Model;
 use crate::state::State;
 
@@ -167,8 +167,6 @@ pub struct Auto {
     switch_pending: bool,
     /// An accepted step happened since the last review.
     review_due: bool,
-    /// The estimate of fixed steps (computed and ignored).
-    error: Vec<f64>,
     switches: usize,
 }
 
@@ -200,7 +198,6 @@ impl Auto {
             memory_rho: 0.0,
             switch_pending: false,
             review_due: false,
-            error: Vec::new(),
             switches: 0,
         }
     }
@@ -392,15 +389,16 @@ impl Auto {
     }
 }
 
-/// The facts of its stiff mode (the NDF's): while explicit, [`Scheme::info`] gives the
-/// explicit pair's order and estimate.
+/// On the type, what holds whichever partner runs: order 5 (DOPRI5's and Rodas5P's, the NDF's
+/// highest), implicit (it may solve), and the NDF's class A(51°) (Rodas5P is L-stable); the
+/// active partner's facts are [`Scheme::info`].
 impl SchemeType for Auto {
     const INFO: SchemeInfo = SchemeInfo {
         name: "auto",
         order: 5,
         estimate_order: Some(6),
         implicitness: Implicitness::Implicit,
-        stability: Stability::LStable,
+        stability: bdf_stability(BdfFamily::Ndf, 5),
         linear_model: None,
         made_for_error_control: true,
     };
@@ -449,13 +447,10 @@ impl<const D: usize> Scheme<D> for Auto {
                 }
             }
             self.since_check += 1;
-            // The partners see an error-controlled attempt (the estimate is computed and
-            // ignored), so the NDF keeps the order it has.
-            let mut error = std::mem::take(&mut self.error);
-            error.resize(state.y().len(), 0.0);
-            let result = self.current::<D>().attempt(model, state, h, Some(&mut error), stats);
-            self.error = error;
-            return result;
+            // A fixed step of the partner: the NDF climbs to its highest order as a fixed-step
+            // NDF does (an error-controlled attempt would keep it at order 1 without the
+            // controller's order choice).
+            return self.current::<D>().attempt(model, state, h, None, stats);
         };
         if std::mem::take(&mut self.review_due) {
             self.review(model, state, stats);

@@ -60,6 +60,14 @@ pub enum Stability {
     AStable,
     /// L-stable: A-stable with R(z) → 0 as z → −∞, so stiff modes are damped out in one step.
     LStable,
+    /// A(α)-stable: |R(z)| ≤ 1 on the sector |arg(−z)| ≤ α of the left half-plane, but not on
+    /// all of it — modes near the imaginary axis at moderate |z| can grow (the BDF/NDF of orders
+    /// 3–5: Hairer & Wanner II, §V.2; Shampine & Reichelt 1997, Table 1). `degrees` is α rounded
+    /// down, for the highest order the scheme may use.
+    AAlpha {
+        /// α in whole degrees, rounded down (0 < α < 90).
+        degrees: u8,
+    },
 }
 
 /// The facts about a scheme that tools need without running it.
@@ -67,7 +75,10 @@ pub enum Stability {
 pub struct SchemeInfo {
     /// Name on the command line and in scene files (kebab-case, unique in the registry).
     pub name: &'static str,
-    /// Global order of accuracy p of the solution it propagates.
+    /// Global order of accuracy p of the solution it propagates. A scheme that chooses its
+    /// order during a run states on its type the highest it uses (`vbdf`: 5) and its current
+    /// one through [`super::Scheme::info`]; a composite ([`super::Auto`]) states the least
+    /// of its partners' highest orders.
     pub order: usize,
     /// Order k of its own local error estimate (err ∝ h^k, the controller's exponent 1/k), or
     /// `None`: error control then estimates by step doubling
@@ -75,7 +86,7 @@ pub struct SchemeInfo {
     pub estimate_order: Option<usize>,
     /// Explicit, linearly implicit or implicit.
     pub implicitness: Implicitness,
-    /// Stability class.
+    /// Stability class (a composite's: the weakest its stiff partners have).
     pub stability: Stability,
     /// Step map on the linear test problem, where it has a closed form here.
     pub linear_model: Option<StabilityModel>,

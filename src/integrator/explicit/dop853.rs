@@ -102,7 +102,9 @@ impl Dop853 {
     }
 
     /// The combined error norm of the last attempt: with E₅ = ‖h·e₅‖ and E₃ = ‖h·e₃‖ in `norm`,
-    /// E₅²/√(E₅² + 0.01·E₃²) (0 when both vanish).
+    /// E₅²/√(E₅² + 0.01·E₃²) (0 when both vanish; ∞ when a scaled error or its square
+    /// overflows — a tiny atol such as 1e-300 — so the step is rejected instead of the ratio
+    /// ∞/∞ = NaN failing it; NaN only when an estimate is NaN).
     pub fn error_norm_with(&self, norm: &ErrorNorm, y0: &[f64], y1: &[f64]) -> f64 {
         let (mut s3, mut s5) = (0.0, 0.0);
         for i in 0..norm.len() {
@@ -110,13 +112,23 @@ impl Dop853 {
             s3 += (self.e3[i] / sc).powi(2);
             s5 += (self.e5[i] / sc).powi(2);
         }
+        if s3.is_nan() || s5.is_nan() {
+            return f64::NAN;
+        }
+        if s3.is_infinite() || s5.is_infinite() {
+            return f64::INFINITY;
+        }
         let deno = s5 + 0.01 * s3;
         if deno <= 0.0 {
             return 0.0;
         }
-        // Hairer: |h|·err5·√(1/(N·deno)) with err5, deno sums of squares.
+        if deno.is_infinite() {
+            return f64::INFINITY;
+        }
+        // Hairer: |h|·err5·√(1/(N·deno)) with err5, deno sums of squares (s5/√deno ≤ √deno
+        // cannot overflow where N·deno could).
         let n = norm.counted().max(1) as f64;
-        self.h.abs() * s5 / (n * deno).sqrt()
+        self.h.abs() * (s5 / deno.sqrt()) / n.sqrt()
     }
 
     /// The fifth- and third-order estimates of the last attempt, without the factor h.
@@ -169,5 +181,36 @@ impl<const D: usize> Scheme<D> for Dop853 {
     }
     fn reset(&mut self) {
         self.forget();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// y' = −y, y ∈ R².
+    struct Decay;
+    impl OdeSystem for Decay {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&mut self, _: f64, y: &[f64], dydt: &mut [f64]) {
+            dydt.iter_mut().zip(y).for_each(|(d, y)| *d = -y);
+        }
+    }
+
+    #[test]
+    fn an_error_scaled_beyond_the_largest_float_is_infinite_not_nan() {
+        let mut scheme = Dop853::default();
+        let mut y = [1.0, 0.0];
+        scheme.attempt_ode(&mut Decay, 0.0, &mut y, 0.5, None);
+        // atol 1e-300, rtol 0: every scale is 1e-300, the first component's estimates
+        // (~1e-6 at h = 0.5) are ~1e294 scaled and their squares overflow (this was ∞/∞ = NaN).
+        let norm = ErrorNorm::uniform(2, 0.0, 1e-300);
+        assert_eq!(scheme.error_norm_with(&norm, &[1.0, 0.0], &y), f64::INFINITY);
+        // The same step at a sane tolerance is finite and positive.
+        let norm = ErrorNorm::uniform(2, 1e-6, 1e-6);
+        let e = scheme.error_norm_with(&norm, &[1.0, 0.0], &y);
+        assert!(e.is_finite() && e > 0.0, "{e}");
     }
 }

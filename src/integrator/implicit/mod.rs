@@ -13,7 +13,7 @@
 //! | [`Bdf2`] (constant step) | 2/3 | 4/9 | 2 | 3 | L-stable |
 //! | [`TrBdf2`] (both stages) | γ = 1 − √2/2 | γ² | 2 | 3 | L-stable |
 //! | [`Esdirk3`] (all stages) | γ ≈ 0.43587 | γ² | 3 | 3 | L-stable |
-//! | [`VariableBdf`] (NDF or BDF) | c = h/α_q | c² | 1–5, chosen per step | q + 1 | L-stable at q ≤ 2 |
+//! | [`VariableBdf`] (NDF or BDF) | c = h/α_q | c² | 1–5, chosen per step | q + 1 | L-stable at q ≤ 2, A(α) above ([`bdf_stability`]) |
 //! | [`Rodas5p`] (no Newton) | γ | γ² | 5 | 4 | L-stable |
 //! | [`Ros34pw2`] (W-method, no Newton) | γ | γ² | 3 | 2 | L-stable |
 //!
@@ -56,4 +56,4 @@ pub use problem::NewtonProblem;
 pub use rosenbrock::{Rodas5p, Rodas5pMethod, Ros34pw2, Ros34pw2Method, Rosenbrock, RosenbrockMethod, RuntimeTableau};
 pub use stiffness::StiffnessEstimate;
 pub use tr_bdf2::{TrBdf2, TrBdf2Method, TR_BDF2};
-pub use vbdf::{BdfFamily, VariableBdf};
+pub use vbdf::{bdf_stability, BdfFamily, VariableBdf};

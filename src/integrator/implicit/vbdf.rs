@@ -401,16 +401,32 @@ impl VariableBdf {
     }
 }
 
-/// The NDF of orders 1–5 ([`BdfFamily::Ndf`]), the registry's `vbdf`. Its class is that of
-/// orders 1–2 (L-stable); orders 3–5 are only A(α)-stable (BDF: α ≈ 86°, 73°, 52°; Hairer &
-/// Wanner II, §V.2), and the order is chosen per step.
+/// The stability class of the BDF or NDF of order `q`: L-stable at orders 1–2, A(α)-stable
+/// above with α (rounded down) 86°, 73°, 51° for the BDF (Hairer & Wanner II, §V.2, Table 2.3)
+/// and 80°, 66°, 51° for the NDF (Shampine & Reichelt 1997, Table 1; the NDF5 is the BDF5).
+/// Both keep R(z) → 0 as z → −∞ (the roots of ξ^q).
+pub const fn bdf_stability(family: BdfFamily, q: usize) -> Stability {
+    let degrees = match (family, q) {
+        (_, 0..=2) => return Stability::LStable,
+        (BdfFamily::Bdf, 3) => 86,
+        (BdfFamily::Bdf, 4) => 73,
+        (BdfFamily::Ndf, 3) => 80,
+        (BdfFamily::Ndf, 4) => 66,
+        _ => 51,
+    };
+    Stability::AAlpha { degrees }
+}
+
+/// The NDF of orders 1–5 ([`BdfFamily::Ndf`]), the registry's `vbdf`: the order is chosen per
+/// step, so its class is that of its highest order, A(51°) ([`bdf_stability`]); a run limited
+/// to orders 1–2 ([`VariableBdf::with_orders`]) is L-stable.
 impl SchemeType for VariableBdf {
     const INFO: SchemeInfo = SchemeInfo {
         name: "vbdf",
         order: MAX_ORDER,
         estimate_order: Some(MAX_ORDER + 1),
         implicitness: Implicitness::Implicit,
-        stability: Stability::LStable,
+        stability: bdf_stability(BdfFamily::Ndf, MAX_ORDER),
         linear_model: None,
         made_for_error_control: true,
     };
@@ -424,13 +440,20 @@ impl SchemeType for VariableBdf {
 /// allowed, one per step after q + 1 equal steps, unless [`VariableBdf::seed_history`] seeded
 /// it; the estimate is computed and ignored.
 impl<const D: usize> Scheme<D> for VariableBdf {
-    /// The current order and its estimate order q + 1 (the controller's exponent).
+    /// The current order, its estimate order q + 1 (the controller's exponent), and the class
+    /// of the highest order allowed (the order may climb to it at any step).
     fn info(&self) -> SchemeInfo {
         let name = match self.family {
             BdfFamily::Bdf => "vbdf-bdf",
             BdfFamily::Ndf => "vbdf",
         };
-        SchemeInfo { name, order: self.order, estimate_order: Some(self.order + 1), ..<Self as SchemeType>::INFO }
+        SchemeInfo {
+            name,
+            order: self.order,
+            estimate_order: Some(self.order + 1),
+            stability: bdf_stability(self.family, self.max_order),
+            ..<Self as SchemeType>::INFO
+        }
     }
     fn attempt(
         &mut self,
