@@ -37,11 +37,12 @@ fn tight_newton() -> NewtonOptions {
 
 /// Records a failure instead of stopping at the first scheme.
 macro_rules! check {
-    ($failures:ident, $cond:expr, $($arg:tt)*) => {
-        if !$cond {
+    ($failures:ident, $cond:expr, $($arg:tt)*) => {{
+        let holds: bool = $cond;
+        if !holds {
             $failures.push(format!($($arg)*));
         }
-    };
+    }};
 }
 
 /// Fails with every message collected (one run shows every scheme that lies).
