@@ -50,7 +50,7 @@ pub struct StabilityOptions {
     pub time_limit: Option<f64>,
 }
 
-chainable_setters!(StabilityOptions { growth_factor: f64, rel_tol: f64, shrink: f64, max_steps: usize });
+chainable_setters!(StabilityOptions { growth_factor: f64, rel_tol: f64, shrink: f64, max_steps: usize, time_limit: Option<f64> });
 
 impl Default for StabilityOptions {
     fn default() -> Self {
