@@ -18,7 +18,7 @@ use crate::linsolve::{CscRef, LinearSolveError, SparseDirectSolver};
 const LOCAL_CONTRACTION: f64 = 1.0 - ARMIJO_C1;
 
 /// Consecutive iterations that crawl — the full step raised the residual and the residual
-/// search along Δv reduced it by less than [`CRAWL_CONTRACTION`] — after which Newton gives up
+/// search along Δv reduced it by less than 10 % (a residual ratio above 0.9) — after which Newton gives up
 /// (`NotConverged`) instead of spending its remaining iterations: the Newton direction is then
 /// huge (A near singular, e.g. a buckling spring), and a halved time step (with
 /// `adaptive_halving`) converges in a few iterations where the crawl needed 40 and failed.
