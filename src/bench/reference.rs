@@ -115,7 +115,7 @@ pub fn reference(case: &BenchCase, cache_dir: Option<&Path>) -> Result<Reference
     reference_until(case, cache_dir, None)
 }
 
-/// [`reference`], its runs stopped at `deadline` (the result is then marked
+/// [`reference()`], its runs stopped at `deadline` (the result is then marked
 /// [`ReferenceSolution::capped`] and not cached).
 pub fn reference_until(
     case: &BenchCase,
