@@ -1,9 +1,7 @@
 use super::fit;
 use crate::integrator::implicit::NewtonOptions;
-use crate::integrator::{Scheme, SchemeInfo, SchemeType, StabilityModel, StepError, StepStats};
-use crate::model::Model;
+use crate::integrator::{SchemeInfo, SchemeType, StabilityModel};
 use crate::ode::OdeSystem;
-use crate::state::State;
 
 /// Explicit midpoint (RK2): k₁ = F(y₀, t₀), y₁ = y₀ + h·F(y₀ + ½h·k₁, t₀ + ½h). Order 2.
 ///
@@ -54,24 +52,4 @@ impl SchemeType for ExplicitMidpoint {
     }
 }
 
-impl<const D: usize> Scheme<D> for ExplicitMidpoint {
-    fn info(&self) -> SchemeInfo {
-        Self::INFO
-    }
-    fn first_evaluation_at_start(&self) -> bool {
-        true
-    }
-    fn attempt(
-        &mut self,
-        model: &mut Model<D>,
-        state: &mut State<D>,
-        h: f64,
-        _error: Option<&mut [f64]>,
-        stats: &mut StepStats,
-    ) -> Result<(), StepError> {
-        let t = state.t;
-        self.step_ode(model, t, state.y_mut(), h);
-        stats.force_evaluations += 2;
-        Ok(())
-    }
-}
+single_step_scheme!(ExplicitMidpoint, 2);

@@ -15,6 +15,35 @@
 //! | [`Dopri5`] | 5 | 6 (first same as last) | 5 | h·λ ≥ −3.3 |
 //! | [`Dop853`] | 8 | 12 (11 on a retry) | 8 | h·λ ≥ −6.0 |
 
+/// The `Scheme` impl of a one-step Runge–Kutta scheme without an error estimate: the attempt is
+/// the type's `step_ode` on the model (every attempt is accepted by the fixed-step driver), and
+/// `$evaluations` force evaluations per step are counted.
+macro_rules! single_step_scheme {
+    ($scheme:ty, $evaluations:expr) => {
+        impl<const D: usize> crate::integrator::Scheme<D> for $scheme {
+            fn info(&self) -> crate::integrator::SchemeInfo {
+                <Self as crate::integrator::SchemeType>::INFO
+            }
+            fn first_evaluation_at_start(&self) -> bool {
+                true
+            }
+            fn attempt(
+                &mut self,
+                model: &mut crate::model::Model<D>,
+                state: &mut crate::state::State<D>,
+                h: f64,
+                _error: Option<&mut [f64]>,
+                stats: &mut crate::integrator::StepStats,
+            ) -> Result<(), crate::integrator::StepError> {
+                let t = state.t;
+                self.step_ode(model, t, state.y_mut(), h);
+                stats.force_evaluations += $evaluations;
+                Ok(())
+            }
+        }
+    };
+}
+
 mod dop853;
 mod dop853_tableau;
 mod dopri5;
