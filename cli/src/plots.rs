@@ -118,9 +118,11 @@ fn stable_vs_stiffness(report: &SuiteReport, family: SweepFamily, path: &Path) -
         return Ok(false);
     }
     let k_of = |c: &CaseReport| c.sweep.map_or(f64::NAN, |s| s.1);
-    let xr = log_range(cases.iter().map(|c| k_of(c))).expect("two cases");
     let ys = cases.iter().flat_map(|c| c.results.iter().map(|r| r.stability.limit.value()).chain(c.two_over_omega_max));
-    let yr = log_range(ys).expect("values");
+    // A family whose searches were all capped (a spent budget) has nothing to draw.
+    let (Some(xr), Some(yr)) = (log_range(cases.iter().map(|c| k_of(c))), log_range(ys)) else {
+        return Ok(false);
+    };
     let e = plot_err(path);
     let root = SVGBackend::new(path, (900, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(&e)?;
@@ -388,4 +390,32 @@ pub fn write_plots(report: &SuiteReport, dir: &Path) -> Result<Vec<PathBuf>, Ben
     let p = dir.join("cost_growth.svg");
     keep(cost_growth(report, &p)?, p);
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use stiff::bench::{run_suite, NoProgress, Suite, SuiteOptions};
+
+    /// Regression: the full suite on a loaded machine capped every stability search of the
+    /// cloth family, and the stiffness plot panicked on the empty range (exit 101 after 13
+    /// minutes, the tables written but not printed).
+    #[test]
+    fn a_suite_whose_budget_ran_out_still_gets_its_plots() {
+        let dir = std::env::temp_dir().join(format!("stiff-plots-spent-{}", std::process::id()));
+        let mut opts = SuiteOptions::new(Suite::Full);
+        opts.out_dir = dir.clone();
+        opts.use_cache = false;
+        opts.cost_sizes.clear();
+        // Spent before the first reference step: every numerical reference is capped and
+        // every case's runs are skipped.
+        opts.time_budget = 1e-9;
+        let report = run_suite(&opts, &NoProgress).unwrap();
+        assert!(report.cases.iter().filter(|c| c.sweep.is_some()).count() >= 4);
+        let files = write_plots(&report, &dir).unwrap();
+        assert!(files.iter().all(|f| f.exists()), "{files:?}");
+        let searched = report.cases.iter().flat_map(|c| &c.results).filter(|r| r.stability.limit.value().is_finite());
+        assert_eq!(searched.count(), 0, "the budget was spent: no stability search ran");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
