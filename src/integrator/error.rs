@@ -36,6 +36,24 @@ pub enum StepError {
         /// Start time of the step.
         t: f64,
     },
+    /// Newton's residual reached its tolerance but its update test did not (the estimated
+    /// error θ/(1 − θ)·‖Δv‖ stayed above update_atol + update_rtol·‖v‖).
+    #[error(
+        "Newton did not converge in {iterations} iterations at t = {t}: residual {residual:.3e} passed, \
+         but the estimated update error {update:.3e} > update tolerance {update_tolerance:.3e}"
+    )]
+    NewtonUpdateNotConverged {
+        /// Iterations done.
+        iterations: usize,
+        /// Last residual (mass-scaled norm), within its tolerance.
+        residual: f64,
+        /// The estimated error left after the last update (velocity units).
+        update: f64,
+        /// What it had to reach.
+        update_tolerance: f64,
+        /// Start time of the step.
+        t: f64,
+    },
     /// Step halving reached its limit without a converged step.
     #[error("step at t = {t} failed after {halvings} halvings down to h = {h:.3e}: {last}")]
     HalvingLimit {

@@ -197,7 +197,8 @@ pub(crate) fn minimize<const D: usize>(
             })
         }
         Err(e) => Err(match e {
-            NonlinearError::NotConverged { iterations, residual, .. } => {
+            NonlinearError::NotConverged { iterations, residual, .. }
+            | NonlinearError::UpdateNotConverged { iterations, residual, .. } => {
                 MinimizeError::NotConverged { method, iterations, residual, tolerance: settings.tolerance }
             }
             NonlinearError::NonFinite { quantity: NonFiniteQuantity::Residual, iteration, .. } => {

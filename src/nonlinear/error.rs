@@ -43,6 +43,22 @@ pub enum NonlinearError {
         /// The tolerance it had to reach.
         tolerance: f64,
     },
+    /// The residual passed its tolerance but the update test
+    /// ([`super::NewtonSettings::update_test`]) did not, up to the iteration limit (or a crawl).
+    #[error(
+        "Newton did not converge in {iterations} iterations: residual {residual:.3e} passed, \
+         but the estimated update error {update:.3e} > update tolerance {update_tolerance:.3e}"
+    )]
+    UpdateNotConverged {
+        /// Iterations done.
+        iterations: usize,
+        /// Last residual norm (within its tolerance).
+        residual: f64,
+        /// The update test's estimate of the error left, θ/(1 − θ)·‖Δv‖ (‖Δv‖ when θ ≥ 1).
+        update: f64,
+        /// What it had to reach: update_atol + update_rtol·‖v‖.
+        update_tolerance: f64,
+    },
     /// The residual or the potential came out NaN or infinite.
     #[error("iteration {iteration}: the {quantity:?} is non-finite")]
     NonFinite {

@@ -77,8 +77,8 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// direction descends the potential.
 ///
 /// Every vector is owned and resized only when the problem's size changes: an iteration
-/// allocates nothing (argmin's line search, used only when the full step fails the Armijo
-/// test, clones its `Vec<f64>` parameters; faer's LU fallback grows its storage).
+/// allocates nothing, line searches included (they work on the solver's own buffers); only
+/// faer's LU fallback grows its storage.
 #[derive(Default)]
 pub struct Newton {
     v: Vec<f64>,
@@ -201,6 +201,7 @@ impl Newton {
         let r_first = r;
         let max_iterations = if s.single_iteration { 1 } else { s.max_iterations };
         let mut crawls = 0;
+        let mut failed_update = None;
         for iteration in 1..=max_iterations {
             if s.definite {
                 let projected = self.factor_definite(problem, s, iteration, stats)?;
@@ -250,22 +251,54 @@ impl Newton {
                 self.refactor = contraction > s.modified_newton_contraction;
             }
             r = r_new;
-            let update = !s.update_test || {
-                // The error left after the update, estimated from the observed contraction.
-                let left = if contraction < 1.0 { contraction / (1.0 - contraction) } else { f64::INFINITY };
-                left * self.update_norm(problem) <= s.update_atol + s.update_rtol * problem.step_norm(&self.v)
-            };
             let exact = exact_step && !self.stale;
+            let residual_passes = r <= tolerance;
+            let update = exact || !s.update_test || {
+                let (estimate, allowed) = self.update_error(problem, s, contraction);
+                let passes = estimate <= allowed;
+                // Remembered for the error when only the update test keeps failing.
+                failed_update = (residual_passes && !passes).then_some((estimate, allowed));
+                passes
+            };
             // The rounding level is only worth computing once the update test passes.
-            if (exact || update) && (r <= tolerance || r <= self.roundoff_floor(problem)) {
+            if update && (residual_passes || r <= self.roundoff_floor(problem)) {
                 self.verified = exact && iteration == 1;
                 return Ok(());
             }
             if crawls >= CRAWL_LIMIT {
-                return Err(NonlinearError::NotConverged { iterations: iteration, residual: r, tolerance });
+                return Err(self.not_converged(iteration, r, tolerance, failed_update));
             }
         }
-        Err(NonlinearError::NotConverged { iterations: max_iterations, residual: r, tolerance })
+        Err(self.not_converged(max_iterations, r, tolerance, failed_update))
+    }
+
+    /// The update test's estimate of the error left after the last update, and what it must
+    /// not exceed: θ/(1 − θ)·‖Δv‖ against update_atol + update_rtol·‖v‖, θ the observed
+    /// contraction (Hairer & Wanner, *Solving ODEs II*, §IV.8). A contraction θ ≥ 1 carries no
+    /// rate: it happens once the residual stagnates at its rounding level, where the update
+    /// itself, ‖Δv‖, is the estimate (the residual test must pass too, so it is never used
+    /// while Newton is still far from the root). With θ/(1 − θ) = ∞ there, a residual of
+    /// 1.4e-9 under a tolerance of 0.14 was reported as not converged.
+    fn update_error<P: NonlinearProblem>(&mut self, problem: &P, s: &NewtonSettings, contraction: f64) -> (f64, f64) {
+        let rate = if contraction < 1.0 { contraction / (1.0 - contraction) } else { 1.0 };
+        (rate * self.update_norm(problem), s.update_atol + s.update_rtol * problem.step_norm(&self.v))
+    }
+
+    /// The error of an unconverged solve: the update test's figures when the residual passed
+    /// and only the update test failed, else the residual's.
+    fn not_converged(
+        &self,
+        iterations: usize,
+        residual: f64,
+        tolerance: f64,
+        failed_update: Option<(f64, f64)>,
+    ) -> NonlinearError {
+        match failed_update {
+            Some((update, update_tolerance)) => {
+                NonlinearError::UpdateNotConverged { iterations, residual, update, update_tolerance }
+            }
+            None => NonlinearError::NotConverged { iterations, residual, tolerance },
+        }
     }
 
     /// The check of a single-iteration step v₁ = v₀ + Δv, which is not a converged root: with a

@@ -46,6 +46,7 @@ pub(crate) fn classify(e: &StepError) -> Option<Failure> {
         }
         StepError::LocalErrorTooLarge { .. } | StepError::NonFinite { .. } => Some(Failure::NonFinite),
         StepError::NewtonNotConverged { .. }
+        | StepError::NewtonUpdateNotConverged { .. }
         | StepError::HalvingLimit { .. }
         | StepError::StepCheckFailed { .. }
         | StepError::LinearSolve(_) => Some(Failure::Newton),

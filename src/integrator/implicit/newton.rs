@@ -27,9 +27,8 @@ use crate::state::State;
 ///   and steps under the contraction rule documented there;
 /// - a scene without free DOF: nothing at all.
 ///
-/// All vectors are owned and sized when the topology changes: a step allocates nothing
-/// (argmin's line search, used only when the full step fails the Armijo test, clones its
-/// `Vec<f64>` parameters; faer's LU fallback grows its storage).
+/// All vectors are owned and sized when the topology changes: a step allocates nothing,
+/// line searches included (only faer's LU fallback grows its storage).
 #[derive(Default)]
 pub struct NewtonSolver {
     options: NewtonOptions,
@@ -134,6 +133,9 @@ impl NewtonSolver {
         result.map_err(|e| match e {
             NonlinearError::NotConverged { iterations, residual, tolerance } => {
                 StepError::NewtonNotConverged { iterations, residual, tolerance, t: problem.t0 }
+            }
+            NonlinearError::UpdateNotConverged { iterations, residual, update, update_tolerance } => {
+                StepError::NewtonUpdateNotConverged { iterations, residual, update, update_tolerance, t: problem.t0 }
             }
             NonlinearError::NonFinite { iteration, residual, tolerance, .. } => match self.non_finite::<D>(problem) {
                 Some(e) => e,

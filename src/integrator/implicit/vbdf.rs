@@ -332,7 +332,9 @@ impl VariableBdf {
         let (factorizations, iterations) = (stats.factorizations, stats.newton_iterations);
         let mut result = self.newton.solve(model, &problem, &self.guess, stats);
         let stale = stats.factorizations == factorizations && stats.newton_iterations > iterations;
-        if stale && matches!(result, Err(StepError::NewtonNotConverged { .. })) {
+        if stale
+            && matches!(result, Err(StepError::NewtonNotConverged { .. } | StepError::NewtonUpdateNotConverged { .. }))
+        {
             // Failed with an old factorization: CVODE refreshes it and retries the same step.
             self.newton.reset();
             result = self.newton.solve(model, &problem, &self.guess, stats);
