@@ -98,6 +98,28 @@ fn explicit_steps_do_not_allocate_in_steady_state() {
 }
 
 #[test]
+fn backward_euler_steps_with_line_searches_do_not_allocate() {
+    // The damped 8×8 cloth at h = 1/30: Newton's full step is refused in several steps and the
+    // line searches run (on Φ, then on ‖g‖); with argmin's search they cloned their Vec
+    // parameters (266 allocations in these 10 steps). Two steps first size every buffer.
+    use stiff::integrator::implicit::{BackwardEuler, NewtonOptions};
+    let mut sys = damped_cloth();
+    let mut be = BackwardEuler::new(NewtonOptions::default());
+    let h = 1.0 / 30.0;
+    for _ in 0..2 {
+        sys.step(&mut be, h).unwrap();
+    }
+    let mut backtracks = 0;
+    let n = allocations_during(|| {
+        for _ in 0..10 {
+            backtracks += sys.step(&mut be, h).unwrap().line_search_backtracks;
+        }
+    });
+    assert!(backtracks > 0, "no line search ran: the case no longer tests it");
+    assert_eq!(n, 0, "10 backward Euler steps with {backtracks} backtracks allocated {n} times");
+}
+
+#[test]
 fn a_failed_step_does_not_allocate() {
     // The rollback restores from the buffer kept by the last step; no copy is made anew.
     let mut sys = damped_cloth();

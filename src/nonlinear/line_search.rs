@@ -1,11 +1,5 @@
 //! Globalization of Newton's method along the Newton direction.
 
-use std::cell::{Cell, RefCell};
-
-use argmin::core::{CostFunction, Error, Executor, Gradient, LineSearch, State};
-use argmin::solver::linesearch::condition::ArmijoCondition;
-use argmin::solver::linesearch::BacktrackingLineSearch;
-
 use super::{NonlinearProblem, SolveStats};
 
 /// Armijo sufficient-decrease constant c₁ (Nocedal & Wright 2006, §3.1: 1e-4 is customary).
@@ -24,36 +18,12 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Φ and its gradient g on `Vec<f64>`, for argmin (which takes the problem by value and
-/// owned `Vec<f64>` parameters).
-struct Potential<'a, P> {
-    inner: RefCell<&'a mut P>,
-    evaluations: Cell<usize>,
-}
-
-impl<P: NonlinearProblem> CostFunction for Potential<'_, P> {
-    type Param = Vec<f64>;
-    type Output = f64;
-    fn cost(&self, v: &Vec<f64>) -> Result<f64, Error> {
-        self.evaluations.set(self.evaluations.get() + 1);
-        Ok(self.inner.borrow_mut().potential(v))
-    }
-}
-
-impl<P: NonlinearProblem> Gradient for Potential<'_, P> {
-    type Param = Vec<f64>;
-    type Gradient = Vec<f64>;
-    fn gradient(&self, v: &Vec<f64>) -> Result<Vec<f64>, Error> {
-        let mut g = vec![0.0; v.len()];
-        self.inner.borrow_mut().residual(v, &mut g);
-        Ok(g)
-    }
-}
-
 /// Armijo line search on the potential Φ along `dir` from `v` (where the residual, i.e. ∇Φ,
 /// is `g` and g·dir < 0). The full step is tested first without argmin (its residual is
-/// `full_step` when the caller has it in `trial`/`g_trial` already); when it fails, argmin's
-/// backtracking search (ρ = ½) continues from step ½. On success the accepted point is in
+/// `full_step` when the caller has it in `trial`/`g_trial` already); when it fails, a
+/// backtracking search (ρ = ½, at most `max_backtracks` more trials of Φ, as argmin's
+/// `BacktrackingLineSearch` did before it, without its copies of the parameters) continues
+/// from step ½. On success the accepted point is in
 /// `trial`, its residual in `g_trial`, and its norm is returned; `None` when no point
 /// decreasing Φ was found, or when the predicted decrease is below what Φ can resolve (the
 /// caller then searches on the residual norm).
@@ -89,29 +59,34 @@ pub(crate) fn search_potential<P: NonlinearProblem>(
             }
         });
     }
-    if max_backtracks == 0 {
+    // Backtracking (ρ = ½) from step ½ on the caller's buffers: the first step that meets
+    // Armijo is taken; if none does within the budget, the trial with the lowest Φ below Φ(v).
+    let (mut alpha, mut best) = (1.0, (phi0, 0.0));
+    for _ in 0..max_backtracks {
+        alpha *= 0.5;
+        for ((t, vk), dk) in trial.iter_mut().zip(v).zip(dir) {
+            *t = vk + alpha * dk;
+        }
+        let phi = problem.potential(trial);
+        stats.line_search_backtracks += 1;
+        if phi <= phi0 + ARMIJO_C1 * alpha * slope {
+            best = (phi, alpha);
+            break;
+        }
+        if phi < best.0 {
+            best = (phi, alpha);
+        }
+    }
+    if best.1 == 0.0 {
         return None;
     }
-    let potential = Potential { inner: RefCell::new(&mut *problem), evaluations: Cell::new(0) };
-    let mut ls = BacktrackingLineSearch::new(ArmijoCondition::new(ARMIJO_C1).ok()?).rho(0.5).ok()?;
-    ls.search_direction(dir.to_vec());
-    ls.initial_step_length(0.5).ok()?;
-    let result = Executor::new(potential, ls)
-        .configure(|s| s.param(v.to_vec()).gradient(g.to_vec()).cost(phi0).max_iters(max_backtracks as u64 - 1))
-        .timer(false)
-        .run();
-    let result = result.ok()?;
-    let evaluations = result.problem.problem.as_ref().map_or(0, |p| p.evaluations.get());
-    stats.line_search_backtracks += evaluations;
-    let state = result.state();
-    let best = state.get_best_param()?;
-    if state.get_best_cost() < phi0 {
-        trial.copy_from_slice(best);
-        stats.residual_evaluations += 1;
-        Some(problem.residual(trial, g_trial))
-    } else {
-        None
+    if best.1 != alpha {
+        for ((t, vk), dk) in trial.iter_mut().zip(v).zip(dir) {
+            *t = vk + best.1 * dk;
+        }
     }
+    stats.residual_evaluations += 1;
+    Some(problem.residual(trial, g_trial))
 }
 
 /// Backtracking on the residual norm: halves the step along `dir` until
