@@ -322,24 +322,26 @@ fn a_non_finite_energy_is_an_error() {
 #[test]
 fn an_energy_balance_that_rises_fails_and_writes_the_last_good_state() {
     // Linearized backward Euler on a k = 1e12 cloth ended with the balance at +3.3e11 J from 0,
-    // exit 0. One Newton iteration per step is not backward Euler on such springs.
+    // exit 0. One Newton iteration per step is not backward Euler on such springs. (Since the
+    // energy guard the 8×8 cloth at dt = 0.0333 passes with halvings; the 16×16 at dt = 0.1
+    // runs out of them at t = 0.9 s, refused by the guard.)
     let scene = generated(
         "stiff-cloth.json",
         &[
             "scene",
             "cloth",
             "--n",
-            "8",
+            "16",
             "--stiffness",
             "1e12",
             "--integrator",
             "linearized-backward-euler",
             "--dt",
-            "0.0333",
+            "0.1",
         ],
     );
     let output = scratch("stiff-cloth-final.json");
-    let args = ["run", scene.to_str().unwrap(), "--output", output.to_str().unwrap(), "--output-interval", "0.0333"];
+    let args = ["run", scene.to_str().unwrap(), "--output", output.to_str().unwrap(), "--output-interval", "0.1"];
     let err = failure(&args);
     assert!(err.contains("energy balance") && err.contains("rose by"), "{err}");
     let out = stiff(&args);
@@ -353,7 +355,7 @@ fn an_energy_balance_that_rises_fails_and_writes_the_last_good_state() {
     let history = report["history"].as_array().unwrap();
     assert_eq!(history.last().unwrap()["t"].as_f64(), Some(t));
     assert!(report["energy"]["balance"].as_f64().unwrap().is_finite());
-    assert_eq!(report["positions"].as_array().map(Vec::len), Some(64));
+    assert_eq!(report["positions"].as_array().map(Vec::len), Some(256));
 }
 
 #[test]

@@ -77,6 +77,25 @@ pub enum StepError {
         /// Its value at the end of the step.
         after: f64,
     },
+    /// A step that is not converged by construction (linearized backward Euler) raised its
+    /// energy balance K + U + dissipated − external work (dissipation and external work over
+    /// the step taken at its end, backward Euler's quadrature) beyond the energy guard's
+    /// tolerance (`stiff::integrator::implicit::ENERGY_GUARD_RTOL` of the energy the step
+    /// exchanged), or made it non-finite: the step created energy and its end state is not
+    /// trusted. With `NewtonOptions::adaptive_halving` the step is retried in halves first.
+    #[error("the unconverged step from t = {t} with h = {h:.3e} raised the energy balance K + U + dissipated − external work from {before:.6e} J to {after:.6e} J (rose by {:.3e} J; allowed up to {allowed:.6e} J)", after - before)]
+    EnergyRise {
+        /// Start time of the step.
+        t: f64,
+        /// Step size tried.
+        h: f64,
+        /// K₀ + U₀ at the start of the step, in J.
+        before: f64,
+        /// K₁ + U₁ + dissipated − external work over the step, in J.
+        after: f64,
+        /// The largest `after` the guard accepts, in J.
+        allowed: f64,
+    },
     /// The linear solve inside the step failed.
     #[error(transparent)]
     LinearSolve(#[from] LinearSolveError),

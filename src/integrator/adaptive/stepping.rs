@@ -48,6 +48,7 @@ pub(crate) fn classify(e: &StepError) -> Option<Failure> {
         StepError::NewtonNotConverged { .. }
         | StepError::HalvingLimit { .. }
         | StepError::StepCheckFailed { .. }
+        | StepError::EnergyRise { .. }
         | StepError::LinearSolve(_) => Some(Failure::Newton),
         StepError::InvalidStepSize { .. } | StepError::System(_) => None,
     }

@@ -1,4 +1,5 @@
 use super::common::{fit, velocity_stage, write_end, ImplicitSolver};
+use super::energy_guard::StepEnergy;
 use super::{NewtonOptions, NewtonProblem, NewtonSolver};
 use crate::integrator::adaptive::AdaptiveOptions;
 use crate::integrator::{
@@ -17,6 +18,19 @@ use crate::state::State;
 /// system), hence L-stable there. Linearly implicit: on nonlinear scenes it is stable in
 /// practice but not energy-bounded in theory; its error against converged backward Euler is
 /// O(h²) per step.
+///
+/// **Checked.** On nonlinear scenes the step is accepted only when (1) it does not raise the
+/// incremental potential (Newton's single-step check, [`crate::nonlinear::STEP_CHECK_RTOL`]) and
+/// (2) it does not create energy: the energy guard ([`StepEnergy`]) bounds the rise of
+/// K + U + dissipated − external work over the step (dissipation and external work at the
+/// step's end, backward Euler's quadrature) by [`super::ENERGY_GUARD_RTOL`] = 5 % of the energy
+/// the step exchanged. A failing step is retried in halves when
+/// [`NewtonOptions::adaptive_halving`] is on (each accepted sub-step checked on its own), else,
+/// or when the halvings run out, it fails with [`StepError::EnergyRise`] (or
+/// [`StepError::StepCheckFailed`]) naming t, h and the energies, the state as before the step.
+/// The guard costs two potential evaluations and one power evaluation per step (counted in
+/// `force_evaluations` when the power is not zero). On linear scenes the step is backward
+/// Euler's exactly, and nothing is checked.
 ///
 /// ```
 /// use stiff::prelude::*;
@@ -97,6 +111,8 @@ impl<const D: usize> Scheme<D> for LinearizedBackwardEuler {
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
         let t = state.t;
+        // One Newton step solves a linear scene exactly: the guard has nothing to catch there.
+        let linear = model.properties().linear;
         let newton = &mut self.solver.newton;
         let n = newton.prepare(model, state).len();
         if n == 0 {
@@ -106,6 +122,8 @@ impl<const D: usize> Scheme<D> for LinearizedBackwardEuler {
         let dofs = newton.dofs();
         dofs.gather(state.positions_flat(), &mut self.x0);
         dofs.gather(state.velocities_flat(), &mut self.v0);
+        let mut energy =
+            (!linear).then(|| StepEnergy::start(model, t, state.positions_flat(), state.velocities_flat()));
         let problem = NewtonProblem { single_iteration: true, ..velocity_stage(t, h, t + h, &self.x0, h, &self.v0) };
         newton.solve(model, &problem, &self.v0, stats)?;
         let v1 = newton.solution();
@@ -113,7 +131,19 @@ impl<const D: usize> Scheme<D> for LinearizedBackwardEuler {
             *x1 = x0 + h * v;
         }
         write_end(state, newton.dofs(), &self.x1, v1);
-        Ok(())
+        let Some(energy) = energy.as_mut() else {
+            return Ok(());
+        };
+        if !model.power_is_zero() {
+            stats.force_evaluations += 1;
+        }
+        energy.finish(model, h, t + h, state.positions_flat(), state.velocities_flat());
+        let checked = energy.check(t, h);
+        if checked.is_err() {
+            // A scheme that halves must leave the state as it was (fixed_step retries from it).
+            write_end(state, self.solver.newton.dofs(), &self.x0, &self.v0);
+        }
+        checked
     }
 
     fn reset(&mut self) {

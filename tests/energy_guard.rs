@@ -1,0 +1,258 @@
+//! The energy guard of linearized backward Euler (issue 10, item 4): a step that is not
+//! converged by construction may not create energy — or it fails, typed, with the state as it
+//! was. Oracles in docs/oracles.md ("The energy guard").
+//!
+//! The balance of every accepted (sub-)step is measured here independently of the guard's code,
+//! from the model's kinetic and potential energy and its power at the step's end:
+//! ΔB = ΔK + ΔU + h·P_d(end) − h·P_e(end), against the documented tolerance
+//! `ENERGY_GUARD_RTOL`·S + `ENERGY_GUARD_ROUNDING`·(K₀ + K₁ + |U₀| + |U₁|),
+//! S = |ΔK| + |ΔU| + h·|P_d| + h·|P_e|.
+
+use stiff::integrator::implicit::{StepEnergy, ENERGY_GUARD_ROUNDING, ENERGY_GUARD_RTOL};
+use stiff::integrator::{Scheme, SchemeInfo};
+use stiff::model::Model;
+use stiff::prelude::*;
+use stiff::state::State;
+
+/// The balance terms of one step, measured by the test.
+#[derive(Clone, Copy, Debug, Default)]
+struct Measured {
+    k0: f64,
+    u0: f64,
+    k1: f64,
+    u1: f64,
+    diss: f64,
+    ext: f64,
+}
+
+impl Measured {
+    fn rise(&self) -> f64 {
+        (self.k1 - self.k0) + (self.u1 - self.u0) + self.diss - self.ext
+    }
+    fn allowed(&self) -> f64 {
+        let s = (self.k1 - self.k0).abs() + (self.u1 - self.u0).abs() + self.diss.abs() + self.ext.abs();
+        ENERGY_GUARD_RTOL * s + ENERGY_GUARD_ROUNDING * (self.k0 + self.k1 + self.u0.abs() + self.u1.abs())
+    }
+}
+
+/// Wraps a scheme: measures every accepted attempt, and checks that every failed attempt left
+/// the state bit-identical (what halving retries from) and failed with a typed error.
+struct Watched<S> {
+    inner: S,
+    start: Measured,
+    x0: Vec<f64>,
+    v0: Vec<f64>,
+    pending: Measured,
+    accepted: Vec<Measured>,
+    energy_rises: usize,
+    potential_rises: usize,
+}
+
+impl<S> Watched<S> {
+    fn new(inner: S) -> Self {
+        Self {
+            inner,
+            start: Measured::default(),
+            x0: Vec::new(),
+            v0: Vec::new(),
+            pending: Measured::default(),
+            accepted: Vec::new(),
+            energy_rises: 0,
+            potential_rises: 0,
+        }
+    }
+}
+
+impl<const D: usize, S: Scheme<D>> Scheme<D> for Watched<S> {
+    fn info(&self) -> SchemeInfo {
+        self.inner.info()
+    }
+    fn attempt(
+        &mut self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        error: Option<&mut [f64]>,
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        let t = state.t;
+        let (x, v) = (state.positions_flat(), state.velocities_flat());
+        self.start =
+            Measured { k0: model.kinetic_energy(v), u0: model.potential_energy(t, x, v), ..Measured::default() };
+        self.x0 = x.to_vec();
+        self.v0 = v.to_vec();
+        match self.inner.attempt(model, state, h, error, stats) {
+            Ok(()) => {
+                let (x, v) = (state.positions_flat(), state.velocities_flat());
+                let (p_d, p_e) = model.power(t + h, x, v);
+                self.pending = Measured {
+                    k1: model.kinetic_energy(v),
+                    u1: model.potential_energy(t + h, x, v),
+                    diss: h * p_d,
+                    ext: h * p_e,
+                    ..self.start
+                };
+                Ok(())
+            }
+            Err(e) => {
+                assert_eq!(state.positions_flat(), &self.x0[..], "a failed attempt moved the positions: {e}");
+                assert_eq!(state.velocities_flat(), &self.v0[..], "a failed attempt changed the velocities: {e}");
+                match &e {
+                    StepError::EnergyRise { t: te, h: he, before, after, allowed } => {
+                        assert_eq!((*te, *he), (t, h));
+                        assert!(after > allowed && allowed >= before, "{e}");
+                        // `before` is K₀ + U₀ of the state the attempt started from.
+                        let b = self.start.k0 + self.start.u0;
+                        assert!(
+                            (before - b).abs() <= 1e-12 * (self.start.k0 + self.start.u0.abs()) + 1e-300,
+                            "{before} vs {b}"
+                        );
+                        self.energy_rises += 1;
+                    }
+                    StepError::StepCheckFailed { .. } => self.potential_rises += 1,
+                    other => panic!("unexpected failure of a linearized step: {other}"),
+                }
+                Err(e)
+            }
+        }
+    }
+    fn accept(&mut self, state: &State<D>) {
+        self.accepted.push(self.pending);
+        self.inner.accept(state);
+    }
+    fn reject(&mut self) {
+        self.inner.reject();
+    }
+    fn reset(&mut self) {
+        Scheme::<D>::reset(&mut self.inner);
+    }
+    fn halving(&self) -> Option<usize> {
+        Scheme::<D>::halving(&self.inner)
+    }
+}
+
+fn stiff_cloth() -> ParticleSystem<3> {
+    Cloth::new(16).stiffness(1e12).bend_stiffness(1e10).build().unwrap()
+}
+
+/// Steps `sys` `steps` times with h; returns the first error, after checking that it left the
+/// state (time, positions, velocities, energy ledger) exactly as before the step.
+fn run<S: Scheme<3>>(sys: &mut ParticleSystem<3>, scheme: &mut Watched<S>, h: f64, steps: usize) -> Option<StepError> {
+    for _ in 0..steps {
+        let (x0, v0, t0, e0) = (sys.positions().to_vec(), sys.velocities().to_vec(), sys.time(), sys.energy());
+        if let Err(e) = sys.step(scheme, h) {
+            assert_eq!(sys.positions(), &x0[..], "positions changed by the failed step: {e}");
+            assert_eq!(sys.velocities(), &v0[..], "velocities changed by the failed step: {e}");
+            assert_eq!(sys.time(), t0);
+            assert_eq!(sys.energy(), e0);
+            return Some(e);
+        }
+    }
+    None
+}
+
+#[test]
+fn the_stiff_cloth_keeps_its_balance_on_every_accepted_sub_step() {
+    // Unguarded, 30 such steps raised the balance by 3.9e3 J (3.3e11 J before the potential
+    // check). With the guard every accepted sub-step stays within its budget, and the guard
+    // itself (not only the potential check) refuses some of them.
+    let h = 1.0 / 30.0;
+    let mut sys = stiff_cloth();
+    let mut lbe = Watched::new(LinearizedBackwardEuler::default());
+    let failure = run(&mut sys, &mut lbe, h, 30);
+    if let Some(e) = &failure {
+        assert!(
+            matches!(e, StepError::HalvingLimit { last, .. }
+                if matches!(**last, StepError::EnergyRise { .. } | StepError::StepCheckFailed { .. })),
+            "{e}"
+        );
+    }
+    assert!(!lbe.accepted.is_empty());
+    let (mut rise, mut allowed) = (0.0, 0.0);
+    for (i, m) in lbe.accepted.iter().enumerate() {
+        assert!(
+            m.rise() <= m.allowed(),
+            "accepted sub-step {i} rose by {:.3e} J > {:.3e} J: {m:?}",
+            m.rise(),
+            m.allowed()
+        );
+        rise += m.rise();
+        allowed += m.allowed();
+    }
+    assert!(rise <= allowed, "{rise} > {allowed}");
+    assert!(lbe.energy_rises > 0, "the energy guard never acted ({} potential rises)", lbe.potential_rises);
+}
+
+#[test]
+fn a_step_that_creates_energy_and_cannot_be_halved_fails_typed_with_the_state_unchanged() {
+    // At h = 0.1 the stiff cloth's step at t = 0.6 still creates energy at h/1024: the whole step
+    // fails, naming the energy guard, and nothing of it remains.
+    let mut sys = stiff_cloth();
+    let mut lbe = Watched::new(LinearizedBackwardEuler::default());
+    let failure = run(&mut sys, &mut lbe, 0.1, 10).expect("the guard refuses a step");
+    match &failure {
+        StepError::HalvingLimit { last, halvings, .. } => {
+            assert_eq!(*halvings, NewtonOptions::default().max_halvings);
+            assert!(matches!(**last, StepError::EnergyRise { .. }), "{failure}");
+        }
+        other => panic!("expected HalvingLimit over EnergyRise, got {other}"),
+    }
+    let message = failure.to_string();
+    assert!(message.contains("raised the energy balance") && message.contains("allowed up to"), "{message}");
+    for m in &lbe.accepted {
+        assert!(m.rise() <= m.allowed(), "{m:?}");
+    }
+}
+
+#[test]
+fn without_halving_the_first_refused_step_fails_at_once() {
+    let mut sys = stiff_cloth();
+    let mut lbe = Watched::new(LinearizedBackwardEuler::new(NewtonOptions::default().adaptive_halving(false)));
+    let failure = run(&mut sys, &mut lbe, 1.0 / 30.0, 30).expect("a refused step");
+    assert!(matches!(failure, StepError::EnergyRise { .. } | StepError::StepCheckFailed { .. }), "{failure}");
+    assert_eq!(lbe.energy_rises + lbe.potential_rises, 1);
+}
+
+#[test]
+fn a_linear_overdamped_scene_passes_the_guard_on_every_step() {
+    // One linearized step is backward Euler's exactly here, so ΔB = −½‖Δv‖²_M − ½ΔxᵀKΔx ≤ 0
+    // with the dissipation taken at the step's end. The ledger's trapezoid rule would instead
+    // count ½h·(P₀ + P₁) — at h·c/m = 100 the first step "dissipates" far more than the kinetic
+    // energy there was, a rise no relative tolerance could tell from a blow-up.
+    let mut sys = ParticleSystem::<3>::new();
+    let mut springs = Vec::new();
+    for i in 0..8 {
+        let a = i as f64;
+        // Each particle starts at its anchor, moving: the step's exchange is the kinetic energy.
+        let x = [a.sin(), a.cos(), 0.1 * a];
+        let p = sys.add_particle(x, [1.0 - 0.2 * a, 0.5, -0.3 * a], 0.5 + 0.1 * a).unwrap();
+        springs.push(AnchorSpring { particle: p, anchor: x, stiffness: 1e4 * (1.0 + a) });
+    }
+    sys.add_force(Box::new(AnchorSprings::from_springs(springs))).unwrap();
+    sys.add_force(Box::new(Gravity::new([0.0, 0.0, -9.81]))).unwrap();
+    sys.add_force(Box::new(Drag::new(500.0))).unwrap();
+    assert!(sys.model().properties().linear);
+    let h = 0.1;
+    let mut lbe = LinearizedBackwardEuler::default();
+    for s in 0..20 {
+        let t = sys.time();
+        let (model, state) = sys.parts_mut();
+        let mut e = StepEnergy::start(model, t, state.positions_flat(), state.velocities_flat());
+        let (p0, _) = model.power(t, state.positions_flat(), state.velocities_flat());
+        let stats = sys.step(&mut lbe, h).unwrap();
+        assert_eq!(stats.step_halvings, 0);
+        let (model, state) = sys.parts_mut();
+        e.finish(model, h, t + h, state.positions_flat(), state.velocities_flat());
+        assert!(e.passes(), "step {s}: {e:?}");
+        let size = e.kinetic_before + e.kinetic_after + e.potential_before.abs() + e.potential_after.abs();
+        assert!(e.rise() <= 1e-12 * size, "step {s}: backward Euler raised the balance by {:.3e} J", e.rise());
+        if s == 0 {
+            let trapezoid = e.rise() + 0.5 * h * p0 - 0.5 * e.dissipated;
+            assert!(
+                trapezoid > 0.5 * e.exchange(),
+                "trapezoid rise {trapezoid:.3e} J, exchange {:.3e} J",
+                e.exchange()
+            );
+        }
+    }
+}
