@@ -49,6 +49,7 @@ pub(crate) fn classify(e: &StepError) -> Option<Failure> {
         | StepError::NewtonUpdateNotConverged { .. }
         | StepError::HalvingLimit { .. }
         | StepError::StepCheckFailed { .. }
+        | StepError::EnergyRise { .. }
         | StepError::LinearSolve(_) => Some(Failure::Newton),
         StepError::InvalidStepSize { .. } | StepError::System(_) => None,
     }
