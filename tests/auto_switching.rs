@@ -131,3 +131,48 @@ fn auto_never_switches_on_a_scene_that_is_not_stiff() {
     assert_eq!(st.work.scheme_switches, 0);
     assert_eq!(st.work.newton_iterations, 0);
 }
+
+/// Runs `auto` on the registry case `name` at rtol = atol = `tol` to its horizon.
+fn run_case(name: &str, tol: f64) -> stiff::integrator::adaptive::AdaptiveStats {
+    let case = stiff::bench::find_case(name).expect("a registry case");
+    let mut sys = case.scene.build().unwrap();
+    sys.set_energy_tracking(false);
+    let o = AdaptiveOptions::with_tolerances(tol, tol);
+    let mut s = AdaptiveStepper::new(embedded_scheme(IntegratorKind::Auto, &o), o).unwrap();
+    s.run_until(&mut sys, case.horizon, |_, _| {}).unwrap();
+    *s.stats()
+}
+
+#[test]
+fn auto_stays_explicit_on_the_soft_cloth() {
+    // The 8×8 cloth at k = 100 N/m: DOP853's steps at both tolerances are accuracy-limited or
+    // barely at the stability limit, and the run (53 and 129 steps) is far too short to repay
+    // even one trial of the implicit schemes (the first needs the explicit pair to have spent
+    // 8× a trial's least cost): no switch, no Newton iteration, no factorization.
+    for tol in [1e-3, 1e-6] {
+        let st = run_case("cloth-8-k1e2", tol);
+        eprintln!("cloth-8-k1e2 at {tol:.0e}: {} steps, {} rejected; {}", st.accepted, st.rejected, st.work);
+        assert_eq!(st.work.scheme_switches, 0, "tol {tol:e}");
+        assert_eq!(st.work.factorizations, 0, "tol {tol:e}");
+        assert_eq!(st.work.newton_iterations, 0, "tol {tol:e}");
+    }
+}
+
+#[test]
+fn auto_switches_rarely_on_the_oscillator_bank_at_a_tight_tolerance() {
+    // The bank (ω = 1 … 1000 rad/s, every oscillator excited) at rtol 1e-6: DOP853 runs at its
+    // stability limit (h·ρ ≈ 3 with ρ = 1000 1/s), so the stiffness test asks for a trial; but
+    // an implicit step must resolve ω = 1000 too and costs more than the explicit one, so the
+    // trial fails. ρ is constant (a linear scene), so that measurement is remembered for the
+    // rest of the run and no second trial is made: at most the three switches of one trial
+    // (to Rodas5P, to the NDF, back), and one more pair should a trial succeed and a later
+    // window undo it (each cost-based return doubles the next stint's dwell, and the measured
+    // cost that caused it blocks a re-entry). The earlier rule, on wall time, made 484
+    // switches and 809 rejections in 11 656 steps here. Counts only: no time is asserted.
+    let st = run_case("oscillator-bank", 1e-6);
+    eprintln!("oscillator-bank at 1e-6: {} steps, {} rejected; {}", st.accepted, st.rejected, st.work);
+    assert!(st.work.scheme_switches <= 5, "{} switches", st.work.scheme_switches);
+    // Switching no longer costs rejections: each return to the explicit pair used to retry a
+    // too-large step (a bound of 1 in 20 accepted steps; 4 in 7 378 measured).
+    assert!(st.rejected * 20 <= st.accepted, "{} rejected of {}", st.rejected, st.accepted);
+}

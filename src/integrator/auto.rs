@@ -1,4 +1,4 @@
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use super::adaptive::{AdaptiveOptions, ErrorNorm};
 use super::explicit::{Dop853, Dopri5};
@@ -21,13 +21,19 @@ const CHECK_EVERY_IMPLICIT: usize = 8;
 /// axis) and 3–4.5 on damped ones: below 1, accuracy limits them.
 const LIMITED_H_RHO: f64 = 1.0;
 
+/// Consecutive limited checks before the explicit pair is judged stiff (one check can catch a
+/// step that happened to grow near the stability limit).
+const LIMITED_CHECKS: usize = 2;
+
 /// A fixed step of the explicit pair is taken while h·ρ is below this (a margin inside the
 /// imaginary-axis stability limits, ≈ 3.4 for DOPRI5 and ≈ 6 for DOP853's eighth-order step).
 const FIXED_STEP_H_RHO: f64 = 2.5;
 
-/// A switch is made only for a scheme this much cheaper per simulated second (hysteresis
-/// against switching back and forth on noise).
-const GAIN: f64 = 1.15;
+/// To an implicit scheme only when it is this much cheaper per simulated second than the
+/// explicit pair, and back only when the explicit pair is predicted `GAIN_OUT`× cheaper: the
+/// gap between the two is the hysteresis that keeps a run from switching back and forth.
+const GAIN_IN: f64 = 1.2;
+const GAIN_OUT: f64 = 1.5;
 
 /// Accepted steps of each implicit trial; its cost is judged on the second half (the start —
 /// BDF's order 1, Rosenbrock's first steps growing from the explicit step — is what a switch
@@ -42,13 +48,16 @@ const TRIAL_SPACING: f64 = 8.0;
 /// Weight of the newest step in the running mean of the step size.
 const STEP_AVERAGE: f64 = 0.25;
 
-/// Least wall time of an explicit window before a stiffness check: a run too short to repay a
-/// switch is not checked at all (and checks stay a small share of tiny scenes' steps).
-const MIN_CHECK_SECONDS: f64 = 2e-4;
+/// Least accepted steps of a running implicit scheme's cost window.
+const COST_WINDOW: usize = 24;
 
 /// A remembered implicit cost stands for the current one while ρ has moved by less than this
 /// factor since it was measured.
 const MEMORY_RHO_FACTOR: f64 = 1.5;
+
+/// Samples behind each unit cost: the least ratio of time to count over this many attempts
+/// (a preempted attempt only ever looks slower), then the unit is fixed for the run.
+const UNIT_SAMPLES: usize = 32;
 
 /// Who takes the steps.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -67,32 +76,113 @@ enum ExplicitPair {
     Dop853(Dop853),
 }
 
-/// Wall time spent since a window started (attempts, checks, the driver between them), and
-/// the simulated time covered.
+/// The work that costs: force evaluations, Jacobian assemblies, numeric factorizations and
+/// linear solves (Newton iterations of the NDF, stages of Rodas5P).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Work {
+    evaluations: usize,
+    assemblies: usize,
+    factorizations: usize,
+    solves: usize,
+}
+
+impl Work {
+    fn add(&mut self, o: Work) {
+        self.evaluations += o.evaluations;
+        self.assemblies += o.assemblies;
+        self.factorizations += o.factorizations;
+        self.solves += o.solves;
+    }
+
+    /// Seconds at the unit costs `u`, factorizations and solves at those of `mode`.
+    fn cost(&self, u: &UnitCosts, mode: AutoMode) -> f64 {
+        let i = usize::from(mode == AutoMode::Bdf);
+        self.evaluations as f64 * u.evaluation.seconds()
+            + self.assemblies as f64 * u.assembly.seconds()
+            + self.factorizations as f64 * u.factorization[i].seconds()
+            + self.solves as f64 * u.solve[i].seconds()
+    }
+}
+
+/// The counters of [`StepStats`] that [`Work`] and the unit costs are read from.
 #[derive(Clone, Copy, Debug)]
-struct Rate {
-    start: Instant,
-    seconds: f64,
+struct Snapshot {
+    evaluations: usize,
+    assemblies: usize,
+    factorizations: usize,
+    iterations: usize,
+    time_assembly: Duration,
+    time_factorization: Duration,
+    time_solve: Duration,
+}
+
+impl Snapshot {
+    fn of(s: &StepStats) -> Self {
+        Self {
+            evaluations: s.force_evaluations,
+            assemblies: s.jacobian_assemblies,
+            factorizations: s.factorizations,
+            iterations: s.newton_iterations,
+            time_assembly: s.time_assembly,
+            time_factorization: s.time_factorization,
+            time_solve: s.time_solve,
+        }
+    }
+}
+
+/// One unit cost: the least seconds per count seen over up to `UNIT_SAMPLES` samples.
+#[derive(Clone, Copy, Debug, Default)]
+struct Unit {
+    least: f64,
+    samples: usize,
+}
+
+impl Unit {
+    fn sample(&mut self, seconds: f64, count: usize) {
+        if count == 0 || self.samples >= UNIT_SAMPLES || !seconds.is_finite() {
+            return;
+        }
+        let s = seconds / count as f64;
+        self.least = if self.samples == 0 { s } else { self.least.min(s) };
+        self.samples += 1;
+    }
+
+    fn is_fixed(&self) -> bool {
+        self.samples >= UNIT_SAMPLES
+    }
+
+    /// Seconds per count (0 before any sample: no such work has been seen).
+    fn seconds(&self) -> f64 {
+        self.least
+    }
+}
+
+/// Seconds per force evaluation, assembly, factorization and solve of this scene, measured
+/// once (the first `UNIT_SAMPLES` attempts that do each) and then fixed, so that every decision
+/// after them is a function of counts only. Factorizations and solves are Rodas5P's and the
+/// NDF's apart (`[rosenbrock, bdf]`): the two factor different matrices with different solvers
+/// (the NDF's Newton may keep a Cholesky factor where Rodas5P's A needs another).
+#[derive(Clone, Copy, Debug, Default)]
+struct UnitCosts {
+    evaluation: Unit,
+    assembly: Unit,
+    factorization: [Unit; 2],
+    solve: [Unit; 2],
+}
+
+/// The work of the current mode since its last check, and the simulated time it covered.
+#[derive(Clone, Copy, Debug, Default)]
+struct Window {
+    work: Work,
     covered: f64,
     steps: usize,
 }
 
-impl Default for Rate {
-    fn default() -> Self {
-        Self { start: Instant::now(), seconds: 0.0, covered: 0.0, steps: 0 }
-    }
-}
-
-impl Rate {
-    /// Closes the window: its wall time until now.
-    fn close(&mut self) {
-        self.seconds = self.start.elapsed().as_secs_f64();
-    }
-
-    /// Seconds per simulated second (∞ before any step).
-    fn cost(&self) -> f64 {
+impl Window {
+    /// Seconds per simulated second at the unit costs of `mode` (∞ before any step).
+    fn cost(&self, u: &UnitCosts, mode: AutoMode) -> f64 {
         if self.covered > 0.0 {
-            self.seconds / self.covered
+            self.work.cost(u, mode) / self.covered
         } else {
             f64::INFINITY
         }
@@ -111,27 +201,43 @@ enum Phase {
 /// The automatic choice between an explicit pair (DOP853 at rtol ≤ 10⁻³, DOPRI5 above) and two
 /// implicit schemes — Rodas5P (`Rosenbrock`, L-stable, the better on oscillatory stiffness)
 /// and the variable-order NDF ([`VariableBdf`], the better on damped stiffness) — switching
-/// during the run: LSODA's idea (Petzold, *SIAM J. Sci. Stat. Comput.* 4, 1983) with measured
-/// costs in place of estimated ones.
+/// during the run: LSODA's idea (Petzold, *SIAM J. Sci. Stat. Comput.* 4, 1983), with costs
+/// counted as LSODA does rather than timed.
 ///
+/// - **Cost model.** Every attempt's work is counted from [`StepStats`]: force evaluations
+///   n_f, assemblies n_a, factorizations n_F and linear solves n_s (Newton iterations of the
+///   NDF, 8 stages of Rodas5P). A mode's cost per simulated second is
+///   (n_f·c_f + n_a·c_a + n_F·c_F + n_s·c_s)/Δt over a window of its steps, rejected ones
+///   included. The unit costs c are this scene's, measured once: the least time per count over
+///   the first `UNIT_SAMPLES` attempts that do that work (c_f from timed explicit attempts, the
+///   others from the timers of [`StepStats`]), then fixed. Past those samples the choice is a
+///   function of counts: two runs of a scene switch at the same steps unless a preemption
+///   beat every sample of a unit.
 /// - **Stiffness test.** Every `CHECK_EVERY_EXPLICIT` accepted explicit steps the spectral
 ///   radius ρ of the Jacobian is estimated ([`StiffnessEstimate`]). When the mean step has
-///   h·ρ ≥ `LIMITED_H_RHO`, the pair is limited by stability rather than accuracy, and an
-///   implicit scheme may take larger steps.
-/// - **Trials.** A stiff verdict runs Rodas5P, then the NDF, for `TRIAL_STEPS` steps each, and
-///   keeps the cheapest of the three per simulated second (wall time of every attempt over the
-///   time covered, implicit ones on the second half of their trial), an implicit one only when
-///   `GAIN`× cheaper than the explicit pair. After a failed trial the next waits until the
-///   explicit pair has spent `TRIAL_SPACING`× (then twice that, …) the trials' cost.
-/// - **Back to explicit.** While implicit, ρ is checked every `CHECK_EVERY_IMPLICIT` steps: the
-///   explicit pair's stability-limited step is predicted as its last measured one scaled by the
-///   change of ρ, and the run switches back when that step reaches the implicit scheme's, or
-///   when its predicted cost is `GAIN`× below the implicit one's recent cost.
+///   h·ρ ≥ `LIMITED_H_RHO` at `LIMITED_CHECKS` checks in a row, the pair is limited by
+///   stability rather than accuracy, and an implicit scheme may take larger steps.
+/// - **Trials.** A stiff verdict runs Rodas5P, then the NDF, for `TRIAL_STEPS` steps each,
+///   costs each on the second half of its trial (the NDF's trial is twice as long: it climbs
+///   from order 1), and switches to the cheaper only when it is `GAIN_IN`× cheaper than the
+///   explicit pair; the NDF is not tried when Rodas5P's steps were no longer than the pair's,
+///   and a trial ends early, back to the pair, when ρ falls by more than `MEMORY_RHO_FACTOR`. After a failed trial the next waits until the
+///   explicit pair has spent `TRIAL_SPACING`× (then twice that, …) the trials' cost; a stiff
+///   verdict at a ρ within `MEMORY_RHO_FACTOR` of a measured one reuses that measurement.
+/// - **Back, or to the other implicit scheme.** While implicit, ρ is checked every
+///   `CHECK_EVERY_IMPLICIT` steps and the cost measured over windows of at least
+///   `COST_WINDOW` steps. The run returns to the explicit pair at once when the implicit step
+///   has h·ρ < ½·`LIMITED_H_RHO` (the scene is no longer stiff) and either ρ fell by more
+///   than `MEMORY_RHO_FACTOR` since the run left the pair or the pair would be cheaper taking
+///   that same step; otherwise only after a dwell (`3·CHECK_EVERY_IMPLICIT` steps,
+///   doubled by every return) and when the pair's cost predicted from its stability-limited
+///   runs — the least window cost measured at that ρ, scaled by ρ now / ρ then (its step is
+///   ∝ 1/ρ) — is `GAIN_OUT`× below the implicit one; or it moves to the other implicit
+///   scheme when that one's measured cost is `GAIN_OUT`× below.
 ///
 /// Every switch is counted in [`StepStats::scheme_switches`], and
-/// [`Scheme::active_scheme`] names the scheme of the last step. The decisions use
-/// measured wall time, so the switching points of two runs can differ on a busy machine; every
-/// step meets the tolerance either way.
+/// [`Scheme::active_scheme`] names the scheme of the last step. Every step meets the
+/// tolerance whatever the choice.
 ///
 /// ```
 /// use stiff::integrator::Auto;
@@ -159,29 +265,41 @@ pub struct Auto {
     mode: AutoMode,
     phase: Phase,
     stiffness: StiffnessEstimate,
-    /// Cost of the current mode since its last check (or the trial's second half).
-    window: Rate,
+    units: UnitCosts,
+    /// Work of the current mode since its last check (or the trial's second half).
+    window: Window,
     /// Accepted steps in the current mode, and since the last stiffness check.
     steps_in_mode: usize,
     since_check: usize,
     /// Running mean of the accepted step in the current mode, and the last one.
     mean_step: f64,
     last_step: f64,
-    /// Measured explicit cost: per simulated second, per step; its mean step and ρ then.
+    /// Consecutive explicit checks that found the pair limited by stability.
+    limited_checks: usize,
+    /// Measured explicit cost: per simulated second, per accepted step; its mean step and ρ
+    /// when it last ran limited by stability.
     explicit_cost: f64,
     explicit_step_cost: f64,
+    explicit_limited_cost: f64,
     explicit_step: f64,
     explicit_rho: f64,
-    /// Costs per simulated second of the trials of Rodas5P and the NDF (∞: not tried).
-    trial_costs: [f64; 2],
-    /// Wall time spent on trials since the last successful one.
-    trial_seconds: f64,
-    /// Explicit wall time still to spend before the next trial, and the spacing factor.
+    /// Costs per simulated second of Rodas5P and the NDF (∞: not measured).
+    implicit_costs: [f64; 2],
+    /// Cost (s at the unit costs) of the trials since the last successful one.
+    trial_cost: f64,
+    /// Explicit cost still to spend before the next trial, and the spacing factor.
     trial_wait: f64,
     spacing: f64,
-    /// Last estimated ρ.
+    /// Cost (s at the unit costs) of the explicit pair's windows so far.
+    spent: f64,
+    /// Trials run.
+    trials: usize,
+    /// Implicit steps before a cost-based return to the explicit pair is considered.
+    dwell: usize,
+    /// Last estimated ρ, and ρ when the run last left the explicit pair.
     rho: f64,
-    /// ρ at which `trial_costs` were measured.
+    entry_rho: f64,
+    /// ρ at which `implicit_costs` were measured.
     memory_rho: f64,
     /// A switch happened and is not yet counted in an attempt's stats.
     switch_pending: bool,
@@ -201,20 +319,27 @@ impl Auto {
             mode: AutoMode::Explicit,
             phase: Phase::Running,
             stiffness: StiffnessEstimate::default(),
-            window: Rate::default(),
+            units: UnitCosts::default(),
+            window: Window::default(),
             steps_in_mode: 0,
             since_check: 0,
             mean_step: 0.0,
             last_step: 0.0,
+            limited_checks: 0,
             explicit_cost: f64::INFINITY,
             explicit_step_cost: f64::NAN,
+            explicit_limited_cost: f64::INFINITY,
             explicit_step: f64::NAN,
             explicit_rho: f64::NAN,
-            trial_costs: [f64::INFINITY; 2],
-            trial_seconds: 0.0,
+            implicit_costs: [f64::INFINITY; 2],
+            trial_cost: 0.0,
             trial_wait: 0.0,
             spacing: TRIAL_SPACING,
+            spent: 0.0,
+            trials: 0,
+            dwell: 3 * CHECK_EVERY_IMPLICIT,
             rho: 0.0,
+            entry_rho: 0.0,
             memory_rho: 0.0,
             switch_pending: false,
             review_due: false,
@@ -267,12 +392,42 @@ impl Auto {
         if mode == self.mode {
             return;
         }
+        if self.mode == AutoMode::Explicit {
+            self.entry_rho = self.rho;
+        }
         self.mode = mode;
         self.switches += 1;
         self.switch_pending = true;
         self.since_check = 0;
         self.steps_in_mode = 0;
-        self.window = Rate::default();
+        self.limited_checks = 0;
+        self.window = Window::default();
+    }
+
+    /// The work between two snapshots, solves counted for `mode`; samples the unit costs.
+    fn count(&mut self, mode: AutoMode, before: &Snapshot, after: &Snapshot, seconds: Option<f64>) -> Work {
+        let work = Work {
+            evaluations: after.evaluations - before.evaluations,
+            assemblies: after.assemblies - before.assemblies,
+            factorizations: after.factorizations - before.factorizations,
+            solves: match mode {
+                AutoMode::Explicit => 0,
+                AutoMode::Rosenbrock => self.rosenbrock.tableau().stages,
+                AutoMode::Bdf => after.iterations - before.iterations,
+            },
+        };
+        let u = &mut self.units;
+        if let Some(seconds) = seconds {
+            u.evaluation.sample(seconds, work.evaluations);
+        }
+        let since = |a: Duration, b: Duration| a.saturating_sub(b).as_secs_f64();
+        u.assembly.sample(since(after.time_assembly, before.time_assembly), work.assemblies);
+        if mode != AutoMode::Explicit {
+            let i = usize::from(mode == AutoMode::Bdf);
+            u.factorization[i].sample(since(after.time_factorization, before.time_factorization), work.factorizations);
+            u.solve[i].sample(since(after.time_solve, before.time_solve), work.solves);
+        }
+        work
     }
 
     /// The explicit pair's stability-limited step at the current ρ: its last measured mean
@@ -286,16 +441,19 @@ impl Auto {
         }
     }
 
-    /// Estimates ρ at the accepted state (its cost is part of the current window).
+    /// Estimates ρ at the accepted state; its work (one assembly) is the current window's.
     fn check_stiffness<const D: usize>(&mut self, model: &mut Model<D>, state: &State<D>, stats: &mut StepStats) {
+        let before = Snapshot::of(stats);
         self.rho = self.stiffness.spectral_radius(model, state, stats);
+        let work = self.count(AutoMode::Explicit, &before, &Snapshot::of(stats), None);
+        self.window.work.add(work);
         self.since_check = 0;
     }
 
-    /// The remembered cost of the cheaper implicit scheme, when it was measured at a ρ close
-    /// to the current one.
+    /// The measured cost of the cheaper implicit scheme, when it was measured at a ρ close to
+    /// the current one.
     fn remembered_implicit(&self) -> Option<(f64, AutoMode)> {
-        let [ros, bdf] = self.trial_costs;
+        let [ros, bdf] = self.implicit_costs;
         let valid = self.memory_rho > 0.0
             && self.rho <= MEMORY_RHO_FACTOR * self.memory_rho
             && self.memory_rho <= MEMORY_RHO_FACTOR * self.rho;
@@ -303,20 +461,38 @@ impl Auto {
         (valid && best.0.is_finite()).then_some(best)
     }
 
+    /// What a first trial costs at least: `2·TRIAL_STEPS` Rodas5P steps of one assembly and
+    /// 8 evaluations each (its factorizations and solves are not measured yet). Later trials are
+    /// spaced by the measured cost of the earlier ones instead (`trial_wait`).
+    fn trial_estimate(&self) -> f64 {
+        if self.trials > 0 {
+            return 0.0;
+        }
+        let per_step =
+            Work { evaluations: self.rosenbrock.tableau().stages, assemblies: 1, factorizations: 0, solves: 0 };
+        (2 * TRIAL_STEPS) as f64 * per_step.cost(&self.units, AutoMode::Rosenbrock)
+    }
+
+    /// Closes the window: its cost (s at the unit costs) and cost per simulated second.
+    fn close_window(&mut self) -> (f64, f64) {
+        let w = std::mem::take(&mut self.window);
+        (w.work.cost(&self.units, self.mode), w.cost(&self.units, self.mode))
+    }
+
     /// Ends a trial: keeps the cheapest of the explicit pair and the candidates tried.
     fn finish_trial(&mut self) {
         self.phase = Phase::Running;
         self.memory_rho = self.rho;
         match self.remembered_implicit() {
-            Some((cost, mode)) if cost * GAIN < self.explicit_cost => {
+            Some((cost, mode)) if cost * GAIN_IN < self.explicit_cost => {
                 self.spacing = TRIAL_SPACING;
-                self.trial_seconds = 0.0;
+                self.trial_cost = 0.0;
                 self.switch_to(mode);
             }
             _ => {
-                self.trial_wait = self.spacing * self.trial_seconds;
+                self.trial_wait = self.spacing * self.trial_cost;
                 self.spacing *= 2.0;
-                self.trial_seconds = 0.0;
+                self.trial_cost = 0.0;
                 self.switch_to(AutoMode::Explicit);
             }
         }
@@ -326,31 +502,45 @@ impl Auto {
     fn review<const D: usize>(&mut self, model: &mut Model<D>, state: &State<D>, stats: &mut StepStats) {
         match (self.mode, self.phase) {
             (AutoMode::Explicit, _) => {
-                if self.since_check < CHECK_EVERY_EXPLICIT
-                    || self.window.start.elapsed().as_secs_f64() < MIN_CHECK_SECONDS
-                {
+                if self.since_check < CHECK_EVERY_EXPLICIT {
                     return;
                 }
                 self.check_stiffness(model, state, stats);
-                self.window.close();
-                self.explicit_cost = self.window.cost();
-                self.explicit_step_cost = self.window.seconds / self.window.steps.max(1) as f64;
-                self.trial_wait -= self.window.seconds;
-                self.window = Rate::default();
+                let steps = self.window.steps.max(1);
+                let (spent, cost) = self.close_window();
+                // The pair's cost at this stiffness is the least of its windows since ρ moved
+                // (the first windows after a return from an implicit scheme hold its search for
+                // the stable step again, not its running cost).
+                let same_rho = self.explicit_rho > 0.0
+                    && self.rho <= MEMORY_RHO_FACTOR * self.explicit_rho
+                    && self.explicit_rho <= MEMORY_RHO_FACTOR * self.rho;
+                if !same_rho || cost < self.explicit_cost {
+                    self.explicit_cost = cost;
+                    self.explicit_step_cost = spent / steps as f64;
+                }
+                self.trial_wait -= spent;
+                self.spent += spent;
                 if self.mean_step * self.rho < LIMITED_H_RHO {
+                    self.limited_checks = 0;
                     return;
                 }
+                self.limited_checks += 1;
                 self.explicit_step = self.mean_step;
                 self.explicit_rho = self.rho;
+                self.explicit_limited_cost = self.explicit_cost;
+                if self.limited_checks < LIMITED_CHECKS {
+                    return;
+                }
                 match self.remembered_implicit() {
                     // Measured before at this stiffness: no new trial needed.
-                    Some((cost, mode)) if cost * GAIN < self.explicit_cost => {
+                    Some((cost, mode)) if cost * GAIN_IN < self.explicit_cost => {
                         self.switch_to(mode);
                     }
                     Some(_) => {}
-                    None if self.trial_wait <= 0.0 => {
+                    None if self.trial_wait <= 0.0 && self.spent >= TRIAL_SPACING * self.trial_estimate() => {
                         self.phase = Phase::Trial;
-                        self.trial_costs = [f64::INFINITY; 2];
+                        self.trials += 1;
+                        self.implicit_costs = [f64::INFINITY; 2];
                         // Rosenbrock first: it starts from the step the explicit pair managed.
                         self.switch_to(AutoMode::Rosenbrock);
                     }
@@ -358,30 +548,34 @@ impl Auto {
                 }
             }
             (mode, Phase::Trial) => {
-                if self.steps_in_mode == TRIAL_STEPS / 2 {
+                // The NDF's trial is twice as long: it starts at order 1 and climbs one order
+                // per q + 1 equal steps.
+                let length = if mode == AutoMode::Bdf { 2 * TRIAL_STEPS } else { TRIAL_STEPS };
+                if self.steps_in_mode == length / 2 {
                     // Only the second half is judged: the start is a one-off cost.
-                    self.window.close();
-                    self.trial_seconds += self.window.seconds;
-                    self.window = Rate::default();
+                    self.trial_cost += self.close_window().0;
                 }
                 if self.since_check >= CHECK_EVERY_IMPLICIT {
-                    // A trial that outlives the stiffness ends with it.
+                    // A trial that outlives the stiffness that called it ends with it.
                     self.check_stiffness(model, state, stats);
-                    if self.last_step * self.rho < 0.5 * LIMITED_H_RHO {
-                        self.window.close();
-                        self.trial_seconds = 0.0;
+                    if self.rho * MEMORY_RHO_FACTOR < self.entry_rho {
+                        self.close_window();
+                        self.trial_cost = 0.0;
                         self.phase = Phase::Running;
                         self.switch_to(AutoMode::Explicit);
                         return;
                     }
                 }
-                if self.steps_in_mode < TRIAL_STEPS {
+                if self.steps_in_mode < length {
                     return;
                 }
-                self.window.close();
-                self.trial_seconds += self.window.seconds;
-                self.trial_costs[usize::from(mode == AutoMode::Bdf)] = self.window.cost();
-                if mode == AutoMode::Rosenbrock {
+                let (spent, cost) = self.close_window();
+                self.trial_cost += spent;
+                self.implicit_costs[usize::from(mode == AutoMode::Bdf)] = cost;
+                // Rodas5P's steps no longer than the explicit pair's: accuracy, not stability,
+                // limits the step there, and the NDF (order ≤ 5, larger error constants) is
+                // not tried.
+                if mode == AutoMode::Rosenbrock && self.mean_step > self.explicit_step {
                     self.switch_to(AutoMode::Bdf);
                 } else {
                     self.finish_trial();
@@ -392,17 +586,39 @@ impl Auto {
                     return;
                 }
                 self.check_stiffness(model, state, stats);
-                self.window.close();
-                let cost = self.window.cost();
-                self.trial_costs[usize::from(mode == AutoMode::Bdf)] = cost;
-                self.memory_rho = self.rho;
-                self.window = Rate::default();
-                // Back when the implicit step is one the explicit pair takes stably, or when
-                // the explicit pair's predicted cost is lower.
-                let h = self.predicted_explicit_step();
-                let cheaper = self.explicit_step_cost / h * GAIN < cost;
-                if self.last_step * self.rho < 0.5 * LIMITED_H_RHO || cheaper {
+                // Costs over windows of `COST_WINDOW` steps at least (the NDF refactors every
+                // ~20 steps: a shorter window would hold one factorization or none).
+                let i = usize::from(mode == AutoMode::Bdf);
+                if self.window.steps >= COST_WINDOW {
+                    self.implicit_costs[i] = self.close_window().1;
+                    self.memory_rho = self.rho;
+                }
+                let cost = self.implicit_costs[i];
+                // Not stiff any more — the explicit pair takes this step stably, and the
+                // stiffness that called the implicit scheme has gone (ρ fell) or the pair is no
+                // dearer at this step: back at once.
+                let at_this_step = self.explicit_step_cost / self.last_step;
+                let relaxed = self.rho * MEMORY_RHO_FACTOR < self.entry_rho;
+                let not_stiff = self.last_step * self.rho < 0.5 * LIMITED_H_RHO && (relaxed || at_this_step < cost);
+                // Otherwise only after the dwell and with the hysteresis gain, against its
+                // stability-limited cost scaled by the change of ρ (its step ∝ 1/ρ).
+                let explicit = if self.explicit_rho > 0.0 {
+                    self.explicit_limited_cost * self.rho / self.explicit_rho
+                } else {
+                    at_this_step
+                };
+                let settled = self.steps_in_mode >= self.dwell;
+                let (other, other_mode) = match mode {
+                    AutoMode::Bdf => (self.implicit_costs[0], AutoMode::Rosenbrock),
+                    _ => (self.implicit_costs[1], AutoMode::Bdf),
+                };
+                if not_stiff || (settled && explicit * GAIN_OUT < cost.min(other)) {
+                    self.dwell *= 2;
                     self.switch_to(AutoMode::Explicit);
+                } else if settled && other * GAIN_OUT < cost {
+                    // The other implicit scheme measured cheaper (at this ρ) than this one runs.
+                    self.dwell *= 2;
+                    self.switch_to(other_mode);
                 }
             }
         }
@@ -478,7 +694,15 @@ impl<const D: usize> Scheme<D> for Auto {
         if std::mem::take(&mut self.switch_pending) {
             stats.scheme_switches += 1;
         }
-        self.current::<D>().attempt(model, state, h, Some(error), stats)
+        let mode = self.mode;
+        let before = Snapshot::of(stats);
+        // Explicit attempts are timed only until the evaluation cost is fixed.
+        let timer = (mode == AutoMode::Explicit && !self.units.evaluation.is_fixed()).then(Instant::now);
+        let result = self.current::<D>().attempt(model, state, h, Some(error), stats);
+        let seconds = timer.map(|t| t.elapsed().as_secs_f64());
+        let work = self.count(mode, &before, &Snapshot::of(stats), seconds);
+        self.window.work.add(work);
+        result
     }
     fn error_norm(&self, norm: &ErrorNorm, error: &[f64], y0: &[f64], y1: &[f64]) -> f64 {
         self.current_ref::<D>().error_norm(norm, error, y0, y1)

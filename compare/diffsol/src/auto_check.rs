@@ -15,13 +15,20 @@ use crate::{points, sweep, Scheme};
 const RTOLS: [f64; 2] = [1e-3, 1e-6];
 
 /// Every error-controlled scheme of `stiff` but `auto` (step doubling of implicit midpoint
-/// excluded: three solves per step, never the fastest).
-fn rivals() -> Vec<IntegratorKind> {
-    IntegratorKind::ALL.iter().copied().filter(|k| k.has_embedded_estimate() && *k != IntegratorKind::Auto).collect()
+/// excluded: three solves per step, never the fastest), or those whose name contains one of
+/// `only` (`--scheme`; a word no name contains leaves only the `auto` runs).
+fn rivals(only: &[String]) -> Vec<IntegratorKind> {
+    IntegratorKind::ALL
+        .iter()
+        .copied()
+        .filter(|k| k.has_embedded_estimate() && *k != IntegratorKind::Auto)
+        .filter(|k| only.is_empty() || only.iter().any(|w| k.name().contains(w.as_str())))
+        .collect()
 }
 
-/// Runs the check on the quick suite (or on `cases` when given); prints one table.
-pub fn run(cases: &[String], time_limit: f64, verbose: bool) -> Result<(), String> {
+/// Runs the check on the quick suite (or on `cases` when given) against the rivals (all, or
+/// those named in `only`); prints one table.
+pub fn run(cases: &[String], only: &[String], time_limit: f64, verbose: bool) -> Result<(), String> {
     let all = suite_cases(Suite::Quick);
     let selected: Vec<_> = all.iter().filter(|c| cases.is_empty() || cases.contains(&c.name)).collect();
     println!("auto against the fastest stiff scheme to auto's own error (CPU time; target auto/best ≤ 1.3)\n");
@@ -42,7 +49,7 @@ pub fn run(cases: &[String], time_limit: f64, verbose: bool) -> Result<(), Strin
             // Sweeps only need to reach e_auto, and never need runs slower than a few auto runs.
             let limit = (4.0 * a.time).max(0.02).min(time_limit);
             let mut best: Option<(f64, IntegratorKind)> = None;
-            for kind in rivals() {
+            for kind in rivals(only) {
                 let runs = sweep(case, Scheme::Stiff(kind), &r.positions, e_auto, limit, verbose);
                 if let Some(t) = time_to_error(&points(&runs), e_auto) {
                     if best.is_none_or(|(b, _)| t.seconds() < b) {

@@ -136,7 +136,7 @@ fn main() {
     };
     faer::set_global_parallelism(faer::Par::Seq);
     if args.auto {
-        if let Err(e) = auto_check::run(&args.cases, args.time_limit, args.verbose) {
+        if let Err(e) = auto_check::run(&args.cases, &args.schemes, args.time_limit, args.verbose) {
             eprintln!("{e}");
             std::process::exit(1);
         }
