@@ -15,11 +15,13 @@ mod line_search;
 mod linear_system;
 mod newton;
 mod problem;
+mod quasi_newton;
 mod settings;
 mod stats;
 
 pub use error::{CheckedQuantity, NonFiniteQuantity, NonlinearError};
 pub use newton::{Newton, CRAWL_LIMIT, STEP_CHECK_RTOL};
 pub use problem::{AssembledMatrix, MatrixKey, MatrixPattern, NonlinearProblem};
+pub use quasi_newton::{QuasiNewton, QuasiNewtonOutcome, QuasiNewtonSettings};
 pub use settings::{Globalization, LinearSolverChoice, NewtonSettings, PcgOptions};
 pub use stats::{ResidualHistory, SolveStats};

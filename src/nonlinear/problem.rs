@@ -113,6 +113,15 @@ pub trait NonlinearProblem {
     /// springs clamping their compressed cross term).
     fn write_matrix(&mut self, v: &[f64], project: bool, values: &mut [f64]);
 
+    /// Writes a positive definite matrix for [`super::QuasiNewton`]'s initial Hessian into
+    /// `values` (laid out as [`NonlinearProblem::pattern`]): one that stays valid while
+    /// [`NonlinearProblem::matrix_key`] is unchanged, so that its factorization is kept across
+    /// solves — for springs, Liu et al. 2013's M + h²·Σ k·(A_i A_iᵀ ⊗ I). The default writes the
+    /// definite (projected) system matrix at `v`, the start of the solve that factors it.
+    fn write_constant_matrix(&mut self, v: &[f64], values: &mut [f64]) {
+        self.write_matrix(v, true, values);
+    }
+
     /// The level below which ‖g‖ at `v` cannot be resolved in floating point (a tolerance
     /// below it passes), estimated with the last assembled matrix; 0 by default.
     fn roundoff_floor(&mut self, v: &[f64], g: &[f64], matrix: AssembledMatrix<'_>) -> f64 {

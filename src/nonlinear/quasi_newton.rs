@@ -1,0 +1,477 @@
+//! Quasi-Newton (L-BFGS) with a prefactored initial Hessian, for a bounded cost per solve:
+//! the building block of issue 10's budgeted mode (Liu, Bouaziz & Kavan 2017, *Quasi-Newton
+//! Methods for Real-Time Simulation of Hyperelastic Materials*, ACM TOG 36(3)).
+//!
+//! On a problem with a potential Φ (∇Φ = g), each iteration takes the L-BFGS direction
+//! d = −H·g by the two-loop recursion (Nocedal & Wright, *Numerical Optimization*, Alg. 7.4)
+//! over the last `memory` pairs (s, y) = (Δv, Δg), with H₀ = A₀⁻¹, A₀ the problem's constant
+//! matrix ([`NonlinearProblem::write_constant_matrix`]) factorized once and kept while the
+//! problem's [`MatrixKey`] and weights stay the same — across solves, so that a time step costs
+//! triangular solves and residuals, never a factorization. The step along d is accepted by
+//! Armijo backtracking on Φ; a direction that does not descend restarts the memory. The solve
+//! stops at the residual tolerance or after the iteration budget, and reports the residual
+//! reached either way: a budgeted solve is not an error.
+//!
+//! Not covered (yet): the integrators do not call it; the budgeted mode needs the energy guard
+//! of `integrator::implicit` on top, since a solve stopped by its budget is not converged.
+
+use super::linear_system::LinearSystem;
+use super::{LinearSolverChoice, NonFiniteQuantity, NonlinearError, NonlinearProblem, SolveStats};
+
+/// Options of a quasi-Newton solve. Plain data; every field has a documented default.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct QuasiNewtonSettings {
+    /// Pairs (s, y) kept (default 8).
+    pub memory: usize,
+    /// Iteration budget per solve (default 20).
+    pub max_iterations: usize,
+    /// Absolute residual tolerance, in the problem's residual norm (default 1e-9).
+    pub residual_atol: f64,
+    /// Residual tolerance relative to the residual at the guess (default 1e-6).
+    pub residual_rtol: f64,
+    /// Halvings of the step per line search (default 12).
+    pub max_backtracks: usize,
+    /// Linear solver of A₀ (default [`LinearSolverChoice::Direct`]; a direct solver only:
+    /// CG would need the problem's weights in every solve).
+    pub linear_solver: LinearSolverChoice,
+}
+
+impl Default for QuasiNewtonSettings {
+    fn default() -> Self {
+        Self {
+            memory: 8,
+            max_iterations: 20,
+            residual_atol: 1e-9,
+            residual_rtol: 1e-6,
+            max_backtracks: 12,
+            linear_solver: LinearSolverChoice::Direct,
+        }
+    }
+}
+
+/// How a quasi-Newton solve ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QuasiNewtonOutcome {
+    /// Iterations done (each one solve with A₀ and at least one residual).
+    pub iterations: usize,
+    /// The residual norm reached.
+    pub residual: f64,
+    /// The tolerance it was tested against.
+    pub tolerance: f64,
+    /// True when the residual reached the tolerance; false when the budget ran out first.
+    pub converged: bool,
+}
+
+/// Armijo's sufficient-decrease constant of the line search on Φ.
+const ARMIJO: f64 = 1e-4;
+
+/// L-BFGS with a prefactored initial Hessian (module docs of `quasi_newton`). All vectors are
+/// owned and sized by [`QuasiNewton::resize`]: a solve allocates nothing once sized.
+#[derive(Default)]
+pub struct QuasiNewton {
+    system: LinearSystem,
+    v: Vec<f64>,
+    g: Vec<f64>,
+    g_new: Vec<f64>,
+    dir: Vec<f64>,
+    q: Vec<f64>,
+    trial: Vec<f64>,
+    rhs: Vec<f64>,
+    /// `memory` rows of s and of y, a ring starting at `oldest`.
+    s: Vec<f64>,
+    y: Vec<f64>,
+    rho: Vec<f64>,
+    alpha: Vec<f64>,
+    pairs: usize,
+    oldest: usize,
+    memory: usize,
+}
+
+impl QuasiNewton {
+    /// A solver (sized on the first solve).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Drops the held factorization of A₀.
+    pub fn reset(&mut self) {
+        self.system.invalidate();
+    }
+
+    /// The last iterate of the last solve.
+    pub fn solution(&self) -> &[f64] {
+        &self.v
+    }
+
+    /// Sizes every buffer for `n` unknowns and `memory` pairs.
+    pub fn resize(&mut self, n: usize, memory: usize) {
+        for b in [&mut self.v, &mut self.g, &mut self.g_new, &mut self.dir, &mut self.q, &mut self.trial, &mut self.rhs]
+        {
+            b.resize(n, 0.0);
+        }
+        self.s.resize(n * memory, 0.0);
+        self.y.resize(n * memory, 0.0);
+        self.rho.resize(memory, 0.0);
+        self.alpha.resize(memory, 0.0);
+        self.memory = memory;
+    }
+
+    /// Minimizes the problem's potential from `guess` until ‖g‖ ≤ atol + rtol·‖g(guess)‖ or
+    /// the budget is spent; the last iterate is [`QuasiNewton::solution`]. Errors: a problem
+    /// without a potential ([`NonlinearError::LineSearchFailed`] at iteration 0), a non-finite
+    /// residual or potential, a failed factorization of A₀, or a line search that finds no
+    /// decrease.
+    pub fn solve<P: NonlinearProblem>(
+        &mut self,
+        problem: &mut P,
+        guess: &[f64],
+        settings: &QuasiNewtonSettings,
+        stats: &mut SolveStats,
+    ) -> Result<QuasiNewtonOutcome, NonlinearError> {
+        let n = problem.len();
+        let memory = settings.memory.max(1);
+        if self.v.len() != n || self.memory != memory {
+            self.resize(n, memory);
+        }
+        self.v.copy_from_slice(guess);
+        self.pairs = 0;
+        self.oldest = 0;
+        let mut r = problem.residual(&self.v, &mut self.g);
+        stats.residual_evaluations += 1;
+        stats.residuals.push(r);
+        stats.residual = r;
+        let tolerance = settings.residual_atol + settings.residual_rtol * r;
+        if !r.is_finite() {
+            return Err(non_finite(NonFiniteQuantity::Residual, 0, r, tolerance));
+        }
+        let outcome =
+            |iterations, residual, converged| QuasiNewtonOutcome { iterations, residual, tolerance, converged };
+        if r <= tolerance || n == 0 {
+            return Ok(outcome(0, r, true));
+        }
+        if !problem.has_potential() {
+            return Err(NonlinearError::LineSearchFailed { iteration: 0, residual: r });
+        }
+        self.prepare_initial_hessian(problem, settings, stats)?;
+        let mut phi = problem.potential(&self.v);
+        for iteration in 1..=settings.max_iterations {
+            self.direction(stats, tolerance)?;
+            let mut slope = dot(&self.g, &self.dir);
+            if slope.is_nan() || slope >= 0.0 {
+                // Not a descent direction (curvature pairs gone stale): restart from −A₀⁻¹g.
+                self.pairs = 0;
+                self.direction(stats, tolerance)?;
+                slope = dot(&self.g, &self.dir);
+                if slope.is_nan() || slope >= 0.0 {
+                    return Err(NonlinearError::LineSearchFailed { iteration, residual: r });
+                }
+            }
+            let (mut step, mut accepted) = (1.0, None);
+            for backtrack in 0..=settings.max_backtracks {
+                for ((t, v), d) in self.trial.iter_mut().zip(&self.v).zip(&self.dir) {
+                    *t = v + step * d;
+                }
+                let phi_trial = problem.potential(&self.trial);
+                if phi_trial.is_finite() && phi_trial <= phi + ARMIJO * step * slope {
+                    accepted = Some(phi_trial);
+                    break;
+                }
+                if backtrack < settings.max_backtracks {
+                    stats.line_search_backtracks += 1;
+                    step *= 0.5;
+                }
+            }
+            let Some(phi_new) = accepted else {
+                return Err(NonlinearError::LineSearchFailed { iteration, residual: r });
+            };
+            let r_new = problem.residual(&self.trial, &mut self.g_new);
+            stats.residual_evaluations += 1;
+            stats.iterations += 1;
+            stats.residuals.push(r_new);
+            stats.residual = r_new;
+            if !r_new.is_finite() {
+                return Err(non_finite(NonFiniteQuantity::Residual, iteration, r_new, tolerance));
+            }
+            self.push_pair();
+            std::mem::swap(&mut self.v, &mut self.trial);
+            std::mem::swap(&mut self.g, &mut self.g_new);
+            (phi, r) = (phi_new, r_new);
+            if r <= tolerance {
+                return Ok(outcome(iteration, r, true));
+            }
+        }
+        Ok(outcome(settings.max_iterations, r, false))
+    }
+
+    /// Factorizes A₀ unless the one held is for the same key and weights.
+    fn prepare_initial_hessian<P: NonlinearProblem>(
+        &mut self,
+        problem: &mut P,
+        settings: &QuasiNewtonSettings,
+        stats: &mut SolveStats,
+    ) -> Result<(), NonlinearError> {
+        let key = problem.matrix_key();
+        if self.system.holds(key, true, settings.linear_solver, problem.weights()) {
+            stats.factorization_reuses += 1;
+            return Ok(());
+        }
+        let start = std::time::Instant::now();
+        self.system.fit(problem.pattern());
+        problem.write_constant_matrix(&self.v, self.system.values_mut());
+        stats.matrix_assemblies += 1;
+        stats.time_assembly += start.elapsed();
+        let symmetric = problem.is_symmetric();
+        self.system
+            .factor(key, true, settings.linear_solver, symmetric, problem.weights(), stats)
+            .map_err(|source| NonlinearError::LinearSolve { source, iteration: 0 })?;
+        Ok(())
+    }
+
+    /// dir = −H·g by the two-loop recursion with H₀ = A₀⁻¹.
+    fn direction(&mut self, stats: &mut SolveStats, tolerance: f64) -> Result<(), NonlinearError> {
+        let n = self.g.len();
+        self.q.copy_from_slice(&self.g);
+        for k in (0..self.pairs).rev() {
+            let slot = (self.oldest + k) % self.memory;
+            let s = &self.s[slot * n..(slot + 1) * n];
+            let y = &self.y[slot * n..(slot + 1) * n];
+            let a = self.rho[slot] * dot(s, &self.q);
+            self.alpha[slot] = a;
+            for (qk, yk) in self.q.iter_mut().zip(y) {
+                *qk -= a * yk;
+            }
+        }
+        // dir = −A₀⁻¹q (the linear system solves A·dir = −rhs; the weights are CG's only).
+        self.system
+            .solve(&self.q, &mut self.dir, &mut self.rhs, &[], tolerance, stats)
+            .map_err(|source| NonlinearError::LinearSolve { source, iteration: stats.iterations })?;
+        // The second loop on z = −dir, kept negated.
+        for k in 0..self.pairs {
+            let slot = (self.oldest + k) % self.memory;
+            let s = &self.s[slot * n..(slot + 1) * n];
+            let y = &self.y[slot * n..(slot + 1) * n];
+            let beta = self.rho[slot] * -dot(y, &self.dir);
+            let c = self.alpha[slot] - beta;
+            for (dk, sk) in self.dir.iter_mut().zip(s) {
+                *dk -= c * sk;
+            }
+        }
+        Ok(())
+    }
+
+    /// Stores (s, y) = (trial − v, g_new − g) when its curvature sᵀy is positive (a pair
+    /// without curvature is dropped, so that H stays positive definite).
+    fn push_pair(&mut self) {
+        let (mut sy, mut ss, mut yy) = (0.0, 0.0, 0.0);
+        for k in 0..self.v.len() {
+            let (sk, yk) = (self.trial[k] - self.v[k], self.g_new[k] - self.g[k]);
+            sy += sk * yk;
+            ss += sk * sk;
+            yy += yk * yk;
+        }
+        if sy.is_nan() || sy <= f64::EPSILON * (ss * yy).sqrt() {
+            return;
+        }
+        let n = self.v.len();
+        let slot = if self.pairs < self.memory { (self.oldest + self.pairs) % self.memory } else { self.oldest };
+        let (s, y) = (&mut self.s[slot * n..(slot + 1) * n], &mut self.y[slot * n..(slot + 1) * n]);
+        for k in 0..n {
+            s[k] = self.trial[k] - self.v[k];
+            y[k] = self.g_new[k] - self.g[k];
+        }
+        self.rho[slot] = 1.0 / sy;
+        if self.pairs < self.memory {
+            self.pairs += 1;
+        } else {
+            self.oldest = (self.oldest + 1) % self.memory;
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn non_finite(quantity: NonFiniteQuantity, iteration: usize, residual: f64, tolerance: f64) -> NonlinearError {
+    NonlinearError::NonFinite { quantity, iteration, residual, tolerance }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nonlinear::{MatrixKey, MatrixPattern, Newton, NewtonSettings};
+
+    /// Φ(v) = ½Σ w_k (v_k − b_k)² + Σ φ(v_k − v_{k+1}), φ(d) = ½c·d² + ¼q·d⁴: convex, a
+    /// tridiagonal Hessian, and the quartic term makes the constant A₀ (at the guess) inexact.
+    struct Chain {
+        w: Vec<f64>,
+        b: Vec<f64>,
+        c: f64,
+        q: f64,
+        col_offsets: Vec<usize>,
+        row_indices: Vec<usize>,
+        diagonal: Vec<usize>,
+    }
+
+    impl Chain {
+        fn new(n: usize) -> Self {
+            let (mut col_offsets, mut row_indices, mut diagonal) = (vec![0], Vec::new(), Vec::new());
+            for j in 0..n {
+                for i in j.saturating_sub(1)..(j + 2).min(n) {
+                    if i == j {
+                        diagonal.push(row_indices.len());
+                    }
+                    row_indices.push(i);
+                }
+                col_offsets.push(row_indices.len());
+            }
+            let w = (0..n).map(|k| 1.0 + 0.1 * k as f64).collect();
+            let b = (0..n).map(|k| (k as f64 * 0.7).sin()).collect();
+            Self { w, b, c: 50.0, q: 400.0, col_offsets, row_indices, diagonal }
+        }
+        fn dphi(&self, d: f64) -> f64 {
+            self.c * d + self.q * d * d * d
+        }
+        fn ddphi(&self, d: f64) -> f64 {
+            self.c + 3.0 * self.q * d * d
+        }
+    }
+
+    impl NonlinearProblem for Chain {
+        fn len(&self) -> usize {
+            self.w.len()
+        }
+        fn weights(&self) -> &[f64] {
+            &self.w
+        }
+        fn residual(&mut self, v: &[f64], g: &mut [f64]) -> f64 {
+            let n = v.len();
+            for k in 0..n {
+                g[k] = self.w[k] * (v[k] - self.b[k]);
+            }
+            for k in 0..n - 1 {
+                let f = self.dphi(v[k] - v[k + 1]);
+                g[k] += f;
+                g[k + 1] -= f;
+            }
+            let total: f64 = self.w.iter().sum();
+            (g.iter().zip(&self.w).map(|(gk, wk)| gk * gk / wk).sum::<f64>() / total).sqrt()
+        }
+        fn is_linear(&self) -> bool {
+            false
+        }
+        fn is_symmetric(&self) -> bool {
+            true
+        }
+        fn has_potential(&self) -> bool {
+            true
+        }
+        fn potential(&mut self, v: &[f64]) -> f64 {
+            let quad: f64 = v.iter().zip(&self.b).zip(&self.w).map(|((vk, bk), wk)| 0.5 * wk * (vk - bk).powi(2)).sum();
+            let coupling: f64 = v
+                .windows(2)
+                .map(|p| {
+                    let d = p[0] - p[1];
+                    0.5 * self.c * d * d + 0.25 * self.q * d.powi(4)
+                })
+                .sum();
+            quad + coupling
+        }
+        fn pattern(&mut self) -> MatrixPattern<'_> {
+            let n = self.w.len();
+            MatrixPattern {
+                layout_version: 1,
+                symbolic_version: 1,
+                dim: n,
+                coupled_dim: n,
+                coupled_nnz: self.row_indices.len(),
+                block: 1,
+                col_offsets: &self.col_offsets,
+                row_indices: &self.row_indices,
+                diagonal: &self.diagonal,
+            }
+        }
+        fn matrix_key(&self) -> MatrixKey {
+            MatrixKey { structure: 1, parameters: [1.0, 1.0] }
+        }
+        fn write_matrix(&mut self, v: &[f64], _project: bool, values: &mut [f64]) {
+            let n = v.len();
+            values.fill(0.0);
+            for k in 0..n {
+                values[self.diagonal[k]] = self.w[k];
+            }
+            for k in 0..n - 1 {
+                let a = self.ddphi(v[k] - v[k + 1]);
+                values[self.diagonal[k]] += a;
+                values[self.diagonal[k + 1]] += a;
+                // (k + 1, k) in column k, (k, k + 1) in column k + 1.
+                values[self.diagonal[k] + 1] -= a;
+                values[self.diagonal[k + 1] - 1] -= a;
+            }
+        }
+    }
+
+    #[test]
+    fn with_a_large_budget_it_reaches_newtons_root() {
+        let mut p = Chain::new(30);
+        let guess = vec![0.0; 30];
+        let settings =
+            QuasiNewtonSettings { max_iterations: 500, residual_rtol: 0.0, residual_atol: 1e-12, ..Default::default() };
+        let mut qn = QuasiNewton::new();
+        let mut s = SolveStats::default();
+        let out = qn.solve(&mut p, &guess, &settings, &mut s).unwrap();
+        assert!(out.converged && out.residual <= 1e-12, "{out:?}");
+        // Measured: 11 iterations (7 backtracks); Newton with the exact Hessian needs ~5.
+        assert!((2..=30).contains(&out.iterations), "{out:?}");
+        // One factorization of A₀ for the whole solve; every iteration is solves and residuals.
+        assert_eq!(s.factorizations, 1);
+        let mut newton = Newton::new();
+        newton.resize(30);
+        let ns = NewtonSettings {
+            residual_rtol: 0.0,
+            residual_atol: 1e-13,
+            update_test: false,
+            update_rtol: 0.0,
+            update_atol: 0.0,
+            max_iterations: 50,
+            single_iteration: false,
+            globalization: crate::nonlinear::Globalization::Merit,
+            max_backtracks: 12,
+            modified_newton: false,
+            modified_newton_contraction: 0.5,
+            reuse_step_ratio: 0.0,
+            project_definite: false,
+            definite: false,
+            linear_solver: LinearSolverChoice::Direct,
+            dense_fraction: 2.0,
+            reuse_linear_factorization: false,
+        };
+        newton.solve(&mut p, &guess, &ns, &mut SolveStats::default()).unwrap();
+        let diff = qn.solution().iter().zip(newton.solution()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        // ‖v − v*‖ ≤ ‖A⁻¹‖·‖g‖ with A ⪰ min w = 1: both residuals ≤ 1e-12 (weighted RMS over 30).
+        assert!(diff <= 1e-10, "{diff:e}");
+        // A second solve from the same start reuses A₀.
+        let mut s2 = SolveStats::default();
+        qn.solve(&mut p, &guess, &settings, &mut s2).unwrap();
+        assert_eq!((s2.factorizations, s2.factorization_reuses), (0, 1));
+    }
+
+    #[test]
+    fn a_budget_bounds_the_iterations_and_reports_the_residual_reached() {
+        let mut p = Chain::new(30);
+        let guess = vec![0.0; 30];
+        let settings =
+            QuasiNewtonSettings { max_iterations: 3, residual_rtol: 0.0, residual_atol: 1e-14, ..Default::default() };
+        let mut s = SolveStats::default();
+        let mut qn = QuasiNewton::new();
+        let out = qn.solve(&mut p, &guess, &settings, &mut s).unwrap();
+        assert!(!out.converged);
+        assert_eq!((out.iterations, s.iterations), (3, 3));
+        let r0 = s.residuals.as_slice()[0];
+        assert!(out.residual < 0.5 * r0 && out.residual == s.residual, "{r0} → {}", out.residual);
+        // The line search accepts only sufficient decrease of Φ.
+        let end = qn.solution().to_vec();
+        assert!(p.potential(&end) < p.potential(&guess));
+    }
+}
