@@ -3,9 +3,10 @@
 //!
 //! ```text
 //! cargo run --release --example implicit_cloth -- [n=81] [frames=30] [rtol=1e-8] [max_iterations=40] \
-//!     [project_definite=0] [line_search=1]
+//!     [project_definite=0] [line_search=1] [projected_newton=default]
 //! ```
-//! (`project_definite` and `line_search` are the [`NewtonOptions`] fields of those names, 0 or 1.)
+//! (`project_definite`, `line_search` and `projected_newton` are the [`NewtonOptions`] fields of
+//! those names, 0 or 1; `projected_newton` is left at its default unless given.)
 //! The cloth is the one of the tests and the README's implicit figures,
 //! `Cloth::new(n).stiffness(1e6).bend_stiffness(1e6)`: an n×n grid (6 561 particles at n = 81) in
 //! the xy-plane, 1 kg in total, two corners of one edge pinned, structural + shear + bend springs
@@ -25,6 +26,7 @@ fn main() {
     let max_iterations = arg(3, 40.0) as usize;
     let project_definite = arg(4, 0.0) != 0.0;
     let line_search = arg(5, 1.0) != 0.0;
+    let projected_newton = arg(6, f64::from(u8::from(NewtonOptions::default().projected_newton))) != 0.0;
     let h = 1.0 / 30.0;
 
     let mut sys = match Cloth::new(n).stiffness(1e6).bend_stiffness(1e6).build() {
@@ -40,10 +42,12 @@ fn main() {
         .max_iterations(max_iterations)
         .project_definite(project_definite)
         .line_search(line_search)
+        .projected_newton(projected_newton)
         .adaptive_halving(true);
     let mut be = BackwardEuler::new(options);
     println!(
-        "cloth {n}x{n} ({} particles, {} unknowns), k = 1e6 N/m, h = 1/30 s, relative residual {rtol:e}",
+        "cloth {n}x{n} ({} particles, {} unknowns), k = 1e6 N/m, h = 1/30 s, relative residual {rtol:e}, \
+         projected Newton {projected_newton}",
         sys.len(),
         3 * (sys.len() - 2)
     );

@@ -198,19 +198,25 @@ fn non_symmetric_jacobian_uses_preconditioned_gmres_or_lu() {
     assert!(!sys.model().properties().symmetric);
     let mut be = BackwardEuler::default();
     let stats = sys.step(&mut be, 0.05).unwrap();
-    // The definite matrix (the damper's non-symmetric part left out) is symmetric: GMRES on the
-    // exact matrix, preconditioned by its Cholesky factor.
+    // GMRES on the exact matrix, preconditioned by the Cholesky factor of its symmetric part.
     assert_eq!(stats.linear_solver, Some(LinearSolverKind::Gmres));
     assert_eq!(stats.indefinite_fallbacks, 0);
     assert_eq!(stats.krylov_fallbacks, 0);
     // The exact (non-symmetric) Jacobian keeps Newton quadratic: few iterations.
     assert!(stats.newton_iterations <= 6, "{} iterations", stats.newton_iterations);
-    // LU on request, with the same Newton iterations (both solve the exact system).
+    // LU on request, with the same Newton iterations to within one (both solve the exact
+    // system; GMRES to its forcing tolerance η ≤ 1e-2, which may move the last convergence
+    // test by an iteration: measured 2 with GMRES, 3 with LU).
     let (mut lu_sys, _) = build();
     let mut be_lu = BackwardEuler::new(NewtonOptions::default().linear_solver(LinearSolverChoice::Lu));
     let s_lu = lu_sys.step(&mut be_lu, 0.05).unwrap();
     assert_eq!(s_lu.linear_solver, Some(LinearSolverKind::Lu));
-    assert_eq!(s_lu.newton_iterations, stats.newton_iterations);
+    assert!(
+        s_lu.newton_iterations.abs_diff(stats.newton_iterations) <= 1,
+        "LU {} vs GMRES {} iterations",
+        s_lu.newton_iterations,
+        stats.newton_iterations
+    );
 
     // Swapping the springs for symmetric ones through `forces_mut` brings Cholesky back at the
     // next step, and swapping back brings GMRES back: the properties follow the forces.

@@ -6,7 +6,8 @@
 //! about one iteration per step over 1 s: enough for a platform's rounding to flip one
 //! line-search decision, far below the regressions these tests exist for (the damped cloth
 //! took 11.4 iterations per step before the full step was accepted on a sufficient residual
-//! decrease and crawls were cut short, 8.7 after; 7.2 with the extrapolating predictor).
+//! decrease and crawls were cut short, 8.7 after, 8.1 with GMRES preconditioned by the
+//! symmetric part of A instead of the projected matrix).
 
 #[path = "../examples/newton_counts/scenes.rs"]
 #[allow(dead_code)]
@@ -29,26 +30,29 @@ fn iterations_per_step(mut sys: ParticleSystem<3>, mut be: BackwardEuler, h: f64
 
 #[test]
 fn damped_cloth_at_animation_steps_needs_few_newton_iterations() {
-    // 16×16 damped cloth, h = 1/30, 1 s, default options: 8.70 measured (11.4 before).
+    // 16×16 damped cloth, h = 1/30, 1 s, default options: 8.10 measured (8.70 with the
+    // projected preconditioner, 11.4 before the globalization fix).
     let sys = scenes::damped_cloth(16, 1e4, None);
     let per_step = iterations_per_step(sys, BackwardEuler::default(), 1.0 / 30.0, 1.0);
-    assert!(per_step <= 9.7, "{per_step:.2} Newton iterations per step (8.70 measured)");
+    assert!(per_step <= 9.1, "{per_step:.2} Newton iterations per step (8.10 measured)");
 }
 
 #[test]
-fn extrapolating_predictor_saves_iterations_on_the_damped_cloth() {
-    // The same cloth with Newton started from v₀ + h·ā: 7.20 measured, no halving.
+fn extrapolating_predictor_on_the_damped_cloth_stays_bounded() {
+    // The same cloth with Newton started from v₀ + h·ā: 9.47 measured, no halving. It saved
+    // iterations with the projected preconditioner (7.20 against 8.70); with the symmetric
+    // part it no longer does (9.47 against 8.10): it stays opt-in.
     let sys = scenes::damped_cloth(16, 1e4, None);
     let be = BackwardEuler::default().with_predictor(Predictor::LINEAR);
     let per_step = iterations_per_step(sys, be, 1.0 / 30.0, 1.0);
-    assert!(per_step <= 8.2, "{per_step:.2} Newton iterations per step (7.20 measured)");
+    assert!(per_step <= 10.5, "{per_step:.2} Newton iterations per step (9.47 measured)");
 }
 
 #[test]
 fn damped_chain_counts_stay_at_their_targets() {
-    // The damped chain (k = 1e5, k_d = 100, 0.01 kg): 5.90 at h = 1/30 and 3.60 at h = 0.01
+    // The damped chain (k = 1e5, k_d = 100, 0.01 kg): 5.53 at h = 1/30 and 3.60 at h = 0.01
     // measured (issue targets 6 and 4; 46 and 14 with the symmetric damper Jacobian).
-    for (h, measured, bound) in [(1.0 / 30.0, 5.90, 6.5), (0.01, 3.60, 4.0)] {
+    for (h, measured, bound) in [(1.0 / 30.0, 5.53, 6.0), (0.01, 3.60, 4.0)] {
         let per_step = iterations_per_step(scenes::damped_chain(None), BackwardEuler::default(), h, 1.0);
         assert!(per_step <= bound, "h = {h}: {per_step:.2} Newton iterations per step ({measured} measured)");
     }
@@ -56,15 +60,16 @@ fn damped_chain_counts_stay_at_their_targets() {
 
 #[test]
 fn a_crawling_newton_solve_gives_up_early_and_the_step_is_halved() {
-    // The 16×16 cloth at h = 1/30 meets two steps where the Newton direction is huge and the
-    // residual search crawls; the solve stops after CRAWL_LIMIT crawling iterations instead of
-    // its 40, and halving finishes the step. Without halving, that step fails early.
+    // The damped 16×16 cloth at h = 0.1 meets a step (the 5th) where the Newton direction is
+    // huge and the residual search crawls; the solve stops after CRAWL_LIMIT crawling
+    // iterations (7 in all) instead of its 40. (At h = 1/30 no step crawls any more since
+    // GMRES is preconditioned by the symmetric part of A.) Without halving, it fails early.
     let mut options = NewtonOptions::default();
     options.adaptive_halving = false;
     let mut be = BackwardEuler::new(options);
     let mut sys = scenes::damped_cloth(16, 1e4, None);
-    let h = 1.0 / 30.0;
-    let failure = (0..30).find_map(|_| {
+    let h = 0.1;
+    let failure = (0..10).find_map(|_| {
         let before = sys.positions().to_vec();
         match sys.step(&mut be, h) {
             Ok(_) => None,

@@ -20,7 +20,11 @@
 //! `DampingJacobian::Full` with the default `LinearSolverChoice::Direct` (GMRES on the exact
 //! matrix, preconditioned by the Cholesky factor of its symmetric part), `extrap` = `gmres` with
 //! `Predictor::LINEAR` (Newton starts from v₀ + h·ā, the last step's mean acceleration),
-//! `extrap-half` = the same with θ = ½.
+//! `extrap-half` = the same with θ = ½; `proj` = `gmres` with `NewtonOptions::projected_newton`
+//! (definite directions searched on Φ while far from the root, exact Newton after a full step
+//! that halves the residual), `exact` = `gmres` with it off, `proj-extrap` = `proj` with
+//! `Predictor::LINEAR`. Each row also splits the wall time into assembly, factorization and
+//! linear solves (GMRES included), and counts the LU fallbacks of GMRES.
 
 mod scenes;
 
@@ -57,14 +61,18 @@ fn run(name: &str, mut sys: ParticleSystem<3>, h: f64, t_end: f64, options: Newt
     }
     let per = |c: usize| c as f64 / steps as f64;
     println!(
-        "{name:24} h = {h:.4}: {:6.2} it/step, {:6.2} fact/step, {:6.1} gmres it/step, {:3} halvings, \
-         {:4} backtracks, {:7.3} s, {}",
+        "{name:24} h = {h:.4}: {:6.2} it/step, {:6.2} fact/step, {:6.1} gmres it/step, {:2} lu fallbacks, \
+         {:3} halvings, {:4} backtracks, {:7.3} s (assembly {:.2}, factor {:.2}, solve {:.2}), {}",
         per(total.newton_iterations),
         per(total.factorizations),
         per(total.krylov_iterations),
+        total.krylov_fallbacks,
         total.step_halvings,
         total.line_search_backtracks,
         start.elapsed().as_secs_f64(),
+        total.time_assembly.as_secs_f64(),
+        total.time_factorization.as_secs_f64(),
+        total.time_solve.as_secs_f64(),
         total.linear_solver.map_or("-".to_string(), |k| k.to_string()),
     );
 }
@@ -78,18 +86,24 @@ fn main() {
     }
     let modes = args.get(1).map(String::as_str).unwrap_or("sym,lu,gmres");
     for mode in modes.split(',') {
-        let (jacobian, solver, predictor) = match mode {
-            "sym" => (DampingJacobian::Symmetric, LinearSolverChoice::Direct, Predictor::Start),
-            "lu" => (DampingJacobian::Full, LinearSolverChoice::Lu, Predictor::Start),
-            "gmres" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start),
-            "extrap" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::LINEAR),
-            "extrap-half" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Extrapolate { theta: 0.5 }),
+        let default = NewtonOptions::default().projected_newton;
+        let (jacobian, solver, predictor, projected) = match mode {
+            "sym" => (DampingJacobian::Symmetric, LinearSolverChoice::Direct, Predictor::Start, default),
+            "lu" => (DampingJacobian::Full, LinearSolverChoice::Lu, Predictor::Start, default),
+            "gmres" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, default),
+            "exact" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, false),
+            "proj" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, true),
+            "proj-extrap" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::LINEAR, true),
+            "extrap" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::LINEAR, default),
+            "extrap-half" => {
+                (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Extrapolate { theta: 0.5 }, default)
+            }
             other => {
-                eprintln!("unknown mode '{other}' (sym, lu, gmres, extrap, extrap-half)");
+                eprintln!("unknown mode '{other}' (sym, lu, gmres, exact, proj, proj-extrap, extrap, extrap-half)");
                 std::process::exit(2);
             }
         };
-        let options = NewtonOptions::default().linear_solver(solver);
+        let options = NewtonOptions::default().linear_solver(solver).projected_newton(projected);
         if which == "all" || which == "chain" {
             for h in [0.1, 1.0 / 30.0, 0.01] {
                 run(&format!("chain {mode}"), scenes::damped_chain(Some(jacobian)), h, 1.0, options, predictor);

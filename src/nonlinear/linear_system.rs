@@ -30,8 +30,9 @@ struct HeldKey {
 /// (except in faer's LU fallback). The coupled prefix is factorized sparse (its symbolic
 /// analysis survives layout changes that keep it), the diagonal tail block by block.
 ///
-/// **Krylov mode** (non-symmetric A whose definite approximation P is symmetric): the values
-/// hold A and a second array holds P; the factorization is P's Cholesky (or LDLᵀ) factor, and
+/// **Krylov mode** (non-symmetric A over a structurally symmetric pattern): the values hold A
+/// and a second array holds its symmetric part P = (A + Aᵀ)/2; the factorization is P's
+/// Cholesky (or, when P is indefinite, LDLᵀ) factor, and
 /// each solve runs right-preconditioned GMRES on A with it — the exact Newton direction, to
 /// the forcing tolerance the caller gives, at the price of a few triangular solves instead of
 /// a sparse LU. When GMRES does not reach the tolerance in [`GMRES_MAX_ITERATIONS`], A is
@@ -58,6 +59,8 @@ pub(crate) struct LinearSystem {
     gmres: Gmres,
     /// The held factorization is of `precond_values`, and solves run GMRES on `values`.
     krylov: bool,
+    /// Krylov mode: the preconditioner's factor is a Cholesky factor (P positive definite).
+    precond_definite: bool,
     /// GMRES iterations of the last Krylov solve (`usize::MAX` after a fallback).
     last_krylov_iterations: usize,
     direct: SparseDirectSolver,
@@ -187,20 +190,29 @@ impl LinearSystem {
         self.layout = Some(pattern.layout_version);
     }
 
-    /// The value array the problem writes the preconditioner matrix P into (Krylov mode).
-    pub(crate) fn precond_values_mut(&mut self) -> &mut [f64] {
-        &mut self.precond_values
+    /// Writes P = (A + Aᵀ)/2 from the written A (every entry's transpose must be stored).
+    pub(crate) fn symmetric_part_into_precond(&mut self) {
+        for (q, &t) in self.transpose.iter().enumerate() {
+            self.precond_values[q] =
+                if t == usize::MAX { self.values[q] } else { 0.5 * (self.values[q] + self.values[t]) };
+        }
+    }
+
+    /// Krylov mode: the preconditioner's factor is of a positive definite P (Cholesky
+    /// succeeded), so that −P⁻¹g descends a potential whose gradient is g.
+    pub(crate) fn precond_is_definite(&self) -> bool {
+        self.krylov && self.precond_definite
     }
 
     /// True when the written P is symmetric to rounding (every entry's transpose is stored).
     pub(crate) fn precond_is_symmetric(&self) -> bool {
-        let p = &self.precond_values;
-        // Entries that cancel to rounding level are compared against the diagonal's scale.
-        let floor = SYMMETRY_RTOL * self.diagonal.iter().map(|&d| p[d].abs()).fold(0.0, f64::max);
-        self.transpose
-            .iter()
-            .enumerate()
-            .all(|(q, &t)| t != usize::MAX && (p[q] - p[t]).abs() <= SYMMETRY_RTOL * p[q].abs().max(p[t].abs()) + floor)
+        symmetric_to_rounding(&self.precond_values, &self.transpose, &self.diagonal)
+    }
+
+    /// True when the written A is symmetric to rounding (e.g. the projected matrix of a problem
+    /// whose exact matrix is not symmetric): Cholesky then applies.
+    pub(crate) fn values_are_symmetric(&self) -> bool {
+        symmetric_to_rounding(&self.values, &self.transpose, &self.diagonal)
     }
 
     /// Krylov mode: factorizes the written P (Cholesky, else LDLᵀ, else LU on its own
@@ -217,6 +229,7 @@ impl LinearSystem {
         std::mem::swap(&mut self.values, &mut self.precond_values);
         let indefinite = result?;
         self.krylov = true;
+        self.precond_definite = !indefinite;
         self.last_krylov_iterations = 0;
         self.kind = Some(LinearSolverKind::Gmres);
         stats.linear_solver = self.kind;
@@ -458,6 +471,16 @@ impl LinearSystem {
             Err(e) => Err(e),
         }
     }
+}
+
+/// Every stored entry's transpose is stored and equal to it within [`SYMMETRY_RTOL`].
+fn symmetric_to_rounding(p: &[f64], transpose: &[usize], diagonal: &[usize]) -> bool {
+    // Entries that cancel to rounding level are compared against the diagonal's scale.
+    let floor = SYMMETRY_RTOL * diagonal.iter().map(|&d| p[d].abs()).fold(0.0, f64::max);
+    transpose
+        .iter()
+        .enumerate()
+        .all(|(q, &t)| t != usize::MAX && (p[q] - p[t]).abs() <= SYMMETRY_RTOL * p[q].abs().max(p[t].abs()) + floor)
 }
 
 /// Applies the inverted diagonal blocks (row-major b×b, one per block of `x`) in place.

@@ -24,6 +24,10 @@ const LOCAL_CONTRACTION: f64 = 1.0 - ARMIJO_C1;
 /// `adaptive_halving`) converges in a few iterations where the crawl needed 40 and failed.
 pub const CRAWL_LIMIT: usize = 5;
 
+/// Projected globalization ([`Globalization::Projected`]) leaves its global phase for exact
+/// Newton after a full definite step that contracted the residual at least this much.
+const PROJECTED_EXIT_CONTRACTION: f64 = 0.5;
+
 /// Contraction ‖g_{k+1}‖/‖g_k‖ above which a residual-searched iteration counts as a crawl.
 const CRAWL_CONTRACTION: f64 = 0.9;
 
@@ -202,10 +206,20 @@ impl Newton {
         let max_iterations = if s.single_iteration { 1 } else { s.max_iterations };
         let mut crawls = 0;
         let mut failed_update = None;
+        // Projected globalization: the global phase takes definite directions on Φ.
+        let projecting = s.globalization == Globalization::Projected
+            && !linear
+            && !s.project_definite
+            && !s.definite
+            && problem.has_potential();
+        let mut global = projecting;
         for iteration in 1..=max_iterations {
             if s.definite {
                 let projected = self.factor_definite(problem, s, iteration, stats)?;
                 stats.projected_iterations += usize::from(projected);
+            } else if global {
+                self.factor_projected(problem, s, iteration, stats)?;
+                stats.projected_iterations += 1;
             } else {
                 self.ensure_factorization(problem, s, linear, s.project_definite, false, iteration, stats)?;
             }
@@ -221,9 +235,13 @@ impl Newton {
                 }
                 _ => 0.0,
             };
-            self.system
-                .solve(&self.g, &mut self.dir, &mut self.rhs, &self.cg_weights, target, stats)
-                .map_err(|source| NonlinearError::LinearSolve { source, iteration })?;
+            let solved = if global && self.system.is_krylov() && self.system.precond_is_definite() {
+                // The definite direction −P⁻¹g from the preconditioner's factor: no GMRES.
+                self.system.solve_preconditioner(&self.g, &mut self.dir, stats)
+            } else {
+                self.system.solve(&self.g, &mut self.dir, &mut self.rhs, &self.cg_weights, target, stats)
+            };
+            solved.map_err(|source| NonlinearError::LinearSolve { source, iteration })?;
             stats.iterations += 1;
             if s.single_iteration {
                 if !linear {
@@ -234,8 +252,9 @@ impl Newton {
                 }
                 return Ok(());
             }
-            let (r_new, searched_residual) = match s.globalization {
-                Globalization::Descent => (self.descend(problem, s, r, tolerance, iteration, stats)?, false),
+            let (r_new, searched_residual, full_step) = match s.globalization {
+                Globalization::Descent => (self.descend(problem, s, r, tolerance, iteration, stats)?, false, false),
+                _ if global => self.update_projected(problem, s, r, stats),
                 _ => self.update(problem, s, linear, r, target, iteration, stats)?,
             };
             stats.residuals.push(r_new);
@@ -244,6 +263,11 @@ impl Newton {
                 return Err(non_finite(NonFiniteQuantity::Residual, iteration, r_new));
             }
             let contraction = r_new / r;
+            if projecting {
+                // Exact Newton once a full definite step contracts well (the local phase);
+                // back to definite directions when an exact full step is refused.
+                global = if global { !(full_step && contraction <= PROJECTED_EXIT_CONTRACTION) } else { !full_step };
+            }
             crawls = if searched_residual && contraction > CRAWL_CONTRACTION { crawls + 1 } else { 0 };
             if s.modified_newton {
                 // A fresh matrix that contracts poorly is far from the root, not stale;
@@ -447,11 +471,14 @@ impl Newton {
         self.assemble(problem, project, stats);
         let symmetric = problem.is_symmetric();
         if !symmetric && !project && s.linear_solver == LinearSolverChoice::Direct {
-            // Krylov mode when the definite approximation is symmetric (e.g. springs whose
-            // exact damper Jacobian is the only non-symmetric part).
+            // Krylov mode, preconditioned by the factor of the symmetric part (A + Aᵀ)/2 (e.g.
+            // springs whose exact damper Jacobian is the only non-symmetric part). The exact
+            // symmetric part, not the problem's projection: with the projection P⁻¹A lost the
+            // compressed springs' curvature, GMRES needed 27 iterations per solve and fell back
+            // to LU 42 times on the damped 32×32 cloth, and Newton took 26.2 iterations per
+            // step (15.7 with the symmetric part, 2.5× less wall; `examples/newton_counts`).
             let start = Instant::now();
-            problem.write_matrix(&self.v, true, self.system.precond_values_mut());
-            stats.matrix_assemblies += 1;
+            self.system.symmetric_part_into_precond();
             stats.time_assembly += start.elapsed();
             if self.system.precond_is_symmetric() {
                 let result = self.system.factor_preconditioner(key, project, problem.weights(), stats);
@@ -459,6 +486,10 @@ impl Newton {
                 return result.map(|_| ()).map_err(|source| NonlinearError::LinearSolve { source, iteration });
             }
         }
+        // A projected matrix is symmetric even where the exact one is not (the damper's
+        // non-symmetric part is left out): Cholesky, not LU (with `projected_newton` on the
+        // damped 32×32 cloth, 151 s → 73 s of factorization for 1 s of simulation).
+        let symmetric = symmetric || (project && self.system.values_are_symmetric());
         let result = self.system.factor(key, project, s.linear_solver, symmetric, problem.weights(), stats);
         self.refactor = false;
         result.map(|_| ()).map_err(|source| NonlinearError::LinearSolve { source, iteration })
@@ -552,7 +583,7 @@ impl Newton {
         cg_target: f64,
         iteration: usize,
         stats: &mut SolveStats,
-    ) -> Result<(f64, bool), NonlinearError> {
+    ) -> Result<(f64, bool, bool), NonlinearError> {
         for ((t, vk), dk) in self.trial.iter_mut().zip(&self.v).zip(&self.dir) {
             *t = vk + dk;
         }
@@ -561,16 +592,19 @@ impl Newton {
         let mut r_new = r_full;
         let mut searched_residual = false;
         let local_phase = r_full <= LOCAL_CONTRACTION * r;
-        if s.globalization == Globalization::Merit && !linear && !local_phase {
+        let searching = matches!(s.globalization, Globalization::Merit | Globalization::Projected);
+        if searching && !linear && !local_phase {
             let mut full_step = Some(r_full);
             let mut accepted = None;
             if problem.has_potential() {
                 let mut slope = dot(&self.g, &self.dir);
-                let descends = slope < 0.0;
-                if !descends && !s.project_definite {
+                // Projected globalization searches along the definite direction whenever the
+                // exact full step is refused: the exact one may descend Φ and still wander.
+                let definite_direction = slope >= 0.0 || s.globalization == Globalization::Projected;
+                if definite_direction && !s.project_definite {
                     let err = |source| NonlinearError::LinearSolve { source, iteration };
-                    if self.system.is_krylov() {
-                        // The preconditioner's factor is the definite matrix's: no new one.
+                    if self.system.is_krylov() && self.system.precond_is_definite() {
+                        // The preconditioner's factor is of a definite matrix: no new one.
                         self.system.solve_preconditioner(&self.g, &mut self.dir, stats).map_err(err)?;
                     } else {
                         self.ensure_factorization(problem, s, false, true, true, iteration, stats)?;
@@ -613,7 +647,80 @@ impl Newton {
         }
         std::mem::swap(&mut self.v, &mut self.trial);
         std::mem::swap(&mut self.g, &mut self.g_trial);
-        Ok((r_new, searched_residual))
+        Ok((r_new, searched_residual, local_phase || linear || !searching))
+    }
+
+    /// Projected globalization, global phase: a factorization whose solve gives a direction
+    /// of a positive definite matrix — the Krylov preconditioner's factor of the symmetric part
+    /// when the exact matrix is non-symmetric and that part is definite (no GMRES is run), else
+    /// the problem's projected matrix. Always refactored at the current iterate.
+    fn factor_projected<P: NonlinearProblem>(
+        &mut self,
+        problem: &mut P,
+        s: &NewtonSettings,
+        iteration: usize,
+        stats: &mut SolveStats,
+    ) -> Result<(), NonlinearError> {
+        if !problem.is_symmetric() && s.linear_solver == LinearSolverChoice::Direct {
+            self.ensure_factorization(problem, s, false, false, true, iteration, stats)?;
+            if self.system.is_krylov() && self.system.precond_is_definite() {
+                return Ok(());
+            }
+        }
+        self.ensure_factorization(problem, s, false, true, true, iteration, stats)
+    }
+
+    /// Projected globalization, global phase: along the definite direction `dir` (which
+    /// descends Φ), the full step when it meets Armijo on Φ, else Armijo backtracking on Φ,
+    /// else (Φ cannot resolve the decrease, or no decrease found) backtracking on ‖g‖. Leaves
+    /// the previous iterate in `trial` and returns the new residual norm, whether the residual
+    /// was searched, and whether the full step was taken.
+    fn update_projected<P: NonlinearProblem>(
+        &mut self,
+        problem: &mut P,
+        s: &NewtonSettings,
+        r: f64,
+        stats: &mut SolveStats,
+    ) -> (f64, bool, bool) {
+        for ((t, vk), dk) in self.trial.iter_mut().zip(&self.v).zip(&self.dir) {
+            *t = vk + dk;
+        }
+        let r_full = problem.residual(&self.trial, &mut self.g_trial);
+        stats.residual_evaluations += 1;
+        let backtracks = stats.line_search_backtracks;
+        let (v, g, dir) = (&self.v, &self.g, &self.dir);
+        let mut accepted = None;
+        if dot(g, dir) < 0.0 {
+            accepted = search_potential(
+                problem,
+                v,
+                g,
+                dir,
+                Some(r_full),
+                &mut self.trial,
+                &mut self.g_trial,
+                s.max_backtracks,
+                stats,
+            );
+        }
+        let searched_residual = accepted.is_none();
+        let r_new = accepted.unwrap_or_else(|| {
+            search_residual(
+                problem,
+                v,
+                dir,
+                r,
+                Some(r_full),
+                &mut self.trial,
+                &mut self.g_trial,
+                s.max_backtracks,
+                stats,
+            )
+        });
+        let full_step = stats.line_search_backtracks == backtracks;
+        std::mem::swap(&mut self.v, &mut self.trial);
+        std::mem::swap(&mut self.g, &mut self.g_trial);
+        (r_new, searched_residual, full_step)
     }
 }
 

@@ -72,6 +72,14 @@ pub enum Globalization {
     /// search on the potential along a descent direction (when the problem has one), else a
     /// backtracking search on the residual norm (see [`super::Newton`]).
     Merit,
+    /// Root finding with a definite global phase (projected Newton): while far from the root,
+    /// each direction solves with a positive definite approximation P of the system matrix
+    /// (the problem's projection, e.g. springs clamping their compressed cross term; for a
+    /// non-symmetric matrix its symmetric part when that is definite) and
+    /// is searched by Armijo on the potential, else on ‖g‖; after a full step that halves the
+    /// residual, exact Newton as [`Globalization::Merit`], back to P whenever an exact full
+    /// step is refused. Problems without a potential get [`Globalization::Merit`].
+    Projected,
     /// Minimization: Armijo backtracking on the potential (or the approximate Armijo condition
     /// where the potential is flat to rounding); no acceptable step is an error.
     Descent,

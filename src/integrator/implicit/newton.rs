@@ -97,7 +97,11 @@ impl NewtonSolver {
             update_atol: o.update_atol,
             max_iterations: o.max_iterations,
             single_iteration: problem.single_iteration,
-            globalization: if o.line_search { Globalization::Merit } else { Globalization::None },
+            globalization: match (o.line_search, o.projected_newton) {
+                (false, _) => Globalization::None,
+                (true, false) => Globalization::Merit,
+                (true, true) => Globalization::Projected,
+            },
             max_backtracks: o.max_backtracks,
             modified_newton: o.modified_newton,
             modified_newton_contraction: o.modified_newton_contraction,

@@ -78,6 +78,11 @@ pub struct NewtonOptions {
     /// so that A stays positive definite and Cholesky always applies (default false). Newton
     /// then uses an approximate Jacobian and converges linearly near compressed springs.
     pub project_definite: bool,
+    /// Projected Newton while far from the root (default false): on a variational scene each
+    /// iteration of the global phase solves with the definite (projected) matrix and searches
+    /// the incremental potential, and exact Newton takes over once a full step halves the
+    /// residual ([`crate::nonlinear::Globalization::Projected`]). Only with `line_search`.
+    pub projected_newton: bool,
     /// Linear solver (default [`LinearSolverChoice::Direct`]).
     pub linear_solver: LinearSolverChoice,
     /// Fill fraction nnz/dim² of the coupled Jacobian pattern above which the direct solvers
@@ -110,6 +115,7 @@ chainable_setters!(NewtonOptions {
     modified_newton_contraction: f64,
     reuse_step_ratio: f64,
     project_definite: bool,
+    projected_newton: bool,
     linear_solver: LinearSolverChoice,
     dense_fraction: f64,
     reuse_linear_factorization: bool,
@@ -131,6 +137,7 @@ impl Default for NewtonOptions {
             modified_newton_contraction: 0.5,
             reuse_step_ratio: 0.0,
             project_definite: false,
+            projected_newton: false,
             linear_solver: LinearSolverChoice::Direct,
             dense_fraction: crate::linsolve::DEFAULT_DENSE_FRACTION,
             reuse_linear_factorization: true,
