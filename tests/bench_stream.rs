@@ -40,8 +40,8 @@ fn results_are_streamed_one_line_per_finished_run() {
 #[test]
 fn runs_beyond_a_tiny_case_cap_are_capped_not_failed() {
     let mut opts = options("capped");
-    // Every timed run is stopped after its first step, and the case's budget is spent after
-    // the stability searches: the rest of the case is skipped.
+    // The case's cap is spent as soon as the case starts: its stability searches do not run
+    // and every timed run is skipped, each marked capped (not failed).
     opts.run_time_limit = 1e-9;
     opts.case_time_limit = 1e-9;
     let report = run_suite(&opts, &NoProgress).unwrap();

@@ -67,6 +67,19 @@ pub struct BenchArgs {
     /// Do not read or write the reference cache.
     #[arg(long)]
     pub no_cache: bool,
+    /// Read-only directory of shipped references, searched before the cache (repeatable;
+    /// default: the repository's `data/bench-references/`, when it exists).
+    #[arg(long = "references", value_name = "DIR")]
+    pub references: Vec<PathBuf>,
+    /// Compute (or read) only the references of the selected cases, write new ones to the
+    /// cache under --out, print a line per case and exit: how the shipped references are
+    /// regenerated (`--suite full --references-only --no-shipped`, then copy
+    /// `OUT/cache/ref-*.json` to `data/bench-references/`).
+    #[arg(long)]
+    pub references_only: bool,
+    /// Do not read the shipped references (the cache is still used).
+    #[arg(long)]
+    pub no_shipped: bool,
     /// No progress on stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -100,6 +113,9 @@ impl Default for BenchArgs {
             format: Format::Table,
             list: false,
             no_cache: false,
+            references: Vec::new(),
+            references_only: false,
+            no_shipped: false,
             quiet: false,
             jobs: 0,
             docs: None,
@@ -262,19 +278,20 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
     opts.out_dir = args.out.clone();
     opts.use_cache = !args.no_cache;
     opts.jobs = args.jobs;
+    if !args.no_shipped {
+        opts.shipped_references =
+            if args.references.is_empty() { default_shipped().into_iter().collect() } else { args.references.clone() };
+    }
     let bar = Bar::new(args.quiet, args.progress_every);
-    let running = std::sync::atomic::AtomicBool::new(true);
-    let report = std::thread::scope(|s| {
-        s.spawn(|| {
-            while running.load(std::sync::atomic::Ordering::Relaxed) {
-                std::thread::sleep(std::time::Duration::from_millis(250));
-                bar.heartbeat();
-            }
-        });
-        let report = bench::run_suite(&opts, &bar);
-        running.store(false, std::sync::atomic::Ordering::Relaxed);
-        report
-    })?;
+    if args.references_only {
+        // Every reference, however long it takes: the budget's share is for a timed suite.
+        opts.time_budget = f64::INFINITY;
+        let references = with_heartbeat(&bar, || bench::runner::run_references(&opts, &bar))?;
+        bar.finish();
+        print!("{}", references_table(&references));
+        return Ok(());
+    }
+    let report = with_heartbeat(&bar, || bench::run_suite(&opts, &bar))?;
     bar.finish();
     let mut files = bench::output::write_all(&report, &opts.out_dir)?;
     files.extend(crate::plots::write_plots(&report, &opts.out_dir)?);
@@ -288,6 +305,58 @@ pub fn run(args: &BenchArgs) -> Result<(), CliError> {
         copy_docs(&opts.out_dir, docs)?;
     }
     Ok(())
+}
+
+/// Runs `work` while a thread beats `bar`'s heartbeat every 250 ms (plain progress lines show
+/// a long phase moving even when no run finishes).
+fn with_heartbeat<R: Send>(bar: &Bar, work: impl FnOnce() -> R + Send) -> R {
+    let running = std::sync::atomic::AtomicBool::new(true);
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            while running.load(std::sync::atomic::Ordering::Relaxed) {
+                std::thread::sleep(std::time::Duration::from_millis(250));
+                bar.heartbeat();
+            }
+        });
+        let result = work();
+        running.store(false, std::sync::atomic::Ordering::Relaxed);
+        result
+    })
+}
+
+/// The repository's shipped references, `data/bench-references/` beside this package's
+/// `cli/` (the path is fixed at build time: an installed binary finds it while its source
+/// checkout exists, and runs without it otherwise).
+fn default_shipped() -> Option<PathBuf> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("data").join("bench-references");
+    dir.is_dir().then_some(dir)
+}
+
+/// One line per case of `--references-only`: kind, steps, error estimate, converged, where from.
+fn references_table(references: &[(String, bench::reference::ReferenceSolution)]) -> String {
+    let mut out = format!(
+        "{:<22} {:<12} {:>10} {:>10} {:>9} {:>9}  {}\n",
+        "case", "kind", "steps", "estimate", "converged", "time (s)", "from"
+    );
+    for (name, r) in references {
+        let from = match (r.kind, r.from_cache, r.capped) {
+            (bench::ReferenceKind::Exact, _, _) => "closed form",
+            (_, _, true) => "capped",
+            (_, true, _) => "stored",
+            _ => "computed",
+        };
+        out += &format!(
+            "{:<22} {:<12} {:>10} {:>10} {:>9} {:>9.1}  {}\n",
+            name,
+            format!("{:?}", r.kind),
+            r.steps.map_or("-".into(), |s| s.to_string()),
+            r.error_estimate.map_or("-".into(), |e| format!("{e:.1e}")),
+            r.converged,
+            r.compute_time,
+            from
+        );
+    }
+    out
 }
 
 /// The README's files: the table and the work-precision and stiffness-sweep plots.

@@ -402,3 +402,30 @@ fn stability_prints_failures_as_text() {
     let table = text(&out.stdout);
     assert!(!table.contains("StepFailed {") && !table.contains("EnergyGrowth {"), "{table}");
 }
+
+#[test]
+fn bench_references_only_computes_then_reads_the_cache_and_the_shipped_directory() {
+    let out = scratch("references-only");
+    let _ = std::fs::remove_dir_all(&out);
+    let out_arg = out.to_str().unwrap();
+    let base = ["bench", "--case", "chain-100-damped", "--references-only", "--quiet", "--out", out_arg];
+    let line = |o: &Output| {
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let stdout = text(&o.stdout);
+        stdout.lines().find(|l| l.starts_with("chain-100-damped")).map(str::to_owned).expect("a line for the case")
+    };
+    let first = line(&stiff(&[&base[..], &["--no-shipped"]].concat()));
+    assert!(first.contains("computed") && first.contains("true"), "{first}");
+    let cached = std::fs::read_dir(out.join("cache")).unwrap().count();
+    assert_eq!(cached, 1, "the computed reference is cached");
+    let second = line(&stiff(&[&base[..], &["--no-shipped"]].concat()));
+    assert!(second.ends_with("stored"), "{second}");
+    // The cache as a shipped directory, with an empty output directory: read from there.
+    let fresh = scratch("references-only-fresh");
+    let _ = std::fs::remove_dir_all(&fresh);
+    let cache = out.join("cache");
+    let args = ["bench", "--case", "chain-100-damped", "--references-only", "--quiet", "--references"];
+    let third = line(&stiff(&[&args[..], &[cache.to_str().unwrap(), "--out", fresh.to_str().unwrap()]].concat()));
+    assert!(third.ends_with("stored"), "{third}");
+    assert!(!fresh.join("cache").exists(), "a shipped reference is not copied into the cache");
+}

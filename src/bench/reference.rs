@@ -23,9 +23,12 @@
 //!
 //! Results are cached as JSON under `<cache_dir>/ref-<key>.json`, keyed by a hash of the crate
 //! version, the scene JSON, T and [`METHOD`] ([`super::cache_key`]), so the suite computes each
-//! reference once per machine and version.
+//! reference once per machine and version. The repository ships the full suite's references in
+//! `data/bench-references/` (read-only, searched by [`shipped_reference`] before the cache;
+//! regenerated with `stiff bench --suite full --references-only --out DIR` and a copy of
+//! `DIR/cache/ref-*.json`), so a first run does not spend its budget on them.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use super::cache_key::reference_key;
@@ -109,6 +112,42 @@ pub fn max_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     a.iter().zip(b).map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).powi(2)).sum::<f64>().sqrt()).fold(0.0, f64::max)
 }
 
+/// The file a numerical reference with cache key `key` is stored in (in a cache or a shipped
+/// directory).
+pub fn file_name(key: &str) -> String {
+    format!("ref-{key}.json")
+}
+
+/// The cache key of `case`'s numerical reference; `None` when the case has an exact solution.
+pub fn cache_key(case: &BenchCase) -> Option<String> {
+    case.scene
+        .exact_positions(case.horizon)
+        .is_none()
+        .then(|| reference_key(&case.scene.to_json(), case.horizon, METHOD))
+}
+
+/// The stored reference of `case` in `dir` (a cache or a directory of shipped references), when
+/// a file with `key` is there, parses, carries that key and has one position per particle; an
+/// unreadable, stale or foreign file is `None` (recomputed, never trusted).
+fn read_stored(case: &BenchCase, key: &str, dir: &Path) -> Option<ReferenceSolution> {
+    let text = std::fs::read_to_string(dir.join(file_name(key))).ok()?;
+    let mut r = serde_json::from_str::<ReferenceSolution>(&text).ok()?;
+    let valid = r.key.as_deref() == Some(key)
+        && r.positions.len() == case.scene.n_particles()
+        && r.positions.iter().flatten().all(|c| c.is_finite())
+        && !r.capped;
+    r.from_cache = true;
+    valid.then_some(r)
+}
+
+/// The reference of `case` read from the first of `dirs` (directories of shipped references,
+/// e.g. the repository's `data/bench-references/`) that holds a valid one; `None` when none
+/// does or the case has an exact solution (which is never stored).
+pub fn shipped_reference(case: &BenchCase, dirs: &[PathBuf]) -> Option<ReferenceSolution> {
+    let key = cache_key(case)?;
+    dirs.iter().find_map(|d| read_stored(case, &key, d))
+}
+
 /// The reference of `case`, from the cache in `cache_dir` when present (and written there
 /// after computing it).
 pub fn reference(case: &BenchCase, cache_dir: Option<&Path>) -> Result<ReferenceSolution, BenchError> {
@@ -137,18 +176,10 @@ pub fn reference_until(
         });
     }
     let key = reference_key(&case.scene.to_json(), case.horizon, METHOD);
-    let path = cache_dir.map(|d| d.join(format!("ref-{key}.json")));
-    if let Some(path) = &path {
-        if let Ok(text) = std::fs::read_to_string(path) {
-            // An unreadable or stale cache file is recomputed, not trusted.
-            if let Ok(mut r) = serde_json::from_str::<ReferenceSolution>(&text) {
-                if r.key.as_deref() == Some(key.as_str()) && r.positions.len() == case.scene.n_particles() {
-                    r.from_cache = true;
-                    return Ok(r);
-                }
-            }
-        }
+    if let Some(r) = cache_dir.and_then(|d| read_stored(case, &key, d)) {
+        return Ok(r);
     }
+    let path = cache_dir.map(|d| d.join(file_name(&key)));
     let r = dop853_pair(case, deadline)?;
     if let (Some(path), false) = (&path, r.capped) {
         let r = ReferenceSolution { key: Some(key), ..r.clone() };

@@ -29,7 +29,9 @@ use super::checks;
 use super::cost_growth::{cost_growth, CostGrowth};
 use super::energy_decay::{energy_decay, EnergyDecay};
 use super::error::BenchError;
-use super::reference::{reference_until, ReferenceSolution, CHECK_TOLERANCE, FINE_TOLERANCE, REFERENCE_TOLERANCE};
+use super::reference::{
+    reference_until, shipped_reference, ReferenceSolution, CHECK_TOLERANCE, FINE_TOLERANCE, REFERENCE_TOLERANCE,
+};
 use super::report::{AdaptiveReport, AnalyticLimit, CaseReport, IntegratorReport, StepRatio, SuiteReport};
 use super::stability::{largest_stable_step, StabilityOptions, StabilityResult};
 use super::stream::ResultStream;
@@ -79,8 +81,11 @@ pub struct SuiteOptions {
     pub cost_sizes: Vec<usize>,
     /// Timed steps per cloth size.
     pub cost_steps: usize,
-    /// Read and write the reference cache.
+    /// Read and write the reference cache (and read the shipped references).
     pub use_cache: bool,
+    /// Read-only directories of shipped references, searched before the cache (default: none;
+    /// the command line passes the repository's `data/bench-references/` when it exists).
+    pub shipped_references: Vec<PathBuf>,
     /// Tolerances (rtol = atol) of the error-controlled sweeps (empty: skip them).
     pub tolerances: Vec<f64>,
     /// Wall-time cap of one error-controlled run (s); a slower run is stopped and marked capped.
@@ -111,6 +116,7 @@ chainable_setters!(SuiteOptions {
     cost_sizes: Vec<usize>,
     cost_steps: usize,
     use_cache: bool,
+    shipped_references: Vec<PathBuf>,
     tolerances: Vec<f64>,
     adaptive_time_limit: f64,
     run_time_limit: f64,
@@ -144,6 +150,7 @@ impl SuiteOptions {
             cost_sizes: if quick { vec![8, 16, 32] } else { vec![16, 32, 64, 128] },
             cost_steps: if quick { 3 } else { 5 },
             use_cache: true,
+            shipped_references: Vec::new(),
             tolerances: if quick { QUICK_TOLERANCES.to_vec() } else { FULL_TOLERANCES.to_vec() },
             adaptive_time_limit: if quick { 0.5 } else { 5.0 },
             run_time_limit: if quick { 30.0 } else { 5.0 },
@@ -282,6 +289,52 @@ fn with_jobs<R: Send>(jobs: usize, f: impl FnOnce() -> R + Send) -> R {
     f()
 }
 
+/// The references phase: each case's reference, in parallel, from the shipped directories
+/// ([`SuiteOptions::shipped_references`]), else the cache, else computed (and cached) — stopped,
+/// and marked capped, once [`REFERENCE_SHARE`] of the budget counted from `start` is spent.
+fn references_phase(
+    opts: &SuiteOptions,
+    cases: &[BenchCase],
+    start: Instant,
+    stream: &ResultStream,
+    progress: &dyn Progress,
+) -> Result<Vec<ReferenceSolution>, BenchError> {
+    let cache = opts.use_cache.then(|| opts.out_dir.join("cache"));
+    progress.phase(None, "references", cases.len());
+    let phase_start = Instant::now();
+    let deadline = opts
+        .time_budget
+        .is_finite()
+        .then(|| start + std::time::Duration::from_secs_f64(REFERENCE_SHARE * opts.time_budget));
+    let references: Vec<ReferenceSolution> = par_map(cases, |c| {
+        let shipped = opts.use_cache.then(|| shipped_reference(c, &opts.shipped_references)).flatten();
+        let r = shipped.map_or_else(|| reference_until(c, cache.as_deref(), deadline), Ok);
+        if let Ok(r) = &r {
+            let summary: super::report::ReferenceSummary = r.into();
+            let _ = stream.record("reference", Some(&c.name), None, &summary);
+        }
+        progress.tick(&c.name);
+        r
+    })
+    .into_iter()
+    .collect::<Result<_, _>>()?;
+    progress.phase_done(phase_start.elapsed().as_secs_f64(), references.iter().filter(|r| r.capped).count());
+    Ok(references)
+}
+
+/// Only the references of the selected cases (what `stiff bench --references-only` runs, e.g.
+/// to regenerate the shipped ones): each case's name with its reference, the results streamed
+/// to `results.jsonl` in [`SuiteOptions::out_dir`] and new ones written to its `cache/`.
+pub fn run_references(
+    opts: &SuiteOptions,
+    progress: &dyn Progress,
+) -> Result<Vec<(String, ReferenceSolution)>, BenchError> {
+    let cases = opts.cases()?;
+    let stream = ResultStream::create(&opts.out_dir.join("results.jsonl"))?;
+    let references = with_jobs(opts.jobs, || references_phase(opts, &cases, Instant::now(), &stream, progress))?;
+    Ok(cases.into_iter().map(|c| c.name).zip(references).collect())
+}
+
 /// Runs the suite, streaming results to `results.jsonl` in [`SuiteOptions::out_dir`].
 pub fn run_suite(opts: &SuiteOptions, progress: &dyn Progress) -> Result<SuiteReport, BenchError> {
     with_jobs(opts.jobs, || run(opts, progress))
@@ -320,27 +373,8 @@ fn run(opts: &SuiteOptions, progress: &dyn Progress) -> Result<SuiteReport, Benc
     let start = Instant::now();
     let cases = opts.cases()?;
     let kinds = opts.kinds();
-    let cache = opts.use_cache.then(|| opts.out_dir.join("cache"));
     let stream = ResultStream::create(&opts.out_dir.join("results.jsonl"))?;
-
-    progress.phase(None, "references", cases.len());
-    let phase_start = Instant::now();
-    let deadline = opts
-        .time_budget
-        .is_finite()
-        .then(|| start + std::time::Duration::from_secs_f64(REFERENCE_SHARE * opts.time_budget));
-    let references: Vec<ReferenceSolution> = par_map(&cases, |c| {
-        let r = reference_until(c, cache.as_deref(), deadline);
-        if let Ok(r) = &r {
-            let summary: super::report::ReferenceSummary = r.into();
-            let _ = stream.record("reference", Some(&c.name), None, &summary);
-        }
-        progress.tick(&c.name);
-        r
-    })
-    .into_iter()
-    .collect::<Result<_, _>>()?;
-    progress.phase_done(phase_start.elapsed().as_secs_f64(), references.iter().filter(|r| r.capped).count());
+    let references = references_phase(opts, &cases, start, &stream, progress)?;
 
     let adaptive_kinds = opts.adaptive_kinds();
     let growth_runs = !opts.cost_sizes.is_empty() && opts.case.is_none();
