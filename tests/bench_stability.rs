@@ -56,3 +56,26 @@ fn a_stable_schemes_take_the_largest_step_and_beat_forward_euler() {
         );
     }
 }
+
+/// Regression: the full suite compared the damped chain's explicit limits with the undamped
+/// chain formula θ*/ω_max (symplectic Euler 18 % below it, a false FAIL of the check): the
+/// imaginary-axis limit is an oracle for undamped chains only.
+#[test]
+fn the_chain_formula_is_the_oracle_of_undamped_chains_only() {
+    use stiff::bench::report::AnalyticLimit;
+    use stiff::bench::{run_suite, NoProgress, Suite, SuiteOptions};
+    let analytic = |case: &str| {
+        let mut opts = SuiteOptions::new(Suite::Full);
+        opts.case = Some(case.into());
+        opts.out_dir = std::env::temp_dir().join(format!("stiff-chain-oracle-{case}-{}", std::process::id()));
+        opts.use_cache = false;
+        // Nothing is run: only the report's oracles are looked at.
+        opts.time_budget = 1e-9;
+        let report = run_suite(&opts, &NoProgress).unwrap();
+        std::fs::remove_dir_all(&opts.out_dir).unwrap();
+        let r = report.cases[0].results.iter().find(|r| r.integrator == "symplectic-euler").unwrap();
+        (report.cases[0].two_over_omega_max.is_some(), r.analytic_limit)
+    };
+    assert!(matches!(analytic("chain-100-k1e4"), (true, Some(AnalyticLimit::Step { .. }))));
+    assert_eq!(analytic("chain-100-damped"), (true, None));
+}

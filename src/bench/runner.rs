@@ -567,7 +567,10 @@ fn case_report(c: &BenchCase, kinds: &[IntegratorKind], m: CaseResults, referenc
         .zip(points)
         .zip(energy)
         .map(|(((&kind, stab), (default_point, sweep)), energy)| {
-            let analytic_limit = c.scene.chain_omega_max().and_then(|w| {
+            // θ*/ω_max is the limit on the imaginary axis: an oracle for the undamped chain only
+            // (dashpots move its spectrum into the left half-plane, where the limits differ).
+            let undamped = c.scene.chain.as_ref().is_some_and(|o| o.damping == 0.0);
+            let analytic_limit = c.scene.chain_omega_max().filter(|_| undamped).and_then(|w| {
                 StabilityModel::for_kind(kind).map(|m| match m.imaginary_axis_limit() {
                     Some(theta) if theta > 0.0 => AnalyticLimit::Step { h: theta / w, theta },
                     Some(_) => AnalyticLimit::None,
