@@ -18,6 +18,8 @@ mod problem;
 mod quasi_newton;
 mod settings;
 mod stats;
+#[cfg(test)]
+mod test_support;
 
 pub use error::{CheckedQuantity, NonFiniteQuantity, NonlinearError};
 pub use newton::{Newton, CRAWL_LIMIT, STEP_CHECK_RTOL};

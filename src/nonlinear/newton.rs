@@ -727,6 +727,7 @@ impl Newton {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::nonlinear::test_support::{newton_settings as settings, tridiagonal_pattern};
     use crate::nonlinear::{AssembledMatrix, MatrixKey, MatrixPattern};
 
     /// The discrete 1-D problem g(v) = L·v + c·v³ − b (L = tridiag(−1, 2, −1)), the gradient of
@@ -743,16 +744,7 @@ mod tests {
 
     impl Cubic {
         fn new(n: usize, c: f64) -> Self {
-            let (mut col_offsets, mut row_indices, mut diagonal) = (vec![0], Vec::new(), Vec::new());
-            for j in 0..n {
-                for i in j.saturating_sub(1)..(j + 2).min(n) {
-                    if i == j {
-                        diagonal.push(row_indices.len());
-                    }
-                    row_indices.push(i);
-                }
-                col_offsets.push(row_indices.len());
-            }
+            let (col_offsets, row_indices, diagonal) = tridiagonal_pattern(n);
             let b = (0..n).map(|k| 3.0 + (k as f64).sin()).collect();
             Self { n, c, b, weights: vec![1.0; n], col_offsets, row_indices, diagonal }
         }
@@ -815,28 +807,6 @@ mod tests {
         }
         fn roundoff_floor(&mut self, _v: &[f64], _g: &[f64], _m: AssembledMatrix<'_>) -> f64 {
             0.0
-        }
-    }
-
-    fn settings(globalization: Globalization) -> NewtonSettings {
-        NewtonSettings {
-            residual_rtol: 0.0,
-            residual_atol: 1e-12,
-            update_test: true,
-            update_rtol: 0.0,
-            update_atol: 1e-12,
-            max_iterations: 40,
-            single_iteration: false,
-            globalization,
-            max_backtracks: 12,
-            modified_newton: false,
-            modified_newton_contraction: 0.5,
-            reuse_step_ratio: 0.0,
-            project_definite: false,
-            definite: globalization == Globalization::Descent,
-            linear_solver: LinearSolverChoice::Direct,
-            dense_fraction: 2.0,
-            reuse_linear_factorization: true,
         }
     }
 

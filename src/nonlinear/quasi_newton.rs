@@ -300,6 +300,7 @@ fn non_finite(quantity: NonFiniteQuantity, iteration: usize, residual: f64, tole
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::nonlinear::test_support::{newton_settings, tridiagonal_pattern};
     use crate::nonlinear::{MatrixKey, MatrixPattern, Newton, NewtonSettings};
 
     /// Φ(v) = ½Σ w_k (v_k − b_k)² + Σ φ(v_k − v_{k+1}), φ(d) = ½c·d² + ¼q·d⁴: convex, a
@@ -316,16 +317,7 @@ mod tests {
 
     impl Chain {
         fn new(n: usize) -> Self {
-            let (mut col_offsets, mut row_indices, mut diagonal) = (vec![0], Vec::new(), Vec::new());
-            for j in 0..n {
-                for i in j.saturating_sub(1)..(j + 2).min(n) {
-                    if i == j {
-                        diagonal.push(row_indices.len());
-                    }
-                    row_indices.push(i);
-                }
-                col_offsets.push(row_indices.len());
-            }
+            let (col_offsets, row_indices, diagonal) = tridiagonal_pattern(n);
             let w = (0..n).map(|k| 1.0 + 0.1 * k as f64).collect();
             let b = (0..n).map(|k| (k as f64 * 0.7).sin()).collect();
             Self { w, b, c: 50.0, q: 400.0, col_offsets, row_indices, diagonal }
@@ -429,23 +421,12 @@ mod tests {
         let mut newton = Newton::new();
         newton.resize(30);
         let ns = NewtonSettings {
-            residual_rtol: 0.0,
             residual_atol: 1e-13,
             update_test: false,
-            update_rtol: 0.0,
             update_atol: 0.0,
             max_iterations: 50,
-            single_iteration: false,
-            globalization: crate::nonlinear::Globalization::Merit,
-            max_backtracks: 12,
-            modified_newton: false,
-            modified_newton_contraction: 0.5,
-            reuse_step_ratio: 0.0,
-            project_definite: false,
-            definite: false,
-            linear_solver: LinearSolverChoice::Direct,
-            dense_fraction: 2.0,
             reuse_linear_factorization: false,
+            ..newton_settings(crate::nonlinear::Globalization::Merit)
         };
         newton.solve(&mut p, &guess, &ns, &mut SolveStats::default()).unwrap();
         let diff = qn.solution().iter().zip(newton.solution()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
