@@ -61,6 +61,8 @@ pub(crate) struct LinearSystem {
     krylov: bool,
     /// Krylov mode: the preconditioner's factor is a Cholesky factor (P positive definite).
     precond_definite: bool,
+    /// Krylov mode: the kind of the preconditioner's own factorization (Cholesky, LDLᵀ, …).
+    precond_kind: Option<LinearSolverKind>,
     /// GMRES iterations of the last Krylov solve (`usize::MAX` after a fallback).
     last_krylov_iterations: usize,
     direct: SparseDirectSolver,
@@ -228,6 +230,7 @@ impl LinearSystem {
         let result = self.factor(key, project, LinearSolverChoice::Direct, true, weights, stats);
         std::mem::swap(&mut self.values, &mut self.precond_values);
         let indefinite = result?;
+        self.precond_kind = self.kind;
         self.krylov = true;
         self.precond_definite = !indefinite;
         self.last_krylov_iterations = 0;
@@ -385,6 +388,14 @@ impl LinearSystem {
         stats.time_solve += start.elapsed();
         stats.linear_solver = self.kind;
         Ok(())
+    }
+
+    /// Krylov mode: from now on solves are reported as the preconditioner's own factorization
+    /// (simplified Newton solves with P alone, no GMRES).
+    pub(crate) fn report_preconditioner_solves(&mut self) {
+        if self.krylov {
+            self.kind = self.precond_kind;
+        }
     }
 
     /// Krylov mode: dir = −P⁻¹g with the held factor of the definite matrix P — the direction of

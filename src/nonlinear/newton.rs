@@ -74,7 +74,10 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 ///   one iteration, takes later steps as one residual and one solve, with no test;
 /// - **modified Newton** keeps the factorization across iterations and solves while the
 ///   contraction stays at or below [`NewtonSettings::modified_newton_contraction`] (also for
-///   keys within [`NewtonSettings::reuse_step_ratio`]).
+///   keys within [`NewtonSettings::reuse_step_ratio`]); on a non-symmetric problem it iterates
+///   with the factor of the symmetric part P = (A + Aᵀ)/2 alone (simplified Newton: no GMRES,
+///   no assembly between factorizations — GMRES on the exact A cost ~13× a P-solve per
+///   iteration on a damped cloth and saved only half the iterations).
 ///
 /// In **definite** mode (minimization) the matrix is made positive definite — exact, else the
 /// problem's projection, else shifted by multiples of its largest diagonal entry — so that the
@@ -235,8 +238,11 @@ impl Newton {
                 }
                 _ => 0.0,
             };
-            let solved = if global && self.system.is_krylov() && self.system.precond_is_definite() {
+            let simplified = s.modified_newton && self.system.is_krylov();
+            let solved = if simplified || (global && self.system.is_krylov() && self.system.precond_is_definite()) {
                 // The definite direction −P⁻¹g from the preconditioner's factor: no GMRES.
+                // Modified Newton iterates with an approximate matrix anyway: P itself, the
+                // symmetric part, is that matrix (simplified Newton, Hairer & Wanner §IV.8).
                 self.system.solve_preconditioner(&self.g, &mut self.dir, stats)
             } else {
                 self.system.solve(&self.g, &mut self.dir, &mut self.rhs, &self.cg_weights, target, stats)
@@ -440,6 +446,13 @@ impl Newton {
                     && s.reuse_step_ratio > 0.0
                     && !self.refactor
                     && self.system.holds_near(key, project, s.linear_solver, problem.weights(), s.reuse_step_ratio)));
+        if krylov_reuse && s.modified_newton {
+            // Simplified Newton solves with P alone: nothing to rewrite.
+            stats.factorization_reuses += 1;
+            stats.linear_solver = self.system.kind();
+            self.stale = true;
+            return Ok(());
+        }
         if krylov_reuse {
             // Only A is rewritten, at the current iterate and parameters: GMRES then computes the
             // exact Newton direction with the old factor of P as its preconditioner.
@@ -483,6 +496,12 @@ impl Newton {
             if self.system.precond_is_symmetric() {
                 let result = self.system.factor_preconditioner(key, project, problem.weights(), stats);
                 self.refactor = false;
+                // Simplified Newton's solves with P are not exact even on a linear problem.
+                self.stale = s.modified_newton;
+                if s.modified_newton {
+                    self.system.report_preconditioner_solves();
+                    stats.linear_solver = self.system.kind();
+                }
                 return result.map(|_| ()).map_err(|source| NonlinearError::LinearSolve { source, iteration });
             }
         }

@@ -3,6 +3,7 @@
 mod duplicate_key_in_a_force_typed_later;
 mod json_error_at_a_non_ascii_character;
 mod long_literals_are_elided_in_errors;
+mod modified_newton_on_damped_springs_runs_no_gmres;
 mod newton_update_test_at_round_off;
 mod rejected_step_at_the_end_of_the_interval;
 mod scene_build_is_linear;
