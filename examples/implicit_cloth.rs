@@ -3,10 +3,15 @@
 //!
 //! ```text
 //! cargo run --release --example implicit_cloth -- [n=81] [frames=30] [rtol=1e-8] [max_iterations=40] \
-//!     [project_definite=0] [line_search=1] [projected_newton=default]
+//!     [project_definite=0] [line_search=1] [projected_newton=default] [trust_region=default] \
+//!     [predictor=0]
 //! ```
-//! (`project_definite`, `line_search` and `projected_newton` are the [`NewtonOptions`] fields of
-//! those names, 0 or 1; `projected_newton` is left at its default unless given.)
+//! (`project_definite`, `line_search`, `projected_newton` and `trust_region` are the
+//! [`NewtonOptions`] fields of those names, 0 or 1; `projected_newton` and `trust_region` are
+//! left at their defaults unless given; `predictor` 0 starts Newton from v₀, 1 from
+//! `Predictor::LINEAR`.) The last line also times one factorization + solve of the run's last
+//! Newton matrix by the library's direct solver (faer's Cholesky, or LDLᵀ when indefinite; best
+//! of 3) and prints the frame time as a multiple of it.
 //! The cloth is the one of the tests and the README's implicit figures,
 //! `Cloth::new(n).stiffness(1e6).bend_stiffness(1e6)`: an n×n grid (6 561 particles at n = 81) in
 //! the xy-plane, 1 kg in total, two corners of one edge pinned, structural + shear + bend springs
@@ -15,6 +20,8 @@
 
 use std::time::Instant;
 
+use stiff::integrator::implicit::Predictor;
+use stiff::linsolve::SparseDirectSolver;
 use stiff::prelude::*;
 
 fn main() {
@@ -27,6 +34,8 @@ fn main() {
     let project_definite = arg(4, 0.0) != 0.0;
     let line_search = arg(5, 1.0) != 0.0;
     let projected_newton = arg(6, f64::from(u8::from(NewtonOptions::default().projected_newton))) != 0.0;
+    let trust_region = arg(7, f64::from(u8::from(NewtonOptions::default().trust_region))) != 0.0;
+    let predictor = if arg(8, 0.0) != 0.0 { Predictor::LINEAR } else { Predictor::Start };
     let h = 1.0 / 30.0;
 
     let mut sys = match Cloth::new(n).stiffness(1e6).bend_stiffness(1e6).build() {
@@ -43,11 +52,12 @@ fn main() {
         .project_definite(project_definite)
         .line_search(line_search)
         .projected_newton(projected_newton)
+        .trust_region(trust_region)
         .adaptive_halving(true);
-    let mut be = BackwardEuler::new(options);
+    let mut be = BackwardEuler::new(options).with_predictor(predictor);
     println!(
         "cloth {n}x{n} ({} particles, {} unknowns), k = 1e6 N/m, h = 1/30 s, relative residual {rtol:e}, \
-         projected Newton {projected_newton}",
+         projected Newton {projected_newton}, trust region {trust_region}, predictor {predictor:?}",
         sys.len(),
         3 * (sys.len() - 2)
     );
@@ -82,4 +92,23 @@ fn main() {
         be.newton().direct_solver().factor_len(),
         if be.newton().direct_solver().is_supernodal() { "supernodal" } else { "simplicial" },
     );
+    if let Some(a) = be.newton().system_matrix() {
+        // One bare factorization + solve of the same run's last Newton matrix (best of 3).
+        let mut direct = SparseDirectSolver::new();
+        direct.set_pattern(0, a.dim(), a.col_offsets(), a.row_indices()).expect("pattern");
+        let mut rhs = vec![0.0; a.dim()];
+        let mut best = f64::INFINITY;
+        for _ in 0..3 {
+            rhs.fill(1.0);
+            let t = Instant::now();
+            direct.factorize(a.values(), true).expect("factorization");
+            direct.solve_in_place(&mut rhs).expect("solve");
+            best = best.min(t.elapsed().as_secs_f64());
+        }
+        println!(
+            "one factorization + solve of the last matrix: {:.1} ms; frame time / that = {:.1}",
+            best * 1e3,
+            wall / frames as f64 / best
+        );
+    }
 }

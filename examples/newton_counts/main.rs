@@ -23,7 +23,10 @@
 //! `extrap-half` = the same with θ = ½; `proj` = `gmres` with `NewtonOptions::projected_newton`
 //! (definite directions searched on Φ while far from the root, exact Newton after a full step
 //! that halves the residual), `exact` = `gmres` with it off, `proj-extrap` = `proj` with
-//! `Predictor::LINEAR`. Each row also splits the wall time into assembly, factorization and
+//! `Predictor::LINEAR`; `tr` = `gmres` with `NewtonOptions::trust_region` (Steihaug–Toint CG
+//! on the exact matrix in a region in the projected matrix's norm; a non-symmetric damped scene
+//! keeps the line search, so `tr` changes only undamped runs), `tr-extrap` = `tr` with
+//! `Predictor::LINEAR`, `sym-tr` = `sym` with the trust region (symmetric, so it applies). Each row also splits the wall time into assembly, factorization and
 //! linear solves (GMRES included), and counts the LU fallbacks of GMRES.
 
 mod scenes;
@@ -87,23 +90,30 @@ fn main() {
     let modes = args.get(1).map(String::as_str).unwrap_or("sym,lu,gmres");
     for mode in modes.split(',') {
         let default = NewtonOptions::default().projected_newton;
-        let (jacobian, solver, predictor, projected) = match mode {
-            "sym" => (DampingJacobian::Symmetric, LinearSolverChoice::Direct, Predictor::Start, default),
-            "lu" => (DampingJacobian::Full, LinearSolverChoice::Lu, Predictor::Start, default),
-            "gmres" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, default),
-            "exact" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, false),
-            "proj" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, true),
-            "proj-extrap" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::LINEAR, true),
-            "extrap" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::LINEAR, default),
-            "extrap-half" => {
-                (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Extrapolate { theta: 0.5 }, default)
-            }
+        let (jacobian, solver, predictor, projected, trust) = match mode {
+            "sym" => (DampingJacobian::Symmetric, LinearSolverChoice::Direct, Predictor::Start, default, false),
+            "lu" => (DampingJacobian::Full, LinearSolverChoice::Lu, Predictor::Start, default, false),
+            "gmres" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, default, false),
+            "exact" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, false, false),
+            "proj" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, true, false),
+            "proj-extrap" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::LINEAR, true, false),
+            "extrap" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::LINEAR, default, false),
+            "extrap-half" => (
+                DampingJacobian::Full,
+                LinearSolverChoice::Direct,
+                Predictor::Extrapolate { theta: 0.5 },
+                default,
+                false,
+            ),
+            "tr" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, default, true),
+            "tr-extrap" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::LINEAR, default, true),
+            "sym-tr" => (DampingJacobian::Symmetric, LinearSolverChoice::Direct, Predictor::Start, default, true),
             other => {
-                eprintln!("unknown mode '{other}' (sym, lu, gmres, exact, proj, proj-extrap, extrap, extrap-half)");
+                eprintln!("unknown mode '{other}' (sym, lu, gmres, exact, proj, proj-extrap, extrap, extrap-half, tr, tr-extrap, sym-tr)");
                 std::process::exit(2);
             }
         };
-        let options = NewtonOptions::default().linear_solver(solver).projected_newton(projected);
+        let options = NewtonOptions::default().linear_solver(solver).projected_newton(projected).trust_region(trust);
         if which == "all" || which == "chain" {
             for h in [0.1, 1.0 / 30.0, 0.01] {
                 run(&format!("chain {mode}"), scenes::damped_chain(Some(jacobian)), h, 1.0, options, predictor);

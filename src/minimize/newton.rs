@@ -207,7 +207,9 @@ pub(crate) fn minimize<const D: usize>(
             NonlinearError::NonFinite { iteration, .. } => {
                 MinimizeError::NonFinite { quantity: "energy", particle: None, iteration }
             }
-            NonlinearError::LineSearchFailed { iteration, residual } => {
+            // Minimization searches (Descent) and never runs the trust region.
+            NonlinearError::LineSearchFailed { iteration, residual }
+            | NonlinearError::TrustRegionFailed { iteration, residual, .. } => {
                 MinimizeError::LineSearchFailed { method, iteration, residual }
             }
             NonlinearError::Indefinite { iteration, shift } => MinimizeError::IndefiniteHessian { iteration, shift },

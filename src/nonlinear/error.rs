@@ -79,6 +79,21 @@ pub enum NonlinearError {
         /// Residual norm there.
         residual: f64,
     },
+    /// The trust region ([`super::Globalization::TrustRegion`]) rejected more steps in a row
+    /// than [`super::NewtonSettings::max_backtracks`] allows: the potential did not decrease
+    /// even in a region shrunk to `radius`.
+    #[error(
+        "trust region failed at iteration {iteration}: no step decreased the potential down to radius \
+         {radius:.3e} (residual {residual:.3e})"
+    )]
+    TrustRegionFailed {
+        /// Iteration at which it failed.
+        iteration: usize,
+        /// The last radius tried, in the definite matrix's norm.
+        radius: f64,
+        /// Residual norm there.
+        residual: f64,
+    },
     /// The matrix stayed indefinite or singular even projected and shifted (definite mode).
     #[error("iteration {iteration}: the system matrix is not positive definite even shifted by {shift:.3e}")]
     Indefinite {

@@ -395,20 +395,42 @@ impl LinearSystem {
         dir: &mut [f64],
         stats: &mut SolveStats,
     ) -> Result<(), LinearSolveError> {
-        let start = Instant::now();
         for (d, gk) in dir.iter_mut().zip(g) {
             *d = -gk;
         }
-        let (head, tail) = dir.split_at_mut(self.coupled_dim);
+        self.solve_factor_in_place(dir, stats)
+    }
+
+    /// x ← F⁻¹x with the held direct factorization F (sparse head and inverted tail blocks),
+    /// whatever the values array holds now: the trust region factors the definite matrix, then
+    /// overwrites the values with the exact one for its products.
+    pub(crate) fn solve_factor_in_place(
+        &mut self,
+        x: &mut [f64],
+        stats: &mut SolveStats,
+    ) -> Result<(), LinearSolveError> {
+        let start = Instant::now();
+        let (head, tail) = x.split_at_mut(self.coupled_dim);
         if !head.is_empty() {
             self.direct.solve_in_place(head)?;
         }
         apply_tail(tail, &self.tail_inverse, self.block, &mut self.tail_work);
         stats.time_solve += start.elapsed();
-        if !dir.iter().all(|v| v.is_finite()) {
+        if !x.iter().all(|v| v.is_finite()) {
             return Err(LinearSolveError::NonFiniteSolution { dim: self.dim });
         }
         Ok(())
+    }
+
+    /// out = A·u with the written values (full storage: every stored entry once).
+    pub(crate) fn multiply(&self, u: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        let (cp, ri, values) = (&self.col_offsets, &self.row_indices, &self.values);
+        for (j, &uj) in u.iter().enumerate() {
+            for q in cp[j]..cp[j + 1] {
+                out[ri[q]] += values[q] * uj;
+            }
+        }
     }
 
     /// Krylov mode: GMRES on A·dir = −g, right-preconditioned with the factor of P, to

@@ -1,5 +1,5 @@
 //! Nonlinear solvers that know no particles and no time: Newton's method (with line searches
-//! and factorization reuse) on a [`NonlinearProblem`] — a residual, a system matrix written into
+//! or a trust region, and factorization reuse) on a [`NonlinearProblem`] — a residual, a system matrix written into
 //! a fixed sparse pattern, weights for the norms and optionally a potential.
 //!
 //! The implicit integrators reach it through a particle adapter
@@ -14,12 +14,14 @@ mod error;
 mod line_search;
 mod linear_system;
 mod newton;
+mod newton_line_search;
 mod problem;
 mod quasi_newton;
 mod settings;
 mod stats;
 #[cfg(test)]
 mod test_support;
+mod trust_region;
 
 pub use error::{CheckedQuantity, NonFiniteQuantity, NonlinearError};
 pub use newton::{Newton, CRAWL_LIMIT, STEP_CHECK_RTOL};

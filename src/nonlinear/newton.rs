@@ -1,21 +1,12 @@
 use std::time::Instant;
 
-use super::line_search::{search_descent, search_potential, search_residual, Descent, ARMIJO_C1};
 use super::linear_system::LinearSystem;
+use super::trust_region::{uses_trust_region, TrustRegion};
 use super::{
     CheckedQuantity, Globalization, LinearSolverChoice, NewtonSettings, NonFiniteQuantity, NonlinearError,
     NonlinearProblem, SolveStats,
 };
 use crate::linsolve::{CscRef, LinearSolveError, SparseDirectSolver};
-
-/// A full Newton step is accepted without a line search when it decreases the residual norm
-/// sufficiently, ‖g(v + Δv)‖ ≤ (1 − c₁)·‖g(v)‖ (Armijo on ‖g‖, for which the exact Newton
-/// direction always descends; c₁ = [`ARMIJO_C1`]). The potential is searched only when the
-/// full step raises the residual: where the problem's Φ is only approximately the potential
-/// of g (dampers whose dissipation depends on x), Φ's minimizer along Δv is not g's root, and
-/// a Φ search that trims a residual-decreasing step stalled Newton for ten iterations at a time
-/// (damped cloth, h = 1/30: 11.4 → 10.9 iterations per step, `examples/newton_counts`).
-const LOCAL_CONTRACTION: f64 = 1.0 - ARMIJO_C1;
 
 /// Consecutive iterations that crawl — the full step raised the residual and the residual
 /// search along Δv reduced it by less than 10 % (a residual ratio above 0.9) — after which Newton gives up
@@ -34,7 +25,7 @@ const CRAWL_CONTRACTION: f64 = 0.9;
 /// Diagonal shifts tried in definite mode, in multiples of the largest diagonal entry, when
 /// even the projected matrix is not positive definite: Nocedal & Wright's "Cholesky with added
 /// multiple of the identity" (*Numerical Optimization*, Alg. 3.3: β = 10⁻³, growing ×4 here).
-const SHIFTS: [f64; 6] = [1e-3, 4e-3, 1.6e-2, 6.4e-2, 0.256, 1.0];
+pub(super) const SHIFTS: [f64; 6] = [1e-3, 4e-3, 1.6e-2, 6.4e-2, 0.256, 1.0];
 
 /// Largest forcing term η of the Krylov solves: GMRES stops at ‖A·Δv + g‖ ≤ η·‖g‖ with
 /// η = min(η_max, ‖g‖/‖g₀‖), which keeps Newton's local convergence quadratic in the residual
@@ -52,10 +43,6 @@ pub const STEP_CHECK_RTOL: f64 = 1e-9;
 /// iterations; only A is then reassembled. A stale P slows GMRES, not Newton: the direction
 /// is still the exact one to the forcing tolerance.
 const KRYLOV_REUSE_ITERATIONS: usize = 12;
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
 
 /// Newton's method on a [`NonlinearProblem`]: time-unaware, and knowing nothing of what the
 /// unknowns are.
@@ -85,24 +72,26 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// faer's LU fallback grows its storage.
 #[derive(Default)]
 pub struct Newton {
-    v: Vec<f64>,
-    g: Vec<f64>,
-    dir: Vec<f64>,
-    trial: Vec<f64>,
-    g_trial: Vec<f64>,
-    rhs: Vec<f64>,
-    cg_weights: Vec<f64>,
-    system: LinearSystem,
+    pub(super) v: Vec<f64>,
+    pub(super) g: Vec<f64>,
+    pub(super) dir: Vec<f64>,
+    pub(super) trial: Vec<f64>,
+    pub(super) g_trial: Vec<f64>,
+    pub(super) rhs: Vec<f64>,
+    pub(super) cg_weights: Vec<f64>,
+    pub(super) system: LinearSystem,
     /// The contraction of the last modified-Newton iteration asks for a new factorization.
-    refactor: bool,
+    pub(super) refactor: bool,
     /// The factorization in use is only near the current key: one step is not exact even on
     /// a linear problem.
-    stale: bool,
+    pub(super) stale: bool,
     /// An exact step of a linear problem converged with the held factorization: later solves
     /// with the same key skip the residual check.
-    verified: bool,
-    /// Φ at the current iterate (descent globalization).
-    phi: f64,
+    pub(super) verified: bool,
+    /// Φ at the current iterate (descent globalization and the trust region).
+    pub(super) phi: f64,
+    /// The trust region's buffers and carried radius.
+    pub(super) trust: TrustRegion,
 }
 
 impl Newton {
@@ -114,6 +103,7 @@ impl Newton {
     /// Drops the held factorization (the symbolic analysis of the pattern is kept).
     pub fn reset(&mut self) {
         self.system.invalidate();
+        self.trust.forget_radius();
         self.refactor = false;
         self.verified = false;
     }
@@ -144,6 +134,7 @@ impl Newton {
             b.resize(n, 0.0);
         }
         self.cg_weights.resize(n, 0.0);
+        self.trust.resize(n);
     }
 
     /// Solves `problem` from `guess`; on success the root is [`Newton::solution`]. Counters,
@@ -201,6 +192,9 @@ impl Newton {
             r = problem.residual(&self.v, &mut self.g);
             stats.residual_evaluations += 1;
             stats.residual = r;
+        }
+        if s.globalization == Globalization::TrustRegion && uses_trust_region(problem, s) {
+            return self.solve_trust_region(problem, s, r, tolerance, stats);
         }
         let r_first = r;
         let max_iterations = if s.single_iteration { 1 } else { s.max_iterations };
@@ -303,14 +297,19 @@ impl Newton {
     /// itself, ‖Δv‖, is the estimate (the residual test must pass too, so it is never used
     /// while Newton is still far from the root). With θ/(1 − θ) = ∞ there, a residual of
     /// 1.4e-9 under a tolerance of 0.14 was reported as not converged.
-    fn update_error<P: NonlinearProblem>(&mut self, problem: &P, s: &NewtonSettings, contraction: f64) -> (f64, f64) {
+    pub(super) fn update_error<P: NonlinearProblem>(
+        &mut self,
+        problem: &P,
+        s: &NewtonSettings,
+        contraction: f64,
+    ) -> (f64, f64) {
         let rate = if contraction < 1.0 { contraction / (1.0 - contraction) } else { 1.0 };
         (rate * self.update_norm(problem), s.update_atol + s.update_rtol * problem.step_norm(&self.v))
     }
 
     /// The error of an unconverged solve: the update test's figures when the residual passed
     /// and only the update test failed, else the residual's.
-    fn not_converged(
+    pub(super) fn not_converged(
         &self,
         iterations: usize,
         residual: f64,
@@ -359,7 +358,7 @@ impl Newton {
 
     /// The problem's round-off floor at the current iterate, from the held matrix (0 when none
     /// is held).
-    fn roundoff_floor<P: NonlinearProblem>(&mut self, problem: &mut P) -> f64 {
+    pub(super) fn roundoff_floor<P: NonlinearProblem>(&mut self, problem: &mut P) -> f64 {
         match self.system.assembled() {
             Some(m) => problem.roundoff_floor(&self.v, &self.g, m),
             None => 0.0,
@@ -367,7 +366,7 @@ impl Newton {
     }
 
     /// True when the held factorization is of this problem's matrix.
-    fn holds<P: NonlinearProblem>(&self, problem: &P, s: &NewtonSettings, project: bool) -> bool {
+    pub(super) fn holds<P: NonlinearProblem>(&self, problem: &P, s: &NewtonSettings, project: bool) -> bool {
         self.system.holds(problem.matrix_key(), project, s.linear_solver, problem.weights())
     }
 
@@ -401,7 +400,7 @@ impl Newton {
     }
 
     /// ‖Δv‖ of the update just taken (`trial` holds the previous iterate after the swap).
-    fn update_norm<P: NonlinearProblem>(&mut self, problem: &P) -> f64 {
+    pub(super) fn update_norm<P: NonlinearProblem>(&mut self, problem: &P) -> f64 {
         for ((d, v), old) in self.dir.iter_mut().zip(&self.v).zip(&self.trial) {
             *d = v - old;
         }
@@ -409,7 +408,7 @@ impl Newton {
     }
 
     /// Writes the problem's matrix at the current iterate.
-    fn assemble<P: NonlinearProblem>(&mut self, problem: &mut P, project: bool, stats: &mut SolveStats) {
+    pub(super) fn assemble<P: NonlinearProblem>(&mut self, problem: &mut P, project: bool, stats: &mut SolveStats) {
         let start = Instant::now();
         self.system.fit(problem.pattern());
         problem.write_matrix(&self.v, project, self.system.values_mut());
@@ -420,7 +419,7 @@ impl Newton {
     /// Makes a factorization valid for this problem available, reusing the held one when the
     /// problem is linear or modified Newton allows it (never with `force`).
     #[allow(clippy::too_many_arguments)]
-    fn ensure_factorization<P: NonlinearProblem>(
+    pub(super) fn ensure_factorization<P: NonlinearProblem>(
         &mut self,
         problem: &mut P,
         s: &NewtonSettings,
@@ -498,7 +497,7 @@ impl Newton {
     /// Definite mode: factorizes the exact matrix, else the projected one, else the projected
     /// one shifted by [`SHIFTS`] times its largest diagonal entry, until Cholesky succeeds.
     /// Returns whether the exact matrix was not used.
-    fn factor_definite<P: NonlinearProblem>(
+    pub(super) fn factor_definite<P: NonlinearProblem>(
         &mut self,
         problem: &mut P,
         s: &NewtonSettings,
@@ -530,197 +529,6 @@ impl Newton {
             }
         }
         Err(NonlinearError::Indefinite { iteration, shift: added })
-    }
-
-    /// Descent globalization: a backtracking search on Φ (see [`search_descent`]); leaves the
-    /// previous iterate in `trial` and returns the residual norm at the new one.
-    fn descend<P: NonlinearProblem>(
-        &mut self,
-        problem: &mut P,
-        s: &NewtonSettings,
-        r: f64,
-        tolerance: f64,
-        iteration: usize,
-        stats: &mut SolveStats,
-    ) -> Result<f64, NonlinearError> {
-        let (v, g, dir) = (&self.v, &self.g, &self.dir);
-        let found =
-            search_descent(problem, v, g, dir, self.phi, &mut self.trial, &mut self.g_trial, s.max_backtracks, stats);
-        match found {
-            Descent::Accepted { phi, residual } => {
-                self.phi = phi;
-                std::mem::swap(&mut self.v, &mut self.trial);
-                std::mem::swap(&mut self.g, &mut self.g_trial);
-                Ok(residual)
-            }
-            Descent::NonFinite => Err(NonlinearError::NonFinite {
-                quantity: NonFiniteQuantity::Potential,
-                iteration,
-                residual: r,
-                tolerance,
-            }),
-            Descent::Failed => Err(NonlinearError::LineSearchFailed { iteration, residual: r }),
-        }
-    }
-
-    /// Moves v along dir, globalized as [`Globalization::Merit`] says; leaves the previous
-    /// iterate in `trial`, the residual at the new v in `g`, and returns its norm and whether the
-    /// step was found by the search on ‖g‖ after the full step failed.
-    ///
-    /// The full step is evaluated first and accepted when it decreases the residual
-    /// sufficiently ([`LOCAL_CONTRACTION`]): merit tests on Φ would only slow it down. Otherwise,
-    /// when the problem has a potential Φ, an Armijo search on Φ runs along a
-    /// direction that descends Φ — the Newton direction, or, when A is indefinite and that
-    /// direction ascends Φ, the direction of the projected (definite) matrix. Everywhere else,
-    /// and when Φ cannot resolve the decrease, the search is on ‖g‖.
-    #[allow(clippy::too_many_arguments)]
-    fn update<P: NonlinearProblem>(
-        &mut self,
-        problem: &mut P,
-        s: &NewtonSettings,
-        linear: bool,
-        r: f64,
-        cg_target: f64,
-        iteration: usize,
-        stats: &mut SolveStats,
-    ) -> Result<(f64, bool, bool), NonlinearError> {
-        for ((t, vk), dk) in self.trial.iter_mut().zip(&self.v).zip(&self.dir) {
-            *t = vk + dk;
-        }
-        let r_full = problem.residual(&self.trial, &mut self.g_trial);
-        stats.residual_evaluations += 1;
-        let mut r_new = r_full;
-        let mut searched_residual = false;
-        let local_phase = r_full <= LOCAL_CONTRACTION * r;
-        let searching = matches!(s.globalization, Globalization::Merit | Globalization::Projected);
-        if searching && !linear && !local_phase {
-            let mut full_step = Some(r_full);
-            let mut accepted = None;
-            if problem.has_potential() {
-                let mut slope = dot(&self.g, &self.dir);
-                // Projected globalization searches along the definite direction whenever the
-                // exact full step is refused: the exact one may descend Φ and still wander.
-                let definite_direction = slope >= 0.0 || s.globalization == Globalization::Projected;
-                if definite_direction && !s.project_definite {
-                    let err = |source| NonlinearError::LinearSolve { source, iteration };
-                    if self.system.is_krylov() && self.system.precond_is_definite() {
-                        // The preconditioner's factor is of a definite matrix: no new one.
-                        self.system.solve_preconditioner(&self.g, &mut self.dir, stats).map_err(err)?;
-                    } else {
-                        self.ensure_factorization(problem, s, false, true, true, iteration, stats)?;
-                        self.system
-                            .solve(&self.g, &mut self.dir, &mut self.rhs, &self.cg_weights, cg_target, stats)
-                            .map_err(err)?;
-                    }
-                    slope = dot(&self.g, &self.dir);
-                    full_step = None;
-                }
-                if slope < 0.0 {
-                    accepted = search_potential(
-                        problem,
-                        &self.v,
-                        &self.g,
-                        &self.dir,
-                        full_step,
-                        &mut self.trial,
-                        &mut self.g_trial,
-                        s.max_backtracks,
-                        stats,
-                    );
-                }
-            }
-            searched_residual = accepted.is_none();
-            r_new = match accepted {
-                Some(r_accepted) => r_accepted,
-                None => search_residual(
-                    problem,
-                    &self.v,
-                    &self.dir,
-                    r,
-                    full_step,
-                    &mut self.trial,
-                    &mut self.g_trial,
-                    s.max_backtracks,
-                    stats,
-                ),
-            };
-        }
-        std::mem::swap(&mut self.v, &mut self.trial);
-        std::mem::swap(&mut self.g, &mut self.g_trial);
-        Ok((r_new, searched_residual, local_phase || linear || !searching))
-    }
-
-    /// Projected globalization, global phase: a factorization whose solve gives a direction
-    /// of a positive definite matrix — the Krylov preconditioner's factor of the symmetric part
-    /// when the exact matrix is non-symmetric and that part is definite (no GMRES is run), else
-    /// the problem's projected matrix. Always refactored at the current iterate.
-    fn factor_projected<P: NonlinearProblem>(
-        &mut self,
-        problem: &mut P,
-        s: &NewtonSettings,
-        iteration: usize,
-        stats: &mut SolveStats,
-    ) -> Result<(), NonlinearError> {
-        if !problem.is_symmetric() && s.linear_solver == LinearSolverChoice::Direct {
-            self.ensure_factorization(problem, s, false, false, true, iteration, stats)?;
-            if self.system.is_krylov() && self.system.precond_is_definite() {
-                return Ok(());
-            }
-        }
-        self.ensure_factorization(problem, s, false, true, true, iteration, stats)
-    }
-
-    /// Projected globalization, global phase: along the definite direction `dir` (which
-    /// descends Φ), the full step when it meets Armijo on Φ, else Armijo backtracking on Φ,
-    /// else (Φ cannot resolve the decrease, or no decrease found) backtracking on ‖g‖. Leaves
-    /// the previous iterate in `trial` and returns the new residual norm, whether the residual
-    /// was searched, and whether the full step was taken.
-    fn update_projected<P: NonlinearProblem>(
-        &mut self,
-        problem: &mut P,
-        s: &NewtonSettings,
-        r: f64,
-        stats: &mut SolveStats,
-    ) -> (f64, bool, bool) {
-        for ((t, vk), dk) in self.trial.iter_mut().zip(&self.v).zip(&self.dir) {
-            *t = vk + dk;
-        }
-        let r_full = problem.residual(&self.trial, &mut self.g_trial);
-        stats.residual_evaluations += 1;
-        let backtracks = stats.line_search_backtracks;
-        let (v, g, dir) = (&self.v, &self.g, &self.dir);
-        let mut accepted = None;
-        if dot(g, dir) < 0.0 {
-            accepted = search_potential(
-                problem,
-                v,
-                g,
-                dir,
-                Some(r_full),
-                &mut self.trial,
-                &mut self.g_trial,
-                s.max_backtracks,
-                stats,
-            );
-        }
-        let searched_residual = accepted.is_none();
-        let r_new = accepted.unwrap_or_else(|| {
-            search_residual(
-                problem,
-                v,
-                dir,
-                r,
-                Some(r_full),
-                &mut self.trial,
-                &mut self.g_trial,
-                s.max_backtracks,
-                stats,
-            )
-        });
-        let full_step = stats.line_search_backtracks == backtracks;
-        std::mem::swap(&mut self.v, &mut self.trial);
-        std::mem::swap(&mut self.g, &mut self.g_trial);
-        (r_new, searched_residual, full_step)
     }
 }
 

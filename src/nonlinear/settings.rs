@@ -80,6 +80,14 @@ pub enum Globalization {
     /// residual, exact Newton as [`Globalization::Merit`], back to P whenever an exact full
     /// step is refused. Problems without a potential get [`Globalization::Merit`].
     Projected,
+    /// Trust-region Newton on the potential (Steihaug–Toint truncated CG on the exact Hessian,
+    /// preconditioned by the Cholesky factor of the problem's definite matrix, in a region
+    /// measured in that matrix's norm; see [`super::Newton`]). For problems with a potential
+    /// and a symmetric matrix, solved with [`LinearSolverChoice::Direct`]; every other problem
+    /// (no potential, a non-symmetric matrix such as springs with the exact damper Jacobian,
+    /// linear problems, single-iteration solves, CG or LU solvers) gets
+    /// [`Globalization::Merit`].
+    TrustRegion,
     /// Minimization: Armijo backtracking on the potential (or the approximate Armijo condition
     /// where the potential is flat to rounding); no acceptable step is an error.
     Descent,

@@ -75,7 +75,8 @@ pub struct SolveStats {
     pub krylov_iterations: usize,
     /// GMRES solves that missed their tolerance and fell back to LU on the exact matrix.
     pub krylov_fallbacks: usize,
-    /// Line-search backtracks (trial points beyond the first).
+    /// Line-search backtracks (trial points beyond the first; for the trust region, rejected
+    /// steps re-solved in a smaller region).
     pub line_search_backtracks: usize,
     /// The linear solver of the factorization held last.
     pub linear_solver: Option<LinearSolverKind>,

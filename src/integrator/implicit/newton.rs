@@ -97,10 +97,11 @@ impl NewtonSolver {
             update_atol: o.update_atol,
             max_iterations: o.max_iterations,
             single_iteration: problem.single_iteration,
-            globalization: match (o.line_search, o.projected_newton) {
-                (false, _) => Globalization::None,
-                (true, false) => Globalization::Merit,
-                (true, true) => Globalization::Projected,
+            globalization: match (o.line_search, o.trust_region, o.projected_newton) {
+                (false, _, _) => Globalization::None,
+                (true, true, _) => Globalization::TrustRegion,
+                (true, false, false) => Globalization::Merit,
+                (true, false, true) => Globalization::Projected,
             },
             max_backtracks: o.max_backtracks,
             modified_newton: o.modified_newton,
@@ -153,7 +154,8 @@ impl NewtonSolver {
                 before,
                 after,
             },
-            NonlinearError::LineSearchFailed { iteration, residual } => StepError::NewtonNotConverged {
+            NonlinearError::LineSearchFailed { iteration, residual }
+            | NonlinearError::TrustRegionFailed { iteration, residual, .. } => StepError::NewtonNotConverged {
                 iterations: iteration,
                 residual,
                 tolerance: settings.residual_atol,

@@ -101,6 +101,15 @@ pub struct NewtonOptions {
     pub adaptive_halving: bool,
     /// Halvings allowed per step in adaptive mode (default 10: sub-steps down to h/1024).
     pub max_halvings: usize,
+    /// Trust-region Newton instead of the line search (default false; only with
+    /// `line_search`, and before `projected_newton`): each iteration minimizes the quadratic
+    /// model of the incremental potential by Steihaug–Toint CG on the exact A, preconditioned by
+    /// the Cholesky factor of the definite (projected) matrix, inside a region in that matrix's
+    /// norm ([`crate::nonlinear::Globalization::TrustRegion`]). One factorization per iteration;
+    /// a rejected step is re-solved with a smaller region (counted in
+    /// `StepStats::line_search_backtracks`). Scenes without an incremental potential or with a
+    /// non-symmetric A (dampers with `DampingJacobian::Full`) keep the line search.
+    pub trust_region: bool,
 }
 
 chainable_setters!(NewtonOptions {
@@ -121,6 +130,7 @@ chainable_setters!(NewtonOptions {
     reuse_linear_factorization: bool,
     adaptive_halving: bool,
     max_halvings: usize,
+    trust_region: bool,
 });
 
 impl Default for NewtonOptions {
@@ -143,6 +153,7 @@ impl Default for NewtonOptions {
             reuse_linear_factorization: true,
             adaptive_halving: true,
             max_halvings: 10,
+            trust_region: false,
         }
     }
 }
