@@ -120,6 +120,28 @@ fn backward_euler_steps_with_line_searches_do_not_allocate() {
 }
 
 #[test]
+fn backward_euler_steps_with_the_trust_region_do_not_allocate() {
+    // The undamped 8×8 cloth (symmetric, so the trust region applies): CG, rejected steps and
+    // the second assembly work on the solver's own buffers. Two steps first size every buffer.
+    use stiff::integrator::implicit::{BackwardEuler, NewtonOptions};
+    let mut sys = stiff::scene::library::Cloth::new(8).stiffness(1e4).build().unwrap();
+    sys.set_energy_tracking(false);
+    let mut be = BackwardEuler::new(NewtonOptions::default().trust_region(true));
+    let h = 1.0 / 30.0;
+    for _ in 0..2 {
+        sys.step(&mut be, h).unwrap();
+    }
+    let mut cg = 0;
+    let n = allocations_during(|| {
+        for _ in 0..10 {
+            cg += sys.step(&mut be, h).unwrap().cg_iterations;
+        }
+    });
+    assert!(cg > 0, "the trust region did not run: the case no longer tests it");
+    assert_eq!(n, 0, "10 trust-region steps ({cg} CG iterations) allocated {n} times");
+}
+
+#[test]
 fn a_failed_step_does_not_allocate() {
     // The rollback restores from the buffer kept by the last step; no copy is made anew.
     let mut sys = damped_cloth();
