@@ -48,7 +48,10 @@ const KRYLOV_REUSE_ITERATIONS: usize = 12;
 /// unknowns are.
 ///
 /// Each iteration solves A·Δv = −g with the problem's system matrix A at the current iterate,
-/// then globalizes along Δv ([`Globalization`]). Convergence after an update needs
+/// then globalizes along Δv ([`Globalization`]; the line searches are in
+/// `newton_line_search.rs`). With [`Globalization::TrustRegion`], on a symmetric problem with a
+/// potential, each iteration instead minimizes the quadratic model of Φ in a trust region by
+/// Steihaug–Toint CG preconditioned by the factor of the definite matrix (`trust_region.rs`). Convergence after an update needs
 /// ‖g‖ ≤ atol + rtol·‖g₀‖ (or ‖g‖ below the problem's round-off floor) and, with
 /// [`NewtonSettings::update_test`], θ/(1 − θ)·‖Δv‖ ≤ update_atol + update_rtol·‖v‖ with θ the
 /// observed contraction (Hairer & Wanner, *Solving ODEs II*, §IV.8). At the initial guess the

@@ -189,7 +189,7 @@ impl Newton {
                 }
                 rejections += 1;
                 stats.line_search_backtracks += 1;
-                if rejections > s.max_backtracks || !(delta > 0.0) {
+                if rejections > s.max_backtracks || delta.is_nan() || delta <= 0.0 {
                     return Err(NonlinearError::TrustRegionFailed { iteration, radius: delta, residual: r });
                 }
             };
@@ -422,10 +422,6 @@ mod tests {
         }
     }
 
-    fn huber(x: f64) -> (f64, f64, f64) {
-        let s = (1.0 + x * x).sqrt();
-        (s, x / s, 1.0 / (s * s * s))
-    }
     fn double_well(x: f64) -> (f64, f64, f64) {
         (0.25 * (x * x - 1.0).powi(2), x * x * x - x, 3.0 * x * x - 1.0)
     }
