@@ -4,6 +4,7 @@
 //! ```text
 //! cargo run --release --example newton_counts -- [chain|cloth16|cloth32|all] [modes=sym,lu,gmres]
 //! cargo run --release --example newton_counts -- guard
+//! cargo run --release --example newton_counts -- accuracy
 //! ```
 //! With `NEWTON_TRACE=1` every step's iterations, backtracks, halvings and residual history are
 //! printed; `NEWTON_DAMPING_TIME=0` runs the cloths undamped (k_d = that time × k).
@@ -24,7 +25,12 @@
 //! (definite directions searched on Φ while far from the root, exact Newton after a full step
 //! that halves the residual), `exact` = `gmres` with it off, `proj-extrap` = `proj` with
 //! `Predictor::LINEAR`. Each row also splits the wall time into assembly, factorization and
-//! linear solves (GMRES included), and counts the LU fallbacks of GMRES.
+//! linear solves (GMRES included), and counts the LU fallbacks of GMRES. `frozen` =
+//! `DampingJacobian::Frozen` (the dampers' direction frozen at x_n for the step: exact, symmetric
+//! Jacobian, Cholesky/LDLᵀ, line search on the exact incremental potential).
+//! `accuracy` prints the largest particle position difference after 1 s between frozen and
+//! exact-direction (`Full`) backward Euler at each h, and of each against a converged reference
+//! (BDF2 with `Full` at h = 1e-3 s; chain only, the cloths' reference is not cheap).
 
 mod scenes;
 
@@ -84,6 +90,10 @@ fn main() {
         guard();
         return;
     }
+    if which == "accuracy" {
+        accuracy();
+        return;
+    }
     let modes = args.get(1).map(String::as_str).unwrap_or("sym,lu,gmres");
     for mode in modes.split(',') {
         let default = NewtonOptions::default().projected_newton;
@@ -91,6 +101,7 @@ fn main() {
             "sym" => (DampingJacobian::Symmetric, LinearSolverChoice::Direct, Predictor::Start, default),
             "lu" => (DampingJacobian::Full, LinearSolverChoice::Lu, Predictor::Start, default),
             "gmres" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, default),
+            "frozen" => (DampingJacobian::Frozen, LinearSolverChoice::Direct, Predictor::Start, default),
             "exact" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, false),
             "proj" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, true),
             "proj-extrap" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::LINEAR, true),
@@ -99,7 +110,9 @@ fn main() {
                 (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Extrapolate { theta: 0.5 }, default)
             }
             other => {
-                eprintln!("unknown mode '{other}' (sym, lu, gmres, exact, proj, proj-extrap, extrap, extrap-half)");
+                eprintln!(
+                    "unknown mode '{other}' (sym, lu, gmres, frozen, exact, proj, proj-extrap, extrap, extrap-half)"
+                );
                 std::process::exit(2);
             }
         };
@@ -178,5 +191,56 @@ fn guard() {
             if ref_ok { "" } else { " (BE reference failed)" },
             failure.map_or(String::new(), |f| format!(", {f}")),
         );
+    }
+}
+
+/// Largest particle position difference between two systems.
+fn max_difference(a: &ParticleSystem<3>, b: &ParticleSystem<3>) -> f64 {
+    a.positions()
+        .iter()
+        .zip(b.positions())
+        .map(|(p, q)| p.iter().zip(q).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt())
+        .fold(0.0, f64::max)
+}
+
+/// Runs `sys` for `t_end` with `scheme` at fixed `h`; false when a step failed.
+fn advance(sys: &mut ParticleSystem<3>, scheme: &mut dyn Integrator<3>, h: f64, t_end: f64) -> bool {
+    let steps = (t_end / h).round() as usize;
+    (0..steps).all(|_| sys.step(scheme, h).is_ok())
+}
+
+/// The accuracy cost of the frozen dashpot: frozen against exact-direction backward Euler after
+/// 1 s at each h (and, on the chain, both against a converged BDF2 reference).
+fn accuracy() {
+    let mut reference = scenes::damped_chain(Some(DampingJacobian::Full));
+    let ok = advance(&mut reference, &mut Bdf2::default(), 1e-3, 1.0);
+    println!("chain reference: BDF2 (Full) at h = 1e-3{}", if ok { "" } else { " FAILED" });
+    type Build = fn(DampingJacobian) -> ParticleSystem<3>;
+    let cases: [(&str, Build, &[f64]); 3] = [
+        ("chain", |m| scenes::damped_chain(Some(m)), &[0.1, 1.0 / 30.0, 0.01]),
+        ("cloth 16x16", |m| scenes::damped_cloth(16, 1e4, Some(m)), &[1.0 / 30.0, 0.01]),
+        ("cloth 32x32", |m| scenes::damped_cloth(32, 1e4, Some(m)), &[1.0 / 30.0]),
+    ];
+    for (name, build, hs) in cases {
+        for &h in hs {
+            let mut frozen = build(DampingJacobian::Frozen);
+            let mut full = build(DampingJacobian::Full);
+            let ok_frozen = advance(&mut frozen, &mut BackwardEuler::default(), h, 1.0);
+            let ok_full = advance(&mut full, &mut BackwardEuler::default(), h, 1.0);
+            let against = if name == "chain" {
+                format!(
+                    ", frozen − reference {:.3e} m, full − reference {:.3e} m",
+                    max_difference(&frozen, &reference),
+                    max_difference(&full, &reference)
+                )
+            } else {
+                String::new()
+            };
+            println!(
+                "{name:12} backward-euler h = {h:.4}: max |x_frozen − x_full| after 1 s = {:.3e} m{against}{}",
+                max_difference(&frozen, &full),
+                if ok_frozen && ok_full { "" } else { " (a run failed)" }
+            );
+        }
     }
 }

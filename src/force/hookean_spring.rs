@@ -1,5 +1,6 @@
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
+use super::frozen_dashpot::FrozenDirections;
 use super::math::{dot, identity_plus_outer, norm, sub};
 use super::spring_kernel::{PackedSprings, PARALLEL_MIN_SPRINGS};
 use super::{
@@ -28,13 +29,22 @@ pub struct HookeanSpring {
 /// The damper f_i = −k_d((v_i − v_j)·d̂)d̂ depends on x through d̂; that part of ∂f/∂x,
 /// −(k_d/ℓ)[(u·d̂)(I − d̂d̂ᵀ) + d̂uᵀ(I − d̂d̂ᵀ)] with u = v_i − v_j, is not symmetric.
 ///
-/// `Full` (the default) writes it: Newton's Jacobian is exact and its local convergence
+/// `Frozen` (the default; see its variant) takes the damper's direction at a reference point
+/// of the step while a fixed-step implicit scheme solves it, so that no such part exists there:
+/// the Jacobian is exact *and* symmetric, Cholesky (LDLᵀ when indefinite) solves it, Newton
+/// converges quadratically and the line search minimizes the exact incremental potential.
+/// Measured with `cargo run --release --example newton_counts -- all frozen,gmres`
+/// (docs/newton-counts.txt, README "Newton on damped springs"), backward Euler over 1 s: the
+/// damped chain 6.40 / 4.67 / 3.19 Newton iterations per step at h = 0.1 / 1/30 / 0.01
+/// against 9.70 / 5.53 / 3.60 with `Full`; the damped 16×16 cloth 5.73 against 8.10 (0.32 s
+/// against 0.98 s), the 32×32 one 9.50 against 17.87 (3.9 s against 13.6 s). Outside those
+/// solves (explicit and error-controlled schemes, gradients) it is `Full`.
+///
+/// `Full` writes it: Newton's Jacobian is exact and its local convergence
 /// quadratic. The implicit solver then runs GMRES on the exact system, right-preconditioned
-/// by the Cholesky factor of the definite (projected) matrix, which leaves this part out, and
-/// reports `LinearSolverKind::Gmres` (LU when GMRES does not converge). Measured with
-/// `cargo run --release --example newton_counts` (README, "Newton on damped springs"): on a
-/// damped chain at h = 1/30 s 6.8 Newton iterations per step against 47 with `Symmetric`, on
-/// a damped 16×16 cloth 8.5 against 92.
+/// by the Cholesky factor of its symmetric part, and reports `LinearSolverKind::Gmres` (LU when
+/// GMRES does not converge): 10–15 GMRES iterations per Newton iteration, and a line search on
+/// an incremental potential whose gradient is not the residual.
 ///
 /// `Symmetric` drops it (Baraff & Witkin 1998 §5.2 do the same), keeping K symmetric so that
 /// Cholesky applies directly and the scene stays variational (the line search can use the
@@ -42,11 +52,32 @@ pub struct HookeanSpring {
 /// relative velocity of the springs' ends.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum DampingJacobian {
-    /// Exact ∂f/∂x including the damper's dependence on d̂ (non-symmetric; the default).
-    #[default]
+    /// Exact ∂f/∂x including the damper's dependence on d̂ (non-symmetric).
     Full,
     /// Symmetric approximation: the damper contributes to D only (linear convergence).
     Symmetric,
+    /// The frozen dashpot: while a fixed-step implicit scheme solves its step, the damper's
+    /// direction is taken at a reference position x̄ of that step,
+    /// f_i = −k(ℓ − L)d̂ − k_d(d̂(x̄)·(v_i − v_j))d̂(x̄), so the damper is linear in v and
+    /// independent of x: ∂f_d/∂x = 0, ∂f_d/∂v = −k_d d̂(x̄)d̂(x̄)ᵀ (symmetric, negative
+    /// semi-definite), R = ½k_d(d̂(x̄)·(v_i − v_j))² does not depend on x. The step is then the
+    /// minimization of the incremental potential with an exact, symmetric Hessian (Cholesky,
+    /// LDLᵀ when indefinite; quadratic Newton; a line search whose merit's gradient is the
+    /// residual). The schemes set x̄ ([`crate::force::Force::freeze_damping_direction`]) so that
+    /// the direction error d̂(x̄) − d̂(x_eval) is O(h) for first-order schemes and O(h²) for
+    /// second-order ones, which keeps each scheme's order: backward Euler and linearized
+    /// backward Euler x̄ = x_n; BDF2 x̄ = x_n + ω(x_n − x_{n−1}) (= 2x_n − x_{n−1} at constant
+    /// step); implicit midpoint x̄ = x_n + (h/2)v_n (which costs it its exact symmetry and
+    /// symplecticity when damped). It is the "linearized dashpot" of graphics cloth solvers,
+    /// whose damping matrix is built from the spring directions at the start of the step
+    /// (Baraff & Witkin 1998 §5.2 keep only the d̂d̂ᵀ block of D; Choi & Ko 2002, *Stable but
+    /// responsive cloth*, §4, evaluate the damper along the direction of x_n).
+    ///
+    /// Everywhere else — explicit and error-controlled schemes, gradients, the energy ledger
+    /// between steps, `Force::add_force` outside a step — the force and its Jacobian are
+    /// exactly [`DampingJacobian::Full`]'s.
+    #[default]
+    Frozen,
 }
 
 /// A set of Hookean springs with along-spring damping — the stiff spring of cloth and chains.
@@ -70,6 +101,8 @@ pub struct HookeanSprings {
     parallel_min_springs: usize,
     /// The packed copy of `springs` for the force kernel, built on first use after a change.
     packed: Mutex<Option<PackedSprings>>,
+    /// The damper's directions while a step freezes them ([`DampingJacobian::Frozen`]).
+    frozen: FrozenDirections,
 }
 
 impl Default for HookeanSprings {
@@ -80,6 +113,7 @@ impl Default for HookeanSprings {
             parallelism: Parallelism::default(),
             parallel_min_springs: PARALLEL_MIN_SPRINGS,
             packed: Mutex::default(),
+            frozen: FrozenDirections::default(),
         }
     }
 }
@@ -92,6 +126,7 @@ impl Clone for HookeanSprings {
             parallelism: self.parallelism,
             parallel_min_springs: self.parallel_min_springs,
             packed: Mutex::default(),
+            frozen: self.frozen.clone(),
         }
     }
 }
@@ -152,6 +187,9 @@ impl HookeanSprings {
     }
 
     fn add_packed<const D: usize>(&self, ctx: &EvalContext<'_, D>, f: &mut [[f64; D]], f_nc: Option<&mut [[f64; D]]>) {
+        if self.frozen.active() {
+            return self.frozen.add_forces(&self.springs, ctx, f, f_nc);
+        }
         let guard = self.packed(ctx.x.len());
         match guard.as_ref() {
             Some(packed) => packed.add_forces(ctx, f, f_nc, self.parallelism == Parallelism::Rayon),
@@ -159,10 +197,23 @@ impl HookeanSprings {
         }
     }
 
-    /// Chooses how the damper's x-dependence enters K (default [`DampingJacobian::Full`]).
+    /// Chooses how the damper's x-dependence enters K (default [`DampingJacobian::Frozen`]).
+    /// Unfreezes the directions.
     pub fn with_damping_jacobian(mut self, mode: DampingJacobian) -> Self {
         self.damping_jacobian = mode;
+        self.frozen.thaw();
         self
+    }
+
+    /// How the damper's x-dependence enters K.
+    pub fn damping_jacobian(&self) -> DampingJacobian {
+        self.damping_jacobian
+    }
+
+    /// True while the damper's directions are frozen at a step's reference point
+    /// ([`DampingJacobian::Frozen`]).
+    pub fn damping_frozen(&self) -> bool {
+        self.frozen.active()
     }
 
     /// The springs.
@@ -174,11 +225,21 @@ impl HookeanSprings {
     /// changes need a pattern rebuild through the system).
     pub fn springs_mut(&mut self) -> &mut [HookeanSpring] {
         *self.packed.get_mut().unwrap_or_else(PoisonError::into_inner) = None;
+        self.frozen.thaw();
         &mut self.springs
     }
 
     fn has_damping(&self) -> bool {
         self.springs.iter().any(|s| s.damping != 0.0)
+    }
+
+    /// Whether the damper's Jacobian as [`Force::add_jacobian`] writes it is symmetric.
+    fn exact_damper_symmetric(&self) -> bool {
+        match self.damping_jacobian {
+            DampingJacobian::Full => false,
+            DampingJacobian::Symmetric => true,
+            DampingJacobian::Frozen => self.frozen.active(),
+        }
     }
 }
 
@@ -194,7 +255,7 @@ impl<const D: usize> Force<D> for HookeanSprings {
             time_dependent: false,
             linear: false,
             conservative: !damped,
-            symmetric_jacobian: !(damped && self.damping_jacobian == DampingJacobian::Full),
+            symmetric_jacobian: !damped || self.exact_damper_symmetric(),
             has_jacobian: true,
         }
     }
@@ -223,6 +284,9 @@ impl<const D: usize> Force<D> for HookeanSprings {
     }
 
     fn add_nonconservative_force(&self, ctx: &EvalContext<'_, D>, f: &mut [[f64; D]]) {
+        if self.frozen.active() {
+            return self.frozen.add_dampers(&self.springs, ctx, f);
+        }
         for s in self.springs.iter().filter(|s| s.damping != 0.0) {
             let d = sub(&ctx.x[s.i], &ctx.x[s.j]);
             let l2 = dot(&d, &d);
@@ -247,6 +311,9 @@ impl<const D: usize> Force<D> for HookeanSprings {
     }
 
     fn rayleigh_dissipation(&self, ctx: &EvalContext<'_, D>) -> Option<f64> {
+        if self.frozen.active() {
+            return Some(self.frozen.dissipation(&self.springs, ctx));
+        }
         let mut r = 0.0;
         for s in &self.springs {
             let d = sub(&ctx.x[s.i], &ctx.x[s.j]);
@@ -266,10 +333,11 @@ impl<const D: usize> Force<D> for HookeanSprings {
     }
 
     fn add_jacobian(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) {
-        self.write_jacobian(ctx, jac, self.damping_jacobian == DampingJacobian::Full);
+        self.write_jacobian(ctx, jac, self.damping_jacobian != DampingJacobian::Symmetric);
     }
 
-    /// The damper's dependence on d̂ included, whatever [`DampingJacobian`] says.
+    /// The damper's dependence on d̂ included, whatever [`DampingJacobian`] says (none while
+    /// the directions are frozen: the frozen force does not have it).
     fn add_exact_jacobian(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) {
         self.write_jacobian(ctx, jac, true);
     }
@@ -293,6 +361,7 @@ impl<const D: usize> Force<D> for HookeanSprings {
 
     fn remap_particles(&mut self, new_index: &[Option<usize>]) {
         *self.packed.get_mut().unwrap_or_else(PoisonError::into_inner) = None;
+        self.frozen.thaw();
         self.springs.retain_mut(|s| match (new_index[s.i], new_index[s.j]) {
             (Some(i), Some(j)) => {
                 s.i = i;
@@ -301,6 +370,26 @@ impl<const D: usize> Force<D> for HookeanSprings {
             }
             _ => false,
         });
+    }
+
+    /// With [`DampingJacobian::Frozen`] and some damping, freezes the damper's directions at
+    /// `x_ref` (or thaws them, `None`) and returns true; otherwise does nothing.
+    fn freeze_damping_direction(&mut self, x_ref: Option<&[[f64; D]]>) -> bool {
+        if self.damping_jacobian != DampingJacobian::Frozen {
+            return false;
+        }
+        match x_ref {
+            None => {
+                let was = self.frozen.active();
+                self.frozen.thaw();
+                was
+            }
+            Some(_) if !self.has_damping() => false,
+            Some(x) => {
+                self.frozen.freeze(&self.springs, x);
+                true
+            }
+        }
     }
 }
 
@@ -314,11 +403,16 @@ impl HookeanSprings {
     ) {
         let project = jac.project_definite();
         let want_d = jac.wants_damping();
+        let frozen = self.frozen.active();
         for (e, s) in self.springs.iter().enumerate() {
             let first = 4 * e;
             let d = sub(&ctx.x[s.i], &ctx.x[s.j]);
             let l = norm(&d);
             if l == 0.0 {
+                if frozen {
+                    // The frozen damper acts whatever the current length; the elastic force is 0.
+                    self.frozen.add_pair(e, s, first, &[[0.0; D]; D], jac);
+                }
                 continue;
             }
             let inv_l = 1.0 / l;
@@ -329,6 +423,12 @@ impl HookeanSprings {
             }
             // K = −k[(1 − c)·n̂n̂ᵀ + c·I] with c = 1 − L/ℓ; D = −k_d·n̂n̂ᵀ.
             let k_part = (-s.stiffness * cross, -s.stiffness * (1.0 - cross));
+            if frozen {
+                // Elastic K along the current direction, D = −k_d n̄n̄ᵀ along the frozen one.
+                let kii = identity_plus_outer(k_part.0, k_part.1, &n, &n);
+                self.frozen.add_pair(e, s, first, &kii, jac);
+                continue;
+            }
             let d_part = (0.0, if want_d { -s.damping } else { 0.0 });
             // The definite (projected) Jacobian leaves the damper's non-symmetric part out: it
             // is the symmetric preconditioner of the exact Newton system (Krylov mode).

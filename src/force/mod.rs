@@ -9,6 +9,7 @@ mod anchor_spring;
 mod contact;
 mod drag;
 mod error;
+mod frozen_dashpot;
 mod gravity;
 mod hookean_spring;
 mod math;
@@ -191,5 +192,21 @@ pub trait Force<const D: usize>: Send + Sync {
     /// [`Force::mass_dependence`] is [`MassDependence::Differentiable`].
     fn add_mass_derivatives(&self, ctx: &EvalContext<'_, D>, out: &mut ParameterDerivatives<'_, D>) {
         let _ = (ctx, out);
+    }
+
+    /// Freezes the direction of a damper whose direction depends on x (a spring's along-spring
+    /// damper) at the reference positions `x_ref` of all particles, or thaws it (`None`).
+    /// Returns true when the force honors it (its [`Force::properties`] may then change, e.g.
+    /// become symmetric); the default does nothing and returns false.
+    ///
+    /// The fixed-step implicit schemes freeze before their Newton solve and thaw right after it
+    /// (see [`crate::force::DampingJacobian::Frozen`] for the math and the reference point each
+    /// one uses), so explicit and error-controlled schemes, which never call it, and every
+    /// evaluation outside such a solve see the true force. While frozen, every path — the
+    /// force, its non-conservative part, the Rayleigh function, both Jacobians — must use the
+    /// frozen direction.
+    fn freeze_damping_direction(&mut self, x_ref: Option<&[[f64; D]]>) -> bool {
+        let _ = x_ref;
+        false
     }
 }

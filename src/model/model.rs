@@ -309,8 +309,48 @@ impl<const D: usize> Model<D> {
         }
     }
 
+    /// Freezes the direction of the forces' x-dependent dampers at the reference positions
+    /// `x_ref` (flat, `D·n`; kinematic particles are put on their path at `t`), or thaws them
+    /// (`None`), through [`Force::freeze_damping_direction`]; the scene properties follow
+    /// (a frozen spring damper makes K and D symmetric and the scene variational). Implicit
+    /// schemes call it around their Newton solve; O(springs), no allocation once sized.
+    /// Returns true when some force froze or thawed.
+    pub fn freeze_damping_directions(&mut self, t: f64, x_ref: Option<&[f64]>) -> bool {
+        let mut changed = false;
+        match x_ref {
+            Some(x) => {
+                let ctx = ctx!(self, t, x, x);
+                for force in &mut self.forces {
+                    changed |= force.freeze_damping_direction(Some(ctx.x));
+                }
+            }
+            None => {
+                for force in &mut self.forces {
+                    changed |= force.freeze_damping_direction(None);
+                }
+            }
+        }
+        if changed {
+            self.properties = self.scene_properties();
+            // A handed-over acceleration was computed with the other direction.
+            self.primed_key = None;
+        }
+        changed
+    }
+
     /// Recomputes the scene properties (O(number of forces)) and sizes the work buffers.
     fn update_properties(&mut self) {
+        self.properties = self.scene_properties();
+        self.properties_stale = false;
+        let n = D * self.masses.len();
+        for b in [&mut self.buf_total, &mut self.buf_dissipative, &mut self.buf_external, &mut self.primed] {
+            b.resize(n, 0.0);
+        }
+        self.primed_key = None;
+    }
+
+    /// The scene properties from the forces' (and the power-free flag as a side effect).
+    fn scene_properties(&mut self) -> SceneProperties {
         let mut p = SceneProperties {
             linear: true,
             variational: true,
@@ -335,13 +375,7 @@ impl<const D: usize> Model<D> {
             p.symmetric &= fp.symmetric_jacobian;
             p.exact_jacobian &= fp.has_jacobian;
         }
-        self.properties = p;
-        self.properties_stale = false;
-        let n = D * self.masses.len();
-        for b in [&mut self.buf_total, &mut self.buf_dissipative, &mut self.buf_external, &mut self.primed] {
-            b.resize(n, 0.0);
-        }
-        self.primed_key = None;
+        p
     }
 
     /// Writes the total force f(x, v, t) on every particle into `f` (flat, `D·n`).

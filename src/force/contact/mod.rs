@@ -141,7 +141,7 @@ impl<const D: usize> Force<D> for Contact<D> {
         ForceProperties {
             velocity_dependent: friction,
             conservative: !friction,
-            symmetric_jacobian: !(friction && self.friction_jacobian == DampingJacobian::Full),
+            symmetric_jacobian: !(friction && self.friction_jacobian != DampingJacobian::Symmetric),
             has_jacobian: true,
             ..Default::default()
         }
@@ -232,7 +232,8 @@ impl<const D: usize> Force<D> for Contact<D> {
     fn add_jacobian(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) {
         let project = jac.project_definite();
         let want_d = jac.wants_damping();
-        let full = self.friction_jacobian == DampingJacobian::Full;
+        // Friction is never frozen: `Frozen` writes the exact Jacobian, as `Full`.
+        let full = self.friction_jacobian != DampingJacobian::Symmetric;
         for (i, (x, v)) in ctx.x.iter().zip(ctx.v).enumerate() {
             if !jac.is_active(i) {
                 continue;

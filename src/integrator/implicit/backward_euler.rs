@@ -1,6 +1,7 @@
 use super::common::{
     end_derivative, fit, free_accelerations, velocity_stage, write_end, write_estimate, ImplicitSolver, StartPoint,
 };
+use super::damping_reference::DampingReference;
 use super::{NewtonOptions, NewtonSolver, Predictor};
 use crate::integrator::adaptive::AdaptiveOptions;
 use crate::integrator::{
@@ -16,7 +17,9 @@ use crate::state::State;
 /// rather than resolved: on x'' = −ω²x the energy shrinks by exactly 1/(1 + h²ω²) per step.
 /// For a variational scene the step minimises the incremental potential
 /// ½‖v − v₀‖²_M + U(x₀ + h·v) + h·R(v) (Gast et al. 2015), which the line search uses
-/// (Hairer & Wanner, *Solving ODEs II*, §IV.3).
+/// (Hairer & Wanner, *Solving ODEs II*, §IV.3). A fixed step freezes the direction of
+/// [`crate::force::DampingJacobian::Frozen`] spring dampers at x̄ = x₀ (first order kept), which
+/// makes that potential exact and its Hessian symmetric.
 ///
 /// **Error estimate** (for error control): the local error is −(h²/2)·y'' + O(h³); the
 /// difference to the trapezoidal rule estimates it, e = (h/2)·(F(y₁) − F(y₀)), i.e.
@@ -63,6 +66,8 @@ pub struct BackwardEuler {
     previous: StartPoint,
     a_previous: Vec<f64>,
     guess: Vec<f64>,
+    /// Where fixed steps freeze the spring dampers' direction (x̄ = x_n).
+    reference: DampingReference,
 }
 
 impl Default for BackwardEuler {
@@ -93,6 +98,7 @@ impl BackwardEuler {
             previous: StartPoint::default(),
             a_previous: Vec::new(),
             guess: Vec::new(),
+            reference: DampingReference::default(),
         }
     }
 
@@ -188,7 +194,10 @@ impl<const D: usize> Scheme<D> for BackwardEuler {
             }
             _ => &self.v0,
         };
-        newton.solve(model, &problem, guess, stats)?;
+        // Fixed steps freeze the dampers along d̂(x_n) (`DampingJacobian::Frozen`): an O(h)
+        // direction error, which keeps order 1; error-controlled ones see the true force.
+        let x0 = &self.x0;
+        self.reference.solve(error.is_none(), |k| x0[k], newton, model, state, &problem, guess, stats)?;
         let v1 = newton.solution();
         for k in 0..n {
             self.x1[k] = self.x0[k] + h * v1[k];

@@ -1,6 +1,7 @@
 use super::common::{
     end_derivative, fit, free_accelerations, velocity_stage, write_end, write_estimate, ImplicitSolver, StartPoint,
 };
+use super::damping_reference::DampingReference;
 use super::{NewtonOptions, NewtonSolver};
 use crate::integrator::adaptive::AdaptiveOptions;
 use crate::integrator::{
@@ -55,7 +56,9 @@ struct Saved {
 ///
 /// Newton starts from the predictor: the quadratic through y_{n−1}, y_n with slope F_n at t_n,
 /// p = y_n + h·F_n + ω²·(y_{n−1} − y_n + h_{n−1}·F_n), with F_n = (v_n, a_n) and
-/// a_n = (v_n − v̄)/(γh) from the step that produced y_n (no extra evaluation).
+/// a_n = (v_n − v̄)/(γh) from the step that produced y_n (no extra evaluation). A fixed step
+/// freezes the direction of [`crate::force::DampingJacobian::Frozen`] spring dampers at the
+/// extrapolated x̄ = x_n + ω(x_n − x_{n−1}) (order 2 kept).
 ///
 /// **Error estimate** (Milne): the corrector's local error is −h³·(1+ω)²/(6ω(1+2ω))·y'''
 /// and the predictor's h³(1+ω)/(6ω)·y''', so y₁ − p = h³(1+ω)(2+3ω)/(6ω(1+2ω))·y''' and
@@ -103,6 +106,8 @@ pub struct Bdf2 {
     end: Vec<f64>,
     has_end: bool,
     saved: Saved,
+    /// Where fixed steps freeze the spring dampers' direction (x̄ = x_n + ω(x_n − x_{n−1})).
+    reference: DampingReference,
 }
 
 impl Default for Bdf2 {
@@ -135,6 +140,7 @@ impl Bdf2 {
             end: Vec::new(),
             has_end: false,
             saved: Saved::default(),
+            reference: DampingReference::default(),
         }
     }
 
@@ -275,7 +281,13 @@ impl<const D: usize> Scheme<D> for Bdf2 {
             (h, 0.0)
         };
         let problem = velocity_stage(t, h, t + h, &self.x_bar, c, &self.v_bar);
-        newton.solve(model, &problem, &self.guess, stats)?;
+        // Fixed steps freeze the dampers along d̂(x̄), x̄ = x_n + ω(x_n − x_{n−1}) (= 2x_n − x_{n−1}
+        // at constant step; x_n for the backward-Euler start): an O(h²) error in the end point's
+        // direction, which keeps order 2 (`DampingJacobian::Frozen`).
+        let (x0, x_prev) = (&self.x0, &hist.x_prev);
+        let x_ref = |k: usize| if with_history { x0[k] + w * (x0[k] - x_prev[k]) } else { x0[k] };
+        let freeze = error.is_none();
+        self.reference.solve(freeze, x_ref, newton, model, state, &problem, &self.guess, stats)?;
         let v1 = newton.solution();
         for k in 0..n {
             self.x1[k] = self.x_bar[k] + c * v1[k];

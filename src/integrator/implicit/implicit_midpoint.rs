@@ -1,4 +1,5 @@
 use super::common::{fit, write_end, ImplicitSolver};
+use super::damping_reference::DampingReference;
 use super::{NewtonOptions, NewtonProblem, NewtonSolver};
 use crate::integrator::adaptive::AdaptiveOptions;
 use crate::integrator::{
@@ -16,7 +17,10 @@ use crate::state::State;
 /// at any h, with phase error 2·arctan(hω/2) per step (Hairer, Lubich & Wanner, GNI §IV.2).
 ///
 /// As a Newton problem in v₁: v_m = (v₀ + v₁)/2, x_m = x₀ + (h/2)·v_m,
-/// g(v₁) = M(v₁ − v₀) − h·f(x_m, v_m, t₀ + h/2). Error control estimates its error by step
+/// g(v₁) = M(v₁ − v₀) − h·f(x_m, v_m, t₀ + h/2). A step freezes the direction of
+/// [`crate::force::DampingJacobian::Frozen`] spring dampers at x̄ = x₀ + (h/2)·v₀ (an O(h²)
+/// error in the midpoint's direction: order 2 kept, but a damped step is then no longer
+/// exactly symmetric). Error control estimates its error by step
 /// doubling ([`crate::integrator::adaptive::StepDoubling`]).
 ///
 /// ```
@@ -40,6 +44,8 @@ pub struct ImplicitMidpoint {
     x_hat: Vec<f64>,
     v_hat: Vec<f64>,
     x1: Vec<f64>,
+    /// Where fixed steps freeze the spring dampers' direction (x̄ = x_n + (h/2)·v_n).
+    reference: DampingReference,
 }
 
 impl Default for ImplicitMidpoint {
@@ -58,6 +64,7 @@ impl ImplicitMidpoint {
             x_hat: Vec::new(),
             v_hat: Vec::new(),
             x1: Vec::new(),
+            reference: DampingReference::default(),
         }
     }
 
@@ -134,7 +141,12 @@ impl<const D: usize> Scheme<D> for ImplicitMidpoint {
             force_scale: h,
             single_iteration: false,
         };
-        newton.solve(model, &problem, &self.v0, stats)?;
+        // Fixed steps freeze the dampers along d̂(x₀ + (h/2)·v₀) (`DampingJacobian::Frozen`): an
+        // O(h²) error in the midpoint's direction, which keeps order 2.
+        let (x0, v0) = (&self.x0, &self.v0);
+        let freeze = _error.is_none();
+        let x_ref = |k: usize| x0[k] + 0.5 * h * v0[k];
+        self.reference.solve(freeze, x_ref, newton, model, state, &problem, &self.v0, stats)?;
         let v1 = newton.solution();
         for k in 0..n {
             self.x1[k] = self.x0[k] + 0.5 * h * (self.v0[k] + v1[k]);

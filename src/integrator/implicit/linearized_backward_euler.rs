@@ -1,4 +1,5 @@
 use super::common::{fit, velocity_stage, write_end, ImplicitSolver};
+use super::damping_reference::DampingReference;
 use super::energy_guard::StepEnergy;
 use super::{NewtonOptions, NewtonProblem, NewtonSolver};
 use crate::integrator::adaptive::AdaptiveOptions;
@@ -13,6 +14,9 @@ use crate::state::State;
 /// K and D at (x₀ + h·v₀, v₀); no line search, no convergence test. (Baraff & Witkin
 /// linearize at (x₀, v₀) instead, solving (M − h·D − h²·K)·Δv = h·(f₀ + h·K·v₀); the two
 /// differ by O(h²) per step and agree on linear scenes.)
+///
+/// [`crate::force::DampingJacobian::Frozen`] spring dampers are frozen along d̂(x₀) for the
+/// solve (an O(h) direction error: order 1 kept; the system becomes symmetric).
 ///
 /// Order 1 and, on a linear scene, exactly backward Euler (one Newton step solves a linear
 /// system), hence L-stable there. Linearly implicit: on nonlinear scenes it is stable in
@@ -50,6 +54,8 @@ pub struct LinearizedBackwardEuler {
     x0: Vec<f64>,
     v0: Vec<f64>,
     x1: Vec<f64>,
+    /// Where the spring dampers' direction is frozen (x̄ = x_n).
+    reference: DampingReference,
 }
 
 impl Default for LinearizedBackwardEuler {
@@ -62,7 +68,13 @@ impl LinearizedBackwardEuler {
     /// The integrator with the given Newton options (only the linear solver and the step
     /// halving apply: there is no iteration to control).
     pub fn new(options: NewtonOptions) -> Self {
-        Self { solver: ImplicitSolver::new(options), x0: Vec::new(), v0: Vec::new(), x1: Vec::new() }
+        Self {
+            solver: ImplicitSolver::new(options),
+            x0: Vec::new(),
+            v0: Vec::new(),
+            x1: Vec::new(),
+            reference: DampingReference::default(),
+        }
     }
 
     /// The Newton options.
@@ -125,7 +137,9 @@ impl<const D: usize> Scheme<D> for LinearizedBackwardEuler {
         let mut energy =
             (!linear).then(|| StepEnergy::start(model, t, state.positions_flat(), state.velocities_flat()));
         let problem = NewtonProblem { single_iteration: true, ..velocity_stage(t, h, t + h, &self.x0, h, &self.v0) };
-        newton.solve(model, &problem, &self.v0, stats)?;
+        // The dampers frozen along d̂(x_n) (`DampingJacobian::Frozen`): a symmetric system.
+        let x0 = &self.x0;
+        self.reference.solve(true, |k| x0[k], newton, model, state, &problem, &self.v0, stats)?;
         let v1 = newton.solution();
         for ((x1, x0), v) in self.x1.iter_mut().zip(&self.x0).zip(v1) {
             *x1 = x0 + h * v;

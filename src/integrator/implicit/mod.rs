@@ -27,6 +27,7 @@ mod bdf2;
 #[doc(hidden)]
 pub mod bdf_history;
 mod common;
+mod damping_reference;
 mod energy_guard;
 mod esdirk;
 mod esdirk3;
