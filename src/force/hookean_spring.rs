@@ -37,7 +37,7 @@ pub struct HookeanSpring {
 /// (docs/newton-counts.txt, README "Newton on damped springs"), backward Euler over 1 s: the
 /// damped chain 6.40 / 4.67 / 3.19 Newton iterations per step at h = 0.1 / 1/30 / 0.01
 /// against 9.70 / 5.53 / 3.60 with `Full`; the damped 16×16 cloth 5.73 against 8.10 (0.32 s
-/// against 0.98 s), the 32×32 one 9.50 against 17.87 (3.9 s against 13.6 s). Outside those
+/// against 0.98 s), the 32×32 one 9.50 against 17.87 (3.9 s against 14.4 s). Outside those
 /// solves (explicit and error-controlled schemes, gradients) it is `Full`.
 ///
 /// `Full` writes it: Newton's Jacobian is exact and its local convergence
@@ -68,10 +68,11 @@ pub enum DampingJacobian {
     /// second-order ones, which keeps each scheme's order: backward Euler and linearized
     /// backward Euler x̄ = x_n; BDF2 x̄ = x_n + ω(x_n − x_{n−1}) (= 2x_n − x_{n−1} at constant
     /// step); implicit midpoint x̄ = x_n + (h/2)v_n (which costs it its exact symmetry and
-    /// symplecticity when damped). It is the "linearized dashpot" of graphics cloth solvers,
-    /// whose damping matrix is built from the spring directions at the start of the step
-    /// (Baraff & Witkin 1998 §5.2 keep only the d̂d̂ᵀ block of D; Choi & Ko 2002, *Stable but
-    /// responsive cloth*, §4, evaluate the damper along the direction of x_n).
+    /// symplecticity when damped). It is the damper of Baraff & Witkin's linearized step
+    /// (*Large steps in cloth simulation*, SIGGRAPH 1998, §2.3 and §5.2) made a force: their
+    /// step evaluates D = −k_d d̂d̂ᵀ at the start of the step and drops the damper's
+    /// x-derivative, which is exactly the Jacobian of this frozen force; here the force is
+    /// frozen too, so that Newton's Jacobian is exact for it.
     ///
     /// Everywhere else — explicit and error-controlled schemes, gradients, the energy ledger
     /// between steps, `Force::add_force` outside a step — the force and its Jacobian are

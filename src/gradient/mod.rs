@@ -13,7 +13,10 @@
 //!
 //! with the evaluation point x_e, u_e, the base v_b and the end position x₊ affine in the
 //! history and v₊. The forward run ([`run_states`]) solves each G = 0 by the integrators' own
-//! Newton solver to round-off. At the converged v₊ the implicit function theorem gives
+//! Newton solver to round-off, with the exact damper force: the trajectory of
+//! [`GradientScheme::integrator`] (the schemes with `with_frozen_damping(false)`; by default
+//! they freeze spring dampers' directions within a step, see
+//! [`crate::force::DampingJacobian::Frozen`]). At the converged v₊ the implicit function theorem gives
 //! ∂v₊/∂(·) = −A⁻¹·∂G/∂(·) with A = ∂G/∂v₊ = M − h_f·c_v·D − h_f·c_x·K, the Newton matrix
 //! with the **exact** K = ∂f/∂x, D = ∂f/∂v ([`crate::force::Force::add_exact_jacobian`]).
 //!

@@ -33,12 +33,15 @@ impl GradientScheme {
         Self::ALL.into_iter().find(|s| s.name() == name)
     }
 
-    /// The integrator whose trajectory this scheme differentiates.
+    /// The integrator whose trajectory this scheme differentiates: the scheme with the exact
+    /// damper force in every step (`with_frozen_damping(false)`). The schemes' defaults freeze
+    /// the direction of `DampingJacobian::Frozen` spring dampers within a step, a different
+    /// (equally accurate) trajectory that these gradients do not differentiate.
     pub fn integrator<const D: usize>(self, options: NewtonOptions) -> Box<dyn Integrator<D>> {
         match self {
-            Self::BackwardEuler => Box::new(BackwardEuler::new(options)),
-            Self::Bdf2 => Box::new(Bdf2::new(options)),
-            Self::ImplicitMidpoint => Box::new(ImplicitMidpoint::new(options)),
+            Self::BackwardEuler => Box::new(BackwardEuler::new(options).with_frozen_damping(false)),
+            Self::Bdf2 => Box::new(Bdf2::new(options).with_frozen_damping(false)),
+            Self::ImplicitMidpoint => Box::new(ImplicitMidpoint::new(options).with_frozen_damping(false)),
         }
     }
 

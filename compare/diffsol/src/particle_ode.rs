@@ -4,9 +4,10 @@
 //! J = [[0, I], [M⁻¹K, M⁻¹D]]
 //!
 //! assembled from stiff's K = ∂f/∂x and D = ∂f/∂v over its Jacobian pattern (no finite
-//! differences, no colouring). stiff's springs drop the damper's x-dependence from K by default
-//! ([`DampingJacobian::Symmetric`], an inexact Newton that its own solvers are built around);
-//! [`exact_jacobian_system`] rebuilds them with [`DampingJacobian::Full`] so that K is exact.
+//! differences, no colouring). stiff's default springs ([`DampingJacobian::Frozen`]) write the
+//! exact K outside a fixed-step implicit solve, as diffsol calls them; [`exact_jacobian_system`]
+//! rebuilds them with [`DampingJacobian::Full`] all the same, so that K is exact whatever the
+//! default.
 
 use std::cell::RefCell;
 
@@ -37,6 +38,11 @@ struct Work {
 /// the same springs (rest lengths defaulting to the distance at t = 0, as the scene builder
 /// does), the same forces in the same order, so F is unchanged.
 pub fn exact_jacobian_system(scene: &CaseScene) -> Result<ParticleSystem<3>, SceneError> {
+    system_with_damping(scene, DampingJacobian::Full)
+}
+
+/// The scene of `scene` with every spring set's damper Jacobian `mode` (F unchanged).
+pub fn system_with_damping(scene: &CaseScene, mode: DampingJacobian) -> Result<ParticleSystem<3>, SceneError> {
     let mut sys = scene.build()?;
     let x = sys.positions().to_vec();
     for (f, spec) in scene.file.forces.iter().enumerate() {
@@ -54,8 +60,7 @@ pub fn exact_jacobian_system(scene: &CaseScene) -> Result<ParticleSystem<3>, Sce
                 damping: s.damping,
             })
             .collect();
-        sys.forces_mut()[f] =
-            Box::new(HookeanSprings::from_springs(springs).with_damping_jacobian(DampingJacobian::Full));
+        sys.forces_mut()[f] = Box::new(HookeanSprings::from_springs(springs).with_damping_jacobian(mode));
     }
     Ok(sys)
 }

@@ -4,11 +4,12 @@ use diffsol::{FaerSparseLU, FaerSparseMat, OdeBuilder, OdeSolverMethod, OdeSolve
 use stiff::bench::error_metric::position_error;
 use stiff::bench::BenchCase;
 use stiff::driver::AdaptiveStepper;
+use stiff::force::DampingJacobian;
 use stiff::integrator::adaptive::{embedded_scheme, reached, AdaptiveOptions};
 use stiff::integrator::IntegratorKind;
 
 use crate::cpu_clock::CpuClock;
-use crate::particle_ode::{exact_jacobian_system, ParticleOde};
+use crate::particle_ode::{exact_jacobian_system, system_with_damping, ParticleOde};
 
 /// diffsol's stiff solvers compared.
 #[derive(Clone, Copy, Debug)]
@@ -93,7 +94,13 @@ fn finish(case: &BenchCase, tol: f64, reference: &[[f64; 3]], (time, r): (f64, O
 /// stiff's error-controlled `kind` at rtol = atol = `tol`.
 pub fn stiff_run(case: &BenchCase, kind: IntegratorKind, tol: f64, reference: &[[f64; 3]], limit: f64) -> Run {
     let outcome = timed(|| {
-        let mut sys = case.scene.build().expect("registry scenes build");
+        // STIFF_COMPARE_DAMPING=symmetric runs stiff with `DampingJacobian::Symmetric` springs
+        // (Cholesky, inexact Newton) instead of the default, to measure what GMRES costs.
+        let mut sys = match std::env::var("STIFF_COMPARE_DAMPING").as_deref() {
+            Ok("symmetric") => system_with_damping(&case.scene, DampingJacobian::Symmetric),
+            _ => case.scene.build(),
+        }
+        .expect("registry scenes build");
         sys.set_energy_tracking(false);
         let o = AdaptiveOptions::with_tolerances(tol, tol);
         let mut s = match AdaptiveStepper::new(embedded_scheme::<3>(kind, &o), o) {

@@ -102,6 +102,14 @@ impl BackwardEuler {
         }
     }
 
+    /// Whether fixed steps freeze the direction of [`crate::force::DampingJacobian::Frozen`]
+    /// spring dampers (default true). Off, every step sees the exact force, as
+    /// [`crate::gradient`] differentiates it.
+    pub fn with_frozen_damping(mut self, on: bool) -> Self {
+        self.reference.enabled = on;
+        self
+    }
+
     /// The integrator with Newton's initial guess given by `predictor` (see [`Predictor`]).
     pub fn with_predictor(mut self, predictor: Predictor) -> Self {
         self.predictor = predictor;

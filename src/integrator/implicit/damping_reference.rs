@@ -13,17 +13,25 @@ use crate::integrator::{StepError, StepStats};
 use crate::model::Model;
 use crate::state::State;
 
-/// x̄ over all particles and over the free DOFs, sized once.
-#[derive(Clone, Debug, Default)]
+/// x̄ over all particles and over the free DOFs, sized once, and whether the scheme freezes.
+#[derive(Clone, Debug)]
 pub(crate) struct DampingReference {
     free: Vec<f64>,
     full: Vec<f64>,
+    /// The scheme freezes (default true; off for the trajectory gradients differentiate).
+    pub(crate) enabled: bool,
+}
+
+impl Default for DampingReference {
+    fn default() -> Self {
+        Self { free: Vec::new(), full: Vec::new(), enabled: true }
+    }
 }
 
 impl DampingReference {
     /// Solves `problem` with the dampers frozen at x̄ (free DOFs: `x_ref(k)`, the others at
     /// their position at the problem's evaluation time), then thaws them, whatever the outcome.
-    /// With `freeze` false this is the plain solve.
+    /// With `freeze` false, or freezing disabled, this is the plain solve.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn solve<const D: usize>(
         &mut self,
@@ -36,7 +44,7 @@ impl DampingReference {
         guess: &[f64],
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
-        let frozen = freeze && self.freeze(model, state, newton.dofs(), problem.t_eval, x_ref);
+        let frozen = freeze && self.enabled && self.freeze(model, state, newton.dofs(), problem.t_eval, x_ref);
         let result = newton.solve(model, problem, guess, stats);
         if frozen {
             model.freeze_damping_directions(problem.t_eval, None);

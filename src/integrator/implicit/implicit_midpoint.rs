@@ -68,6 +68,14 @@ impl ImplicitMidpoint {
         }
     }
 
+    /// Whether fixed steps freeze the direction of [`crate::force::DampingJacobian::Frozen`]
+    /// spring dampers (default true). Off, every step sees the exact force, as
+    /// [`crate::gradient`] differentiates it.
+    pub fn with_frozen_damping(mut self, on: bool) -> Self {
+        self.reference.enabled = on;
+        self
+    }
+
     /// The Newton options.
     pub fn options(&self) -> &NewtonOptions {
         self.solver.newton.options()
