@@ -1,4 +1,4 @@
-//! The frozen dashpot (`DampingJacobian::Frozen`, issue 10 item 1): the spring dampers'
+//! The frozen dashpot (`DampingJacobian::Frozen`, opt-in; issue 10 item 1): the spring dampers'
 //! direction taken at a reference point of the step while a fixed-step implicit scheme solves it.
 //!
 //! Oracles (docs/oracles.md, "Frozen dashpot"): the frozen force is −k(ℓ − L)d̂ − k_d(n̄·u)n̄, so
@@ -167,8 +167,8 @@ fn the_frozen_force_dissipation_and_ledger_part_use_one_direction() {
 
 #[test]
 fn a_frozen_step_is_solved_by_cholesky_on_a_symmetric_matrix_and_the_force_after_it_is_exact() {
-    // The damped cloth with the default springs: a fixed backward-Euler step freezes them.
-    let mut sys = scenes::damped_cloth(8, 1e4, None);
+    // The damped cloth with frozen dampers: a fixed backward-Euler step freezes them.
+    let mut sys = scenes::damped_cloth(8, 1e4, Some(DampingJacobian::Frozen));
     let mut be = BackwardEuler::default();
     for _ in 0..3 {
         let stats = sys.step(&mut be, 1.0 / 30.0).unwrap();
@@ -204,12 +204,14 @@ fn quadratic_constant(r: &[f64], local: f64, floor: f64) -> f64 {
 }
 
 #[test]
-fn newton_is_quadratic_with_the_default_damping_on_a_moving_chain_and_cloth() {
+fn newton_is_quadratic_with_the_frozen_dashpot_on_a_moving_chain_and_cloth() {
     let options = NewtonOptions::default().residual_rtol(1e-12).residual_atol(1e-13);
     let h = 1.0 / 30.0;
     type Build = fn() -> ParticleSystem<3>;
-    let cases: [(&str, Build, usize); 2] =
-        [("chain", || scenes::damped_chain(None), 5), ("cloth", || scenes::damped_cloth(10, 1e4, None), 4)];
+    let cases: [(&str, Build, usize); 2] = [
+        ("chain", || scenes::damped_chain(Some(DampingJacobian::Frozen)), 5),
+        ("cloth", || scenes::damped_cloth(10, 1e4, Some(DampingJacobian::Frozen)), 4),
+    ];
     for (name, build, warmup) in cases {
         let mut sys = build();
         let mut be = BackwardEuler::new(options);
@@ -300,7 +302,7 @@ fn backward_euler_with_the_frozen_dashpot_never_raises_the_mechanical_energy() {
     // The undriven damped chain (pinned top, gravity): every step minimizes the incremental
     // potential, so K + U can only fall (by the dissipated heat and BE's numerical damping).
     for h in [0.1f64, 1.0 / 30.0, 0.01] {
-        let mut sys = scenes::damped_chain(None);
+        let mut sys = scenes::damped_chain(Some(DampingJacobian::Frozen));
         sys.set_energy_tracking(true);
         let mut be = BackwardEuler::default();
         let mut previous = sys.energy().mechanical();
@@ -312,4 +314,28 @@ fn backward_euler_with_the_frozen_dashpot_never_raises_the_mechanical_energy() {
             previous = e;
         }
     }
+}
+
+/// Newton iterations per step of fully converged backward Euler over 1 s at step `h`.
+fn iterations_per_step(mut sys: ParticleSystem<3>, h: f64) -> f64 {
+    let steps = (1.0 / h).round() as usize;
+    let mut be = BackwardEuler::default();
+    let total: usize =
+        (0..steps).map(|s| sys.step(&mut be, h).unwrap_or_else(|e| panic!("step {s}: {e}")).newton_iterations).sum();
+    total as f64 / steps as f64
+}
+
+#[test]
+fn frozen_dashpot_newton_counts_stay_at_the_issue_targets() {
+    // Counts are deterministic; measured by `examples/newton_counts -- all frozen`
+    // (docs/newton-counts.txt), each bound about one iteration per step above the measurement
+    // (the file's convention in tests/newton_counts.rs): chain 6.40 / 4.67 / 3.19 at
+    // h = 0.1 / 1/30 / 0.01 (issue targets 8 / 6 / 4), 16×16 cloth 5.73 (target 6).
+    let frozen = Some(DampingJacobian::Frozen);
+    for (h, measured, bound) in [(0.1, 6.40, 7.4), (1.0 / 30.0, 4.67, 5.7), (0.01, 3.19, 4.0)] {
+        let per_step = iterations_per_step(scenes::damped_chain(frozen), h);
+        assert!(per_step <= bound, "chain, h = {h}: {per_step:.2} it/step ({measured} measured)");
+    }
+    let per_step = iterations_per_step(scenes::damped_cloth(16, 1e4, frozen), 1.0 / 30.0);
+    assert!(per_step <= 6.7, "16×16 cloth: {per_step:.2} it/step (5.73 measured)");
 }

@@ -13,7 +13,6 @@
 #[allow(dead_code)]
 mod scenes;
 
-use stiff::force::DampingJacobian;
 use stiff::integrator::implicit::Predictor;
 use stiff::prelude::*;
 
@@ -31,15 +30,11 @@ fn iterations_per_step(mut sys: ParticleSystem<3>, mut be: BackwardEuler, h: f64
 
 #[test]
 fn damped_cloth_at_animation_steps_needs_few_newton_iterations() {
-    // 16×16 damped cloth, h = 1/30, 1 s, default options (the frozen dashpot): 5.73 measured
-    // (issue target 6); with `DampingJacobian::Full` (GMRES) 8.10 (8.70 with the projected
-    // preconditioner, 11.4 before the globalization fix).
+    // 16×16 damped cloth, h = 1/30, 1 s, default options: 8.10 measured (8.70 with the
+    // projected preconditioner, 11.4 before the globalization fix).
     let sys = scenes::damped_cloth(16, 1e4, None);
     let per_step = iterations_per_step(sys, BackwardEuler::default(), 1.0 / 30.0, 1.0);
-    assert!(per_step <= 6.7, "{per_step:.2} Newton iterations per step (5.73 measured)");
-    let sys = scenes::damped_cloth(16, 1e4, Some(DampingJacobian::Full));
-    let per_step = iterations_per_step(sys, BackwardEuler::default(), 1.0 / 30.0, 1.0);
-    assert!(per_step <= 9.1, "Full: {per_step:.2} Newton iterations per step (8.10 measured)");
+    assert!(per_step <= 9.1, "{per_step:.2} Newton iterations per step (8.10 measured)");
 }
 
 #[test]
@@ -47,7 +42,7 @@ fn extrapolating_predictor_on_the_damped_cloth_stays_bounded() {
     // The same cloth with Newton started from v₀ + h·ā: 9.47 measured, no halving. It saved
     // iterations with the projected preconditioner (7.20 against 8.70); with the symmetric
     // part it no longer does (9.47 against 8.10): it stays opt-in.
-    let sys = scenes::damped_cloth(16, 1e4, Some(DampingJacobian::Full));
+    let sys = scenes::damped_cloth(16, 1e4, None);
     let be = BackwardEuler::default().with_predictor(Predictor::LINEAR);
     let per_step = iterations_per_step(sys, be, 1.0 / 30.0, 1.0);
     assert!(per_step <= 10.5, "{per_step:.2} Newton iterations per step (9.47 measured)");
@@ -55,10 +50,9 @@ fn extrapolating_predictor_on_the_damped_cloth_stays_bounded() {
 
 #[test]
 fn damped_chain_counts_stay_at_their_targets() {
-    // The damped chain (k = 1e5, k_d = 100, 0.01 kg), default (frozen) dampers: 6.40, 4.67 and
-    // 3.19 at h = 0.1, 1/30 and 0.01 measured (issue targets 8, 6 and 4; 9.70, 5.53 and 3.60 with
-    // `Full`, 121, 43 and 12 with `Symmetric`).
-    for (h, measured, bound) in [(0.1, 6.40, 7.4), (1.0 / 30.0, 4.67, 5.7), (0.01, 3.19, 4.0)] {
+    // The damped chain (k = 1e5, k_d = 100, 0.01 kg): 5.53 at h = 1/30 and 3.60 at h = 0.01
+    // measured (issue targets 6 and 4; 46 and 14 with the symmetric damper Jacobian).
+    for (h, measured, bound) in [(1.0 / 30.0, 5.53, 6.0), (0.01, 3.60, 4.0)] {
         let per_step = iterations_per_step(scenes::damped_chain(None), BackwardEuler::default(), h, 1.0);
         assert!(per_step <= bound, "h = {h}: {per_step:.2} Newton iterations per step ({measured} measured)");
     }
@@ -73,9 +67,7 @@ fn a_crawling_newton_solve_gives_up_early_and_the_step_is_halved() {
     let mut options = NewtonOptions::default();
     options.adaptive_halving = false;
     let mut be = BackwardEuler::new(options);
-    // The exact, non-symmetric damper (GMRES, the residual-norm search): the frozen default
-    // searches the incremental potential instead.
-    let mut sys = scenes::damped_cloth(16, 1e4, Some(DampingJacobian::Full));
+    let mut sys = scenes::damped_cloth(16, 1e4, None);
     let h = 0.1;
     let failure = (0..10).find_map(|_| {
         let before = sys.positions().to_vec();

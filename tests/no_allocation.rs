@@ -120,6 +120,68 @@ fn backward_euler_steps_with_line_searches_do_not_allocate() {
 }
 
 #[test]
+fn steps_with_the_frozen_dashpot_do_not_allocate() {
+    // Backward Euler and BDF2 freeze the dampers of `DampingJacobian::Frozen` springs at each
+    // step's reference point: the directions' and the reference's buffers are sized by the
+    // first steps, and nothing is allocated after.
+    use stiff::force::{DampingJacobian, HookeanSprings};
+    use stiff::integrator::implicit::{BackwardEuler, Bdf2, NewtonOptions};
+    use stiff::integrator::Integrator;
+    let schemes: [Box<dyn Integrator<3>>; 2] =
+        [Box::new(BackwardEuler::new(NewtonOptions::default())), Box::new(Bdf2::new(NewtonOptions::default()))];
+    for mut scheme in schemes {
+        let mut sys = damped_cloth();
+        let springs = sys.model().forces()[0]
+            .as_ref()
+            .properties()
+            .velocity_dependent
+            .then(|| frozen_copy(&sys))
+            .expect("the cloth's springs are damped");
+        sys.forces_mut()[0] = Box::new(springs);
+        let h = 1.0 / 30.0;
+        for _ in 0..3 {
+            sys.step(scheme.as_mut(), h).unwrap();
+        }
+        let mut kinds = Vec::with_capacity(5);
+        let n = allocations_during(|| {
+            for _ in 0..5 {
+                kinds.push(sys.step(scheme.as_mut(), h).unwrap().linear_solver);
+            }
+        });
+        assert!(
+            kinds.iter().all(|k| matches!(
+                k,
+                Some(stiff::linsolve::LinearSolverKind::Cholesky | stiff::linsolve::LinearSolverKind::Ldlt)
+            )),
+            "{kinds:?}"
+        );
+        assert_eq!(n, 0, "5 frozen-dashpot steps allocated {n} times");
+    }
+
+    /// The cloth's spring set (force 0) as `DampingJacobian::Frozen` springs.
+    fn frozen_copy(sys: &stiff::system::ParticleSystem<3>) -> HookeanSprings {
+        let opts = ClothOptions::default().n(8).damping(0.5);
+        let scene = hanging_cloth(&opts);
+        let stiff::scene::ForceSpec::Springs(spec) = &scene.forces[0] else { panic!("force 0 is not a spring set") };
+        let x = sys.positions();
+        let springs = spec
+            .springs
+            .iter()
+            .map(|s| stiff::force::HookeanSpring {
+                i: s.i,
+                j: s.j,
+                stiffness: s.stiffness,
+                rest_length: s
+                    .rest_length
+                    .unwrap_or_else(|| (0..3).map(|r| (x[s.i][r] - x[s.j][r]).powi(2)).sum::<f64>().sqrt()),
+                damping: s.damping,
+            })
+            .collect();
+        HookeanSprings::from_springs(springs).with_damping_jacobian(DampingJacobian::Frozen)
+    }
+}
+
+#[test]
 fn a_failed_step_does_not_allocate() {
     // The rollback restores from the buffer kept by the last step; no copy is made anew.
     let mut sys = damped_cloth();

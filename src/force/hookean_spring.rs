@@ -29,7 +29,7 @@ pub struct HookeanSpring {
 /// The damper f_i = −k_d((v_i − v_j)·d̂)d̂ depends on x through d̂; that part of ∂f/∂x,
 /// −(k_d/ℓ)[(u·d̂)(I − d̂d̂ᵀ) + d̂uᵀ(I − d̂d̂ᵀ)] with u = v_i − v_j, is not symmetric.
 ///
-/// `Frozen` (the default; see its variant) takes the damper's direction at a reference point
+/// `Frozen` (opt-in; see its variant) takes the damper's direction at a reference point
 /// of the step while a fixed-step implicit scheme solves it, so that no such part exists there:
 /// the Jacobian is exact *and* symmetric, Cholesky (LDLᵀ when indefinite) solves it, Newton
 /// converges quadratically and the line search minimizes the exact incremental potential.
@@ -40,7 +40,7 @@ pub struct HookeanSpring {
 /// against 0.98 s), the 32×32 one 9.50 against 17.87 (3.9 s against 14.4 s). Outside those
 /// solves (explicit and error-controlled schemes, gradients) it is `Full`.
 ///
-/// `Full` writes it: Newton's Jacobian is exact and its local convergence
+/// `Full` (the default) writes it: Newton's Jacobian is exact and its local convergence
 /// quadratic. The implicit solver then runs GMRES on the exact system, right-preconditioned
 /// by the Cholesky factor of its symmetric part, and reports `LinearSolverKind::Gmres` (LU when
 /// GMRES does not converge): 10–15 GMRES iterations per Newton iteration, and a line search on
@@ -52,7 +52,8 @@ pub struct HookeanSpring {
 /// relative velocity of the springs' ends.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum DampingJacobian {
-    /// Exact ∂f/∂x including the damper's dependence on d̂ (non-symmetric).
+    /// Exact ∂f/∂x including the damper's dependence on d̂ (non-symmetric; the default).
+    #[default]
     Full,
     /// Symmetric approximation: the damper contributes to D only (linear convergence).
     Symmetric,
@@ -77,7 +78,11 @@ pub enum DampingJacobian {
     /// Everywhere else — explicit and error-controlled schemes, gradients, the energy ledger
     /// between steps, `Force::add_force` outside a step — the force and its Jacobian are
     /// exactly [`DampingJacobian::Full`]'s.
-    #[default]
+    ///
+    /// Not the default yet: [`crate::gradient`] differentiates the exact-direction step (the
+    /// adjoint has no term for x̄'s dependence on the previous states), so frames recorded with
+    /// frozen dampers and fitted by `stiff fit` would be fitted with another model (measured: the
+    /// CLI's chain fit recovers k_d = 1.26 instead of 2).
     Frozen,
 }
 
@@ -198,7 +203,7 @@ impl HookeanSprings {
         }
     }
 
-    /// Chooses how the damper's x-dependence enters K (default [`DampingJacobian::Frozen`]).
+    /// Chooses how the damper's x-dependence enters K (default [`DampingJacobian::Full`]).
     /// Unfreezes the directions.
     pub fn with_damping_jacobian(mut self, mode: DampingJacobian) -> Self {
         self.damping_jacobian = mode;

@@ -4,10 +4,8 @@
 //! J = [[0, I], [M⁻¹K, M⁻¹D]]
 //!
 //! assembled from stiff's K = ∂f/∂x and D = ∂f/∂v over its Jacobian pattern (no finite
-//! differences, no colouring). stiff's default springs ([`DampingJacobian::Frozen`]) write the
-//! exact K outside a fixed-step implicit solve, as diffsol calls them; [`exact_jacobian_system`]
-//! rebuilds them with [`DampingJacobian::Full`] all the same, so that K is exact whatever the
-//! default.
+//! differences, no colouring). [`exact_jacobian_system`] rebuilds stiff's springs with
+//! [`DampingJacobian::Full`] (today's default) so that K is exact whatever the default.
 
 use std::cell::RefCell;
 

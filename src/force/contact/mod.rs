@@ -31,7 +31,8 @@ use crate::assembly::{BlockDeclarer, JacobianWriter};
 /// every contact as well: the force is then velocity-dependent and not conservative (the
 /// ledger counts the friction's work as dissipated), D is exact and symmetric, and the
 /// friction's dependence on x enters K only with [`DampingJacobian::Full`] (non-symmetric, so
-/// an LU solve); the default [`DampingJacobian::Symmetric`] drops it, as for spring dampers.
+/// an LU solve; [`DampingJacobian::Frozen`] acts as `Full` here, friction is never frozen);
+/// the default [`DampingJacobian::Symmetric`] drops it.
 ///
 /// ```
 /// use stiff::prelude::*;
