@@ -36,8 +36,8 @@ impl FrozenDirections {
             let d = sub(&x_ref[s.i], &x_ref[s.j]);
             let l = dot(&d, &d).sqrt();
             let inv = if l > 0.0 { 1.0 / l } else { 0.0 };
-            for r in 0..D {
-                self.directions[D * e + r] = d[r] * inv;
+            for (n, dr) in self.directions[D * e..D * (e + 1)].iter_mut().zip(d) {
+                *n = dr * inv;
             }
         }
         self.active = true;
