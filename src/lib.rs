@@ -105,7 +105,7 @@ pub mod prelude {
     pub use crate::integrator::adaptive::AdaptiveOptions;
     pub use crate::integrator::explicit::{ForwardEuler, Rk4, SymplecticEuler, VelocityVerlet};
     pub use crate::integrator::implicit::{
-        BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler, NewtonOptions,
+        BackwardEuler, Bdf2, ImplicitMidpoint, LinearizedBackwardEuler, NewtonOptions, NonlinearSolverKind,
     };
     pub use crate::integrator::{Integrator, IntegratorKind, StepError, StepStats};
     pub use crate::scene::library::{Bank, Chain, Cloth, Jelly};

@@ -291,6 +291,21 @@ impl<const D: usize> Force<D> for HookeanSprings {
         spring_parameters::add_derivatives(&self.springs, kind, ctx, out);
     }
 
+    /// Liu et al. 2013's constant matrix: each spring as k·(A_i A_iᵀ ⊗ I) (and its damper as
+    /// k_d·(A_i A_iᵀ ⊗ I)), A_i the spring's incidence vector — the Hessian of ½k‖d − d*‖² for
+    /// a target d* of length L, independent of the rest length and of the direction. Since
+    /// −∂f/∂x = k[(L/ℓ)·n̂n̂ᵀ + (1 − L/ℓ)·I] ⪯ k·I on stretched springs and k_d·n̂n̂ᵀ ⪯ k_d·I,
+    /// the matrix bounds the stretched system matrix from above.
+    fn add_constant_jacobian(&self, jac: &mut JacobianWriter<'_, D>) -> bool {
+        let want_d = jac.wants_damping();
+        let n = [0.0; D];
+        for (e, s) in self.springs.iter().enumerate() {
+            let d_iso = if want_d { -s.damping } else { 0.0 };
+            jac.add_pair_central(4 * e, &n, (-s.stiffness, 0.0), (d_iso, 0.0));
+        }
+        true
+    }
+
     fn remap_particles(&mut self, new_index: &[Option<usize>]) {
         *self.packed.get_mut().unwrap_or_else(PoisonError::into_inner) = None;
         self.springs.retain_mut(|s| match (new_index[s.i], new_index[s.j]) {

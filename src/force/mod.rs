@@ -192,4 +192,19 @@ pub trait Force<const D: usize>: Send + Sync {
     fn add_mass_derivatives(&self, ctx: &EvalContext<'_, D>, out: &mut ParameterDerivatives<'_, D>) {
         let _ = (ctx, out);
     }
+
+    /// Adds a constant stand-in for K and D — one that depends on nothing that changes during
+    /// a run (not on x, v or t) and keeps M − c_D·D − c_K·K positive definite — into the
+    /// declared blocks, and returns true; or writes nothing and returns false (the default),
+    /// when the force has none. The quasi-Newton mode of the implicit schemes factorizes the
+    /// matrix it builds once per step size and topology, as its initial Hessian; forces
+    /// without one contribute their definite Jacobian at the first solve's guess. Springs write
+    /// Liu et al. 2013's K = −k·(A_i A_iᵀ ⊗ I), D = −k_d·(A_i A_iᵀ ⊗ I) (Liu, Bouaziz, Eisemann
+    /// & Kavan, *Fast Simulation of Mass-Spring Systems*, ACM TOG 32(6), 2013; Liu, Bouaziz &
+    /// Kavan, *Quasi-Newton Methods for Real-Time Simulation of Hyperelastic Materials*, ACM
+    /// TOG 36(3), 2017).
+    fn add_constant_jacobian(&self, jac: &mut JacobianWriter<'_, D>) -> bool {
+        let _ = jac;
+        false
+    }
 }

@@ -47,6 +47,16 @@ pub struct StepStats {
     pub time_factorization: Duration,
     /// Time spent in triangular solves / CG.
     pub time_solve: Duration,
+    /// The residual norm the last nonlinear solve of the last step reached (m/s, the norm of
+    /// [`crate::integrator::implicit::NewtonOptions`]; 0 when nothing was solved).
+    pub residual: f64,
+    /// The residual tolerance that solve was tested against, atol + rtol·‖g(guess)‖ (the
+    /// round-off floor Newton may also accept is not included).
+    pub residual_tolerance: f64,
+    /// Solves that stopped at their iteration budget without reaching the tolerance (the
+    /// budgeted quasi-Newton mode, [`crate::integrator::implicit::NonlinearSolverKind`]);
+    /// their steps were accepted with the residual reached. Always 0 with Newton.
+    pub unconverged_solves: usize,
 }
 
 impl StepStats {
@@ -73,6 +83,16 @@ impl StepStats {
         self.time_assembly += o.time_assembly;
         self.time_factorization += o.time_factorization;
         self.time_solve += o.time_solve;
+        if o.residual_tolerance > 0.0 || o.residual > 0.0 {
+            self.residual = o.residual;
+            self.residual_tolerance = o.residual_tolerance;
+        }
+        self.unconverged_solves += o.unconverged_solves;
+    }
+
+    /// True when every solve counted here reached its tolerance (no budget ran out).
+    pub fn converged(&self) -> bool {
+        self.unconverged_solves == 0
     }
 
     /// Stats of one explicit step with `evals` force evaluations.
@@ -114,6 +134,13 @@ impl std::fmt::Display for StepStats {
         }
         if self.step_halvings > 0 {
             write!(f, ", {} step halvings", self.step_halvings)?;
+        }
+        if self.unconverged_solves > 0 {
+            write!(
+                f,
+                ", {} solves stopped at their budget (last residual {:.3e} m/s, tolerance {:.3e})",
+                self.unconverged_solves, self.residual, self.residual_tolerance
+            )?;
         }
         write!(f, ", {} force evaluations", self.force_evaluations)
     }

@@ -505,6 +505,40 @@ impl<const D: usize> Model<D> {
         with_d
     }
 
+    /// Writes the constant matrix of the quasi-Newton mode, A₀ = M + k_scale·K̄ + d_scale·D̄,
+    /// into `a` (the pattern's value layout): K̄, D̄ are what the forces write through
+    /// [`Force::add_constant_jacobian`]; a force without one contributes its definite
+    /// (projected) Jacobian at (x, v, t). Returns whether D̄ was included.
+    pub fn assemble_constant_matrix(
+        &mut self,
+        t: f64,
+        (x, v): (&[f64], &[f64]),
+        a: &mut [f64],
+        (k_scale, d_scale): (f64, f64),
+    ) -> bool {
+        self.topo.refresh(&self.forces, &self.kinds);
+        let with_d = self.properties.velocity_dependent && d_scale != 0.0;
+        let d_scale = if with_d { d_scale } else { 0.0 };
+        a.fill(0.0);
+        let pattern = self.topo.current_pattern().expect("refreshed above");
+        let dofs = self.topo.dofs();
+        for (k, &slot) in pattern.diagonal_slots().iter().enumerate() {
+            a[slot] = self.masses[dofs.particle(k / D)];
+        }
+        let ctx = ctx!(self, t, x, v);
+        for (fi, force) in self.forces.iter().enumerate() {
+            if !force.properties().has_jacobian {
+                continue;
+            }
+            let (slots, diagonal) = (pattern.force_slots(fi), pattern.diagonal_slots());
+            let mut w = JacobianWriter::combined(slots, diagonal, a, k_scale, d_scale, true);
+            if !force.add_constant_jacobian(&mut w) {
+                force.add_jacobian(&ctx, &mut w);
+            }
+        }
+        with_d
+    }
+
     /// Σ ½ m_i |v_i|² over free particles.
     pub fn kinetic_energy(&self, v: &[f64]) -> f64 {
         as_points::<D>(v)

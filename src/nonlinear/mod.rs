@@ -24,6 +24,6 @@ mod test_support;
 pub use error::{CheckedQuantity, NonFiniteQuantity, NonlinearError};
 pub use newton::{Newton, CRAWL_LIMIT, STEP_CHECK_RTOL};
 pub use problem::{AssembledMatrix, MatrixKey, MatrixPattern, NonlinearProblem};
-pub use quasi_newton::{QuasiNewton, QuasiNewtonOutcome, QuasiNewtonSettings};
+pub use quasi_newton::{InitialHessian, QuasiNewton, QuasiNewtonOutcome, QuasiNewtonSettings};
 pub use settings::{Globalization, LinearSolverChoice, NewtonSettings, PcgOptions};
 pub use stats::{ResidualHistory, SolveStats};

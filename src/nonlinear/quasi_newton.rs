@@ -12,14 +12,44 @@
 //! stops at the residual tolerance or after the iteration budget, and reports the residual
 //! reached either way: a budgeted solve is not an error.
 //!
-//! Not covered (yet): the integrators do not call it; the budgeted mode needs the energy guard
-//! of `integrator::implicit` on top, since a solve stopped by its budget is not converged.
+//! The initial Hessian is that constant matrix ([`InitialHessian::Constant`], Liu et al.
+//! 2013's M + h²·Σ k·(A_i A_iᵀ ⊗ I) for springs, factorized once per step size and topology),
+//! the definite system matrix at the start of the solve that factorizes it, kept as long
+//! ([`InitialHessian::Frozen`]), or the definite system matrix at the start of every solve
+//! ([`InitialHessian::SolveStart`], one factorization per solve, closest to the Hessian).
+//!
+//! The budgeted mode of the implicit integrators
+//! ([`crate::integrator::implicit::NonlinearSolverKind::QuasiNewton`]) runs it and puts the
+//! energy guard on top, since a solve stopped by its budget is not converged.
+//!
+//! Not covered: problems without a potential (the line search needs Φ), iterative linear
+//! solvers for A₀.
 
 use super::linear_system::LinearSystem;
 use super::{LinearSolverChoice, NonFiniteQuantity, NonlinearError, NonlinearProblem, SolveStats};
+use crate::linsolve::{CscRef, SparseDirectSolver};
+use crate::setters::chainable_setters;
+
+/// Which matrix is L-BFGS's initial Hessian A₀.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitialHessian {
+    /// The problem's constant matrix ([`NonlinearProblem::write_constant_matrix`]; for springs
+    /// Liu et al. 2013's Laplacian M + h²·Σ k·(A_i A_iᵀ ⊗ I)), factorized once and kept across
+    /// solves while the [`MatrixKey`](super::MatrixKey) and weights hold (the default).
+    #[default]
+    Constant,
+    /// The definite (projected) system matrix at the guess of the solve that factorizes it,
+    /// kept across later solves like [`InitialHessian::Constant`] (a stale Hessian).
+    Frozen,
+    /// The definite (projected) system matrix at the guess of every solve: one factorization
+    /// per solve.
+    SolveStart,
+}
 
 /// Options of a quasi-Newton solve. Plain data; every field has a documented default.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 #[non_exhaustive]
 pub struct QuasiNewtonSettings {
     /// Pairs (s, y) kept (default 8).
@@ -35,7 +65,19 @@ pub struct QuasiNewtonSettings {
     /// Linear solver of A₀ (default [`LinearSolverChoice::Direct`]; a direct solver only:
     /// CG would need the problem's weights in every solve).
     pub linear_solver: LinearSolverChoice,
+    /// The initial Hessian (default [`InitialHessian::Constant`]).
+    pub initial_hessian: InitialHessian,
 }
+
+chainable_setters!(QuasiNewtonSettings {
+    memory: usize,
+    max_iterations: usize,
+    residual_atol: f64,
+    residual_rtol: f64,
+    max_backtracks: usize,
+    linear_solver: LinearSolverChoice,
+    initial_hessian: InitialHessian,
+});
 
 impl Default for QuasiNewtonSettings {
     fn default() -> Self {
@@ -46,6 +88,7 @@ impl Default for QuasiNewtonSettings {
             residual_rtol: 1e-6,
             max_backtracks: 12,
             linear_solver: LinearSolverChoice::Direct,
+            initial_hessian: InitialHessian::Constant,
         }
     }
 }
@@ -63,8 +106,12 @@ pub struct QuasiNewtonOutcome {
     pub converged: bool,
 }
 
-/// Armijo's sufficient-decrease constant of the line search on Φ.
+/// Armijo's sufficient-decrease constant c₁ of the line search on Φ.
 const ARMIJO: f64 = 1e-4;
+
+/// Relative slack of Φ below which it is flat to rounding (the approximate Armijo test
+/// applies, as in Newton's line search).
+const ENERGY_SLACK: f64 = 1e-12;
 
 /// L-BFGS with a prefactored initial Hessian (module docs of `quasi_newton`). All vectors are
 /// owned and sized by [`QuasiNewton::resize`]: a solve allocates nothing once sized.
@@ -104,6 +151,16 @@ impl QuasiNewton {
         &self.v
     }
 
+    /// The initial Hessian A₀ last written (full CSC over the unknowns), if any.
+    pub fn initial_matrix(&self) -> Option<CscRef<'_>> {
+        self.system.matrix()
+    }
+
+    /// The direct solver of A₀, for diagnostics.
+    pub fn direct_solver(&self) -> &SparseDirectSolver {
+        self.system.direct()
+    }
+
     /// Sizes every buffer for `n` unknowns and `memory` pairs.
     pub fn resize(&mut self, n: usize, memory: usize) {
         for b in [&mut self.v, &mut self.g, &mut self.g_new, &mut self.dir, &mut self.q, &mut self.trial, &mut self.rhs]
@@ -118,10 +175,11 @@ impl QuasiNewton {
     }
 
     /// Minimizes the problem's potential from `guess` until ‖g‖ ≤ atol + rtol·‖g(guess)‖ or
-    /// the budget is spent; the last iterate is [`QuasiNewton::solution`]. Errors: a problem
-    /// without a potential ([`NonlinearError::LineSearchFailed`] at iteration 0), a non-finite
-    /// residual or potential, a failed factorization of A₀, or a line search that finds no
-    /// decrease.
+    /// the budget is spent; the last iterate is [`QuasiNewton::solution`]. A line search that
+    /// finds no decrease after the first iteration also ends the solve, unconverged, at the
+    /// iterate reached. Errors: a problem without a potential
+    /// ([`NonlinearError::LineSearchFailed`] at iteration 0), a non-finite residual, a failed
+    /// factorization of A₀, or no decrease in the first iteration.
     pub fn solve<P: NonlinearProblem>(
         &mut self,
         problem: &mut P,
@@ -173,20 +231,29 @@ impl QuasiNewton {
                     *t = v + step * d;
                 }
                 let phi_trial = problem.potential(&self.trial);
-                if phi_trial.is_finite() && phi_trial <= phi + ARMIJO * step * slope {
-                    accepted = Some(phi_trial);
-                    break;
+                let armijo = phi_trial <= phi + ARMIJO * step * slope;
+                // Where Φ is flat to rounding, the approximate Armijo condition on the
+                // directional derivative, g(trial)·d ≤ (2c₁ − 1)·g·d (Hager & Zhang 2005).
+                if phi_trial.is_finite() && (armijo || phi_trial <= phi + ENERGY_SLACK * phi.abs()) {
+                    let r_trial = problem.residual(&self.trial, &mut self.g_new);
+                    stats.residual_evaluations += 1;
+                    if armijo || !r_trial.is_finite() || dot(&self.g_new, &self.dir) <= (2.0 * ARMIJO - 1.0) * slope {
+                        accepted = Some((phi_trial, r_trial));
+                        break;
+                    }
                 }
                 if backtrack < settings.max_backtracks {
                     stats.line_search_backtracks += 1;
                     step *= 0.5;
                 }
             }
-            let Some(phi_new) = accepted else {
-                return Err(NonlinearError::LineSearchFailed { iteration, residual: r });
+            let Some((phi_new, r_new)) = accepted else {
+                if iteration == 1 {
+                    return Err(NonlinearError::LineSearchFailed { iteration, residual: r });
+                }
+                // Stalled (Φ resolves no further decrease): the iterate reached is the result.
+                return Ok(outcome(iteration - 1, r, false));
             };
-            let r_new = problem.residual(&self.trial, &mut self.g_new);
-            stats.residual_evaluations += 1;
             stats.iterations += 1;
             stats.residuals.push(r_new);
             stats.residual = r_new;
@@ -212,16 +279,23 @@ impl QuasiNewton {
         stats: &mut SolveStats,
     ) -> Result<(), NonlinearError> {
         let key = problem.matrix_key();
-        if self.system.holds(key, true, settings.linear_solver, problem.weights()) {
+        let keep = settings.initial_hessian != InitialHessian::SolveStart;
+        if keep && self.system.holds(key, true, settings.linear_solver, problem.weights()) {
             stats.factorization_reuses += 1;
             return Ok(());
         }
         let start = std::time::Instant::now();
         self.system.fit(problem.pattern());
-        problem.write_constant_matrix(&self.v, self.system.values_mut());
+        if settings.initial_hessian == InitialHessian::Constant {
+            problem.write_constant_matrix(&self.v, self.system.values_mut());
+        } else {
+            problem.write_matrix(&self.v, true, self.system.values_mut());
+        }
         stats.matrix_assemblies += 1;
         stats.time_assembly += start.elapsed();
-        let symmetric = problem.is_symmetric();
+        // A₀ is symmetric whenever the problem's definite matrix is, even where the exact
+        // matrix is not (springs' dampers): Cholesky then applies.
+        let symmetric = problem.is_symmetric() || self.system.values_are_symmetric();
         self.system
             .factor(key, true, settings.linear_solver, symmetric, problem.weights(), stats)
             .map_err(|source| NonlinearError::LinearSolve { source, iteration: 0 })?;

@@ -1,5 +1,6 @@
 use super::common::{
-    end_derivative, fit, free_accelerations, velocity_stage, write_end, write_estimate, ImplicitSolver, StartPoint,
+    end_derivative, fit, free_accelerations, velocity_stage, write_end, write_estimate, BudgetGuard, ImplicitSolver,
+    StartPoint,
 };
 use super::{NewtonOptions, NewtonSolver, Predictor};
 use crate::integrator::adaptive::AdaptiveOptions;
@@ -24,6 +25,12 @@ use crate::state::State;
 /// acceleration) and a₀ the acceleration at the start (carried over from the previous step,
 /// else one force evaluation). The estimate is O(h²): the controller's order is k = 2. A fixed
 /// step computes no estimate.
+///
+/// With [`NewtonOptions::solver`] = [`super::NonlinearSolverKind::QuasiNewton`] (the budgeted
+/// mode) the step is solved by L-BFGS within an iteration budget instead and checked by the
+/// energy guard ([`super::StepEnergy`], as [`super::LinearizedBackwardEuler`]): a step that
+/// creates energy is halved when [`NewtonOptions::adaptive_halving`] is on, else fails with
+/// [`StepError::EnergyRise`], the state as before the step.
 ///
 /// ```
 /// use stiff::prelude::*;
@@ -188,7 +195,8 @@ impl<const D: usize> Scheme<D> for BackwardEuler {
             }
             _ => &self.v0,
         };
-        newton.solve(model, &problem, guess, stats)?;
+        let guard = BudgetGuard::start(newton, model, state);
+        newton.solve_step(model, &problem, guess, stats)?;
         let v1 = newton.solution();
         for k in 0..n {
             self.x1[k] = self.x0[k] + h * v1[k];
@@ -196,6 +204,7 @@ impl<const D: usize> Scheme<D> for BackwardEuler {
         }
         let dofs = newton.dofs();
         write_end(state, dofs, &self.x1, v1);
+        guard.check(model, state, h, (dofs, &self.x0, &self.v0), stats)?;
         if let Some(error) = error {
             for k in 0..n {
                 self.e_x[k] = 0.5 * h * (v1[k] - self.v0[k]);

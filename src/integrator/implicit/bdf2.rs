@@ -1,5 +1,6 @@
 use super::common::{
-    end_derivative, fit, free_accelerations, velocity_stage, write_end, write_estimate, ImplicitSolver, StartPoint,
+    end_derivative, fit, free_accelerations, velocity_stage, write_end, write_estimate, BudgetGuard, ImplicitSolver,
+    StartPoint,
 };
 use super::{NewtonOptions, NewtonSolver};
 use crate::integrator::adaptive::AdaptiveOptions;
@@ -62,6 +63,12 @@ struct Saved {
 /// e = (1+ω)/(2+3ω)·(y₁ − p) (2/5 at ω = 1) estimates the local error, of order k = 3. The
 /// backward-Euler start uses its own estimate (h/2)(F₁ − F₀). Error control caps the step
 /// ratio at [`MAX_RATIO`]. A fixed step computes no estimate.
+///
+/// With [`NewtonOptions::solver`] = [`super::NonlinearSolverKind::QuasiNewton`] (the budgeted
+/// mode) the step is solved by L-BFGS within an iteration budget and checked by the energy
+/// guard ([`super::StepEnergy`], with backward Euler's end-point quadrature of the
+/// dissipation over the step h), halved or refused with [`StepError::EnergyRise`] as
+/// [`super::BackwardEuler`]'s.
 ///
 /// ```
 /// use stiff::prelude::*;
@@ -275,7 +282,8 @@ impl<const D: usize> Scheme<D> for Bdf2 {
             (h, 0.0)
         };
         let problem = velocity_stage(t, h, t + h, &self.x_bar, c, &self.v_bar);
-        newton.solve(model, &problem, &self.guess, stats)?;
+        let guard = BudgetGuard::start(newton, model, state);
+        newton.solve_step(model, &problem, &self.guess, stats)?;
         let v1 = newton.solution();
         for k in 0..n {
             self.x1[k] = self.x_bar[k] + c * v1[k];
@@ -283,6 +291,7 @@ impl<const D: usize> Scheme<D> for Bdf2 {
         }
         let dofs = newton.dofs();
         write_end(state, dofs, &self.x1, v1);
+        guard.check(model, state, h, (dofs, &self.x0, &self.v0), stats)?;
         if let Some(error) = error {
             if with_history {
                 let (w2, factor) = (w * w, (1.0 + w) / (2.0 + 3.0 * w));

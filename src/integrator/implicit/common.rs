@@ -1,8 +1,10 @@
 //! What the implicit schemes share: their Newton solver with its options, the velocity-stage
 //! Newton problem, and the bookkeeping of free-DOF values between steps.
 
+use super::energy_guard::StepEnergy;
 use super::{FreeDofs, NewtonOptions, NewtonProblem, NewtonSolver};
 use crate::integrator::adaptive::AdaptiveOptions;
+use crate::integrator::{StepError, StepStats};
 use crate::model::Model;
 use crate::ode::SecondOrderSystem;
 use crate::state::State;
@@ -96,6 +98,45 @@ pub(crate) fn velocity_stage<'a>(
         v_base: v_hat,
         force_scale: c,
         single_iteration: false,
+    }
+}
+
+/// The energy guard of a budgeted (quasi-Newton) step of backward Euler or BDF2: such a step
+/// is not converged by construction, so it must not create energy ([`StepEnergy`], the check
+/// of linearized backward Euler). Empty when the step runs Newton.
+pub(crate) struct BudgetGuard(Option<StepEnergy>);
+
+impl BudgetGuard {
+    /// Measures the start of the step from `state` when `newton` will run the budgeted mode.
+    pub(crate) fn start<const D: usize>(newton: &NewtonSolver, model: &mut Model<D>, state: &State<D>) -> Self {
+        let budgeted = newton.is_budgeted(model);
+        Self(budgeted.then(|| StepEnergy::start(model, state.t, state.positions_flat(), state.velocities_flat())))
+    }
+
+    /// Checks the candidate end already written into `state` (step of size `h` from
+    /// `state.t`); on failure writes the free start values `(x0, v0)` back, so that the state
+    /// is as before the step, and returns [`StepError::EnergyRise`].
+    pub(crate) fn check<const D: usize>(
+        self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        (dofs, x0, v0): (&FreeDofs, &[f64], &[f64]),
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        let Some(mut energy) = self.0 else {
+            return Ok(());
+        };
+        if !model.power_is_zero() {
+            stats.force_evaluations += 1;
+        }
+        let t = state.t;
+        energy.finish(model, h, t + h, state.positions_flat(), state.velocities_flat());
+        let checked = energy.check(t, h);
+        if checked.is_err() {
+            write_end(state, dofs, x0, v0);
+        }
+        checked
     }
 }
 

@@ -56,7 +56,9 @@ pub use free_dofs::FreeDofs;
 pub use implicit_midpoint::ImplicitMidpoint;
 pub use linearized_backward_euler::LinearizedBackwardEuler;
 pub use newton::NewtonSolver;
-pub use options::{LinearSolverChoice, NewtonOptions, PcgOptions};
+pub use options::{
+    InitialHessian, LinearSolverChoice, NewtonOptions, NonlinearSolverKind, PcgOptions, QuasiNewtonSettings,
+};
 pub use predictor::Predictor;
 pub use problem::NewtonProblem;
 pub use rosenbrock::{Rodas5p, Rodas5pMethod, Ros34pw2, Ros34pw2Method, Rosenbrock, RosenbrockMethod, RuntimeTableau};

@@ -1,9 +1,11 @@
 use super::problem::{Evaluator, NewtonProblem, ParticleProblem};
-use super::{FreeDofs, NewtonOptions};
+use super::{FreeDofs, NewtonOptions, NonlinearSolverKind};
 use crate::integrator::{StepError, StepStats};
 use crate::linsolve::{CscRef, SparseDirectSolver};
 use crate::model::Model;
-use crate::nonlinear::{Globalization, Newton, NewtonSettings, NonlinearError, SolveStats};
+use crate::nonlinear::{
+    Globalization, Newton, NewtonSettings, NonlinearError, QuasiNewton, QuasiNewtonSettings, SolveStats,
+};
 use crate::state::State;
 
 /// Newton's method on the end-of-step velocities of the free DOFs, for any implicit scheme
@@ -29,11 +31,19 @@ use crate::state::State;
 ///
 /// All vectors are owned and sized when the topology changes: a step allocates nothing,
 /// line searches included (only faer's LU fallback grows its storage).
+///
+/// [`NewtonSolver::solve_step`] (backward Euler, BDF2) runs the solver kind of
+/// [`NewtonOptions::solver`] instead: with [`NonlinearSolverKind::QuasiNewton`], the budgeted
+/// L-BFGS of [`crate::nonlinear::QuasiNewton`] on the incremental potential, its constant
+/// initial Hessian (the problem's `write_constant_matrix`) factorized once per h and topology.
 #[derive(Default)]
 pub struct NewtonSolver {
     options: NewtonOptions,
     eval: Evaluator,
     newton: Newton,
+    quasi: QuasiNewton,
+    /// The last solve was quasi-Newton's: its iterate is the solution.
+    quasi_used: bool,
 }
 
 impl NewtonSolver {
@@ -53,9 +63,10 @@ impl NewtonSolver {
         self.reset();
     }
 
-    /// Drops the held factorization (the symbolic analysis of the pattern is kept).
+    /// Drops the held factorizations (the symbolic analysis of the pattern is kept).
     pub fn reset(&mut self) {
         self.newton.reset();
+        self.quasi.reset();
     }
 
     /// The free-DOF layout of the last [`NewtonSolver::prepare`].
@@ -63,19 +74,78 @@ impl NewtonSolver {
         &self.eval.dofs
     }
 
-    /// The converged velocities of the last successful [`NewtonSolver::solve`].
+    /// The velocities of the last successful solve (converged, or — after a budgeted
+    /// quasi-Newton solve — the iterate its budget reached).
     pub fn solution(&self) -> &[f64] {
-        self.newton.solution()
+        if self.quasi_used {
+            self.quasi.solution()
+        } else {
+            self.newton.solution()
+        }
     }
 
-    /// The last assembled A = M − α·h·D − β·h²·K (full symmetric CSC over the free DOFs).
+    /// The last assembled A = M − α·h·D − β·h²·K (full symmetric CSC over the free DOFs), or
+    /// after a quasi-Newton solve its initial Hessian A₀.
     pub fn system_matrix(&self) -> Option<CscRef<'_>> {
-        self.newton.system_matrix()
+        if self.quasi_used {
+            self.quasi.initial_matrix()
+        } else {
+            self.newton.system_matrix()
+        }
     }
 
-    /// The direct solver, for diagnostics (factor storage, supernodal or simplicial).
+    /// The direct solver of the last solve, for diagnostics (factor storage, supernodal or
+    /// simplicial).
     pub fn direct_solver(&self) -> &SparseDirectSolver {
-        self.newton.direct_solver()
+        if self.quasi_used {
+            self.quasi.direct_solver()
+        } else {
+            self.newton.direct_solver()
+        }
+    }
+
+    /// True when [`NewtonSolver::solve_step`] on `model` runs the budgeted quasi-Newton mode:
+    /// it is selected, there are free DOFs, and the scene is nonlinear with an incremental
+    /// potential. Such a step is not converged by construction (check it).
+    pub fn is_budgeted<const D: usize>(&self, model: &Model<D>) -> bool {
+        matches!(self.options.solver, NonlinearSolverKind::QuasiNewton(_))
+            && !self.eval.dofs.is_empty()
+            && !model.properties().linear
+            && ParticleProblem::merit_potential(model)
+    }
+
+    /// Solves `problem` from `guess` with the solver kind of [`NewtonOptions::solver`]: Newton
+    /// ([`NewtonSolver::solve`]), or, when [`NewtonSolver::is_budgeted`], quasi-Newton within
+    /// its budget — an exhausted budget is not an error: the iterate reached is the solution
+    /// and the residual reached is in `stats` (`residual`, `residual_tolerance`,
+    /// `unconverged_solves`).
+    pub fn solve_step<const D: usize>(
+        &mut self,
+        model: &mut Model<D>,
+        problem: &NewtonProblem<'_>,
+        guess: &[f64],
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        let NonlinearSolverKind::QuasiNewton(qs) = self.options.solver else {
+            return self.solve(model, problem, guess, stats);
+        };
+        if !self.is_budgeted(model) {
+            return self.solve(model, problem, guess, stats);
+        }
+        let o = &self.options;
+        let settings = QuasiNewtonSettings { residual_rtol: o.residual_rtol, residual_atol: o.residual_atol, ..qs };
+        let variational = true;
+        let mut adapter = ParticleProblem { model, eval: &mut self.eval, problem, damping_assemblies: 0, variational };
+        let mut s = SolveStats::default();
+        let result = self.quasi.solve(&mut adapter, guess, &settings, &mut s);
+        stats.damping_assemblies += adapter.damping_assemblies;
+        add_solve_stats(stats, &s);
+        self.quasi_used = true;
+        let outcome = result.map_err(|e| self.step_error::<D>(e, problem, settings.residual_atol))?;
+        stats.residual = outcome.residual;
+        stats.residual_tolerance = outcome.tolerance;
+        stats.unconverged_solves += usize::from(!outcome.converged);
+        Ok(())
     }
 
     /// Reads the free-DOF layout and masses of `model` and the non-free coordinates of
@@ -134,7 +204,18 @@ impl NewtonSolver {
         let result = self.newton.solve(&mut adapter, guess, &settings, &mut s);
         stats.damping_assemblies += adapter.damping_assemblies;
         add_solve_stats(stats, &s);
-        result.map_err(|e| match e {
+        self.quasi_used = false;
+        result.map_err(|e| self.step_error::<D>(e, problem, settings.residual_atol))?;
+        stats.residual = s.residual;
+        let r0 = s.residuals.as_slice().first().copied().unwrap_or(s.residual);
+        stats.residual_tolerance = settings.residual_atol + settings.residual_rtol * r0;
+        Ok(())
+    }
+
+    /// The step error of a failed nonlinear solve of `problem` (`atol`: the residual
+    /// tolerance reported where the solver names none).
+    fn step_error<const D: usize>(&self, e: NonlinearError, problem: &NewtonProblem<'_>, atol: f64) -> StepError {
+        match e {
             NonlinearError::NotConverged { iterations, residual, tolerance } => {
                 StepError::NewtonNotConverged { iterations, residual, tolerance, t: problem.t0 }
             }
@@ -153,19 +234,16 @@ impl NewtonSolver {
                 before,
                 after,
             },
-            NonlinearError::LineSearchFailed { iteration, residual } => StepError::NewtonNotConverged {
-                iterations: iteration,
-                residual,
-                tolerance: settings.residual_atol,
-                t: problem.t0,
-            },
+            NonlinearError::LineSearchFailed { iteration, residual } => {
+                StepError::NewtonNotConverged { iterations: iteration, residual, tolerance: atol, t: problem.t0 }
+            }
             NonlinearError::Indefinite { iteration, .. } => StepError::NewtonNotConverged {
                 iterations: iteration,
                 residual: f64::NAN,
-                tolerance: settings.residual_atol,
+                tolerance: atol,
                 t: problem.t0,
             },
-        })
+        }
     }
 
     /// A non-finite residual caused by a non-finite force, as the error naming its particle.

@@ -1,5 +1,52 @@
-pub use crate::nonlinear::{LinearSolverChoice, PcgOptions};
+pub use crate::nonlinear::{InitialHessian, LinearSolverChoice, PcgOptions, QuasiNewtonSettings};
 use crate::setters::chainable_setters;
+
+/// Which nonlinear solver backward Euler and BDF2 run on their step
+/// ([`NewtonOptions::solver`]; the other implicit schemes always run Newton).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NonlinearSolverKind {
+    /// Newton's method to the tolerances of [`NewtonOptions`] (the default): a step either
+    /// converges or fails.
+    #[default]
+    Newton,
+    /// The **budgeted mode** for animation: L-BFGS on the incremental potential with a
+    /// constant, prefactored initial Hessian ([`crate::nonlinear::QuasiNewton`]; Liu, Bouaziz
+    /// & Kavan 2017, with Liu et al. 2013's M + h²·Σ k·(A_i A_iᵀ ⊗ I) for springs), at most
+    /// `max_iterations` iterations per step (the budget). A step whose budget runs out returns
+    /// the iterate it reached — not an error — with the residual reached, the tolerance and
+    /// [`crate::integrator::StepStats::unconverged_solves`] reported; every step is then
+    /// checked by the energy guard ([`super::StepEnergy`]) and halved or refused when it
+    /// created energy. The tolerances are [`NewtonOptions::residual_rtol`] and
+    /// [`NewtonOptions::residual_atol`] (the settings' own are not read); `memory`,
+    /// `max_iterations`, `max_backtracks`, `initial_hessian` and `linear_solver` (direct or LU)
+    /// are the settings'. Scenes without an incremental potential (a time-dependent or
+    /// non-Rayleigh force) and linear scenes (one exact step) are solved by Newton.
+    QuasiNewton(QuasiNewtonSettings),
+}
+
+impl NonlinearSolverKind {
+    /// Command-line names: `newton`, `quasi-newton`.
+    pub const NAMES: &'static [&'static str] = &["newton", "quasi-newton"];
+
+    /// Parses a command-line name (see [`NonlinearSolverKind::NAMES`]); quasi-Newton with
+    /// default settings, `budget` iterations per step when given.
+    pub fn from_name(name: &str, budget: Option<usize>) -> Option<Self> {
+        match name {
+            "newton" => Some(Self::Newton),
+            "quasi-newton" | "qn" | "lbfgs" => {
+                let settings = QuasiNewtonSettings::default();
+                Some(Self::QuasiNewton(settings.max_iterations(budget.unwrap_or(settings.max_iterations))))
+            }
+            _ => None,
+        }
+    }
+
+    /// The budgeted mode with `budget` iterations per step and default settings otherwise.
+    pub fn quasi_newton(budget: usize) -> Self {
+        Self::QuasiNewton(QuasiNewtonSettings::default().max_iterations(budget))
+    }
+}
 
 /// Options of the Newton solve inside every implicit step. Plain data; every field has a
 /// documented default. The struct is `#[non_exhaustive]` (new fields are not breaking changes):
@@ -101,6 +148,10 @@ pub struct NewtonOptions {
     pub adaptive_halving: bool,
     /// Halvings allowed per step in adaptive mode (default 10: sub-steps down to h/1024).
     pub max_halvings: usize,
+    /// The nonlinear solver of backward Euler and BDF2 (default
+    /// [`NonlinearSolverKind::Newton`]; [`NonlinearSolverKind::QuasiNewton`] is the budgeted
+    /// mode for animation, checked by the energy guard). Other schemes ignore it.
+    pub solver: NonlinearSolverKind,
 }
 
 chainable_setters!(NewtonOptions {
@@ -121,6 +172,7 @@ chainable_setters!(NewtonOptions {
     reuse_linear_factorization: bool,
     adaptive_halving: bool,
     max_halvings: usize,
+    solver: NonlinearSolverKind,
 });
 
 impl Default for NewtonOptions {
@@ -143,6 +195,7 @@ impl Default for NewtonOptions {
             reuse_linear_factorization: true,
             adaptive_halving: true,
             max_halvings: 10,
+            solver: NonlinearSolverKind::Newton,
         }
     }
 }

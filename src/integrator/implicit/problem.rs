@@ -222,6 +222,20 @@ impl<const D: usize> NonlinearProblem for ParticleProblem<'_, '_, D> {
         self.damping_assemblies += usize::from(with_d);
     }
 
+    /// A₀ = M − α·h·D̄ − β·h²·K̄ with the forces' constant K̄, D̄ ([`crate::force::Force::add_constant_jacobian`]:
+    /// Liu et al. 2013's k·(A_i A_iᵀ ⊗ I) for springs), a force without one contributing its
+    /// definite Jacobian at `v`. It depends only on h, the scheme's coefficients, the masses and
+    /// the topology — the [`MatrixKey`] — so the quasi-Newton mode factorizes it once for a run
+    /// at fixed h.
+    fn write_constant_matrix(&mut self, v: &[f64], values: &mut [f64]) {
+        let p = self.problem;
+        self.eval.set_point(p, v);
+        let (x, u) = (&self.eval.x, &self.eval.u);
+        let scales = (-p.stiffness_coefficient(), -p.damping_coefficient());
+        let with_d = self.model.assemble_constant_matrix(p.t_eval, (x, u), values, scales);
+        self.damping_assemblies += usize::from(with_d);
+    }
+
     /// ROUNDOFF_FACTOR·ε times the norm of m_k(|v_k| + |v_b,k|) + |g_k| + h_f·(Σ_j |K_kj|·|x_j| +
     /// Σ_j |D_kj|·|u_j|), the terms g is summed from. The force terms are estimated from the
     /// assembled A = M − c_K·K − c_D·D (c_K = h_f·c_x, c_D = h_f·c_v) as

@@ -1,0 +1,223 @@
+//! The budgeted quasi-Newton mode (issue 10, item 3) on the README's large cloth, measured in
+//! one run: time per frame, the residual each frame reached, its position difference from a
+//! fully converged run after the same frames, and a frame's time against one bare faer
+//! factorization + solve of the same matrix.
+//!
+//! ```text
+//! cargo run --release --example budgeted_cloth -- [n=81] [frames=30] [budget=10] [timed=10] \
+//!     [initial_hessian=0] [reference=1] [rtol=1e-8] [scheme=0]
+//! ```
+//! `budget`: L-BFGS iterations per frame ([`NonlinearSolverKind::QuasiNewton`], one step per
+//! frame, h = 1/30 s); `timed`: the first frames whose time is averaged (the issue's "first 10
+//! frames"); `initial_hessian`: 0 = Liu et al. 2013's constant M + h²·Σ k·(A_i A_iᵀ ⊗ I)
+//! factorized once ([`InitialHessian::Constant`]), 1 = the projected system matrix at the start
+//! of the first step, factorized once ([`InitialHessian::Frozen`]), 2 = the projected system
+//! matrix at the start of every step ([`InitialHessian::SolveStart`]); `reference`: 0 = none, 1 = fully converged
+//! quasi-Newton (the same solver without a budget — 5 000 iterations — to the relative residual
+//! `rtol`), 2 = fully converged Newton (the README's `implicit_cloth`, ≈ 12 s per frame);
+//! `scheme`: 0 = backward Euler, 1 = BDF2. The cloth is
+//! `Cloth::new(n).stiffness(1e6).bend_stiffness(1e6)` (6 561 particles at n = 81, 1 kg, two
+//! corners pinned, gravity, light drag). Positions are compared after every frame of both runs
+//! (max and mass-weighted RMS over the particles).
+
+use std::time::{Duration, Instant};
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymmetricOrdering};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+use stiff::integrator::implicit::{InitialHessian, QuasiNewtonSettings};
+use stiff::linsolve::CscRef;
+use stiff::prelude::*;
+
+const H: f64 = 1.0 / 30.0;
+
+/// One frame of a run.
+struct Frame {
+    ms: f64,
+    stats: StepStats,
+    positions: Vec<[f64; 3]>,
+}
+
+fn cloth(n: usize) -> ParticleSystem<3> {
+    let mut sys = Cloth::new(n).stiffness(1e6).bend_stiffness(1e6).build().unwrap_or_else(|e| {
+        eprintln!("{e}");
+        std::process::exit(2);
+    });
+    sys.set_energy_tracking(false);
+    sys
+}
+
+/// Runs `frames` frames with `options`, printing each; returns the frames and the last matrix
+/// of the solver.
+fn run(n: usize, frames: usize, options: NewtonOptions, bdf2: bool, label: &str) -> (Vec<Frame>, Option<BareFaer>) {
+    let mut sys = cloth(n);
+    let mut be = BackwardEuler::new(options);
+    let mut bdf = Bdf2::new(options);
+    let mut out = Vec::with_capacity(frames);
+    for frame in 0..frames {
+        let t = Instant::now();
+        let result = if bdf2 { sys.step(&mut bdf, H) } else { sys.step(&mut be, H) };
+        let stats = result.unwrap_or_else(|e| panic!("{label}, frame {frame}: {e}"));
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        println!(
+            "{label} frame {frame:3}: {ms:8.1} ms, {:4} iterations, {:2} factorizations, {} halvings, \
+             residual {:.3e} m/s (tolerance {:.3e}, {})",
+            stats.newton_iterations,
+            stats.factorizations,
+            stats.step_halvings,
+            stats.residual,
+            stats.residual_tolerance,
+            if stats.converged() { "converged" } else { "budget spent" },
+        );
+        out.push(Frame { ms, stats, positions: sys.state().positions().to_vec() });
+    }
+    let matrix = if bdf2 { bdf.newton().system_matrix() } else { be.newton().system_matrix() };
+    (out, matrix.map(BareFaer::new))
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let arg = |i: usize, default: f64| args.get(i).and_then(|s| s.parse().ok()).unwrap_or(default);
+    let n = arg(0, 81.0) as usize;
+    let frames = arg(1, 30.0) as usize;
+    let budget = arg(2, 10.0) as usize;
+    let timed = (arg(3, 10.0) as usize).min(frames);
+    let initial = match arg(4, 0.0) as usize {
+        0 => InitialHessian::Constant,
+        1 => InitialHessian::Frozen,
+        _ => InitialHessian::SolveStart,
+    };
+    let reference = arg(5, 1.0) as usize;
+    let rtol = arg(6, 1e-8);
+    let bdf2 = arg(7, 0.0) != 0.0;
+    let qn = |budget| {
+        NonlinearSolverKind::QuasiNewton(QuasiNewtonSettings::default().max_iterations(budget).initial_hessian(initial))
+    };
+    let base = NewtonOptions::default().residual_rtol(rtol).adaptive_halving(true);
+    println!(
+        "cloth {n}x{n} ({} unknowns), k = 1e6 N/m, h = 1/30 s, {}, budget {budget} iterations per frame, \
+         initial Hessian {initial:?}, relative residual {rtol:e}",
+        3 * (n * n - 2),
+        if bdf2 { "BDF2" } else { "backward Euler" },
+    );
+    let (budgeted, bare) = run(n, frames, base.solver(qn(budget)), bdf2, "budgeted");
+    let head = &budgeted[..timed];
+    let frame_ms = head.iter().map(|f| f.ms).sum::<f64>() / timed.max(1) as f64;
+    let mut total = StepStats::default();
+    head.iter().for_each(|f| total.accumulate(&f.stats));
+    let per = |d: Duration| d.as_secs_f64() * 1e3 / timed.max(1) as f64;
+    let bare_ms = bare.map_or(f64::NAN, |mut b| b.time(20));
+    println!(
+        "budgeted, first {timed} frames: {frame_ms:.1} ms/frame (assembly {:.1}, factorization {:.1}, solve {:.1}), \
+         {:.1} iterations/frame, {:.2} factorizations/frame, {} halvings, {} solves at their budget; \
+         one bare faer LLᵀ factorization + solve of A₀: {bare_ms:.1} ms; frame ÷ bare = {:.2}",
+        per(total.time_assembly),
+        per(total.time_factorization),
+        per(total.time_solve),
+        total.newton_iterations as f64 / timed.max(1) as f64,
+        total.factorizations as f64 / timed.max(1) as f64,
+        total.step_halvings,
+        total.unconverged_solves,
+        frame_ms / bare_ms,
+    );
+    let reference_options = match reference {
+        1 => base.solver(qn(5000)),
+        2 => base.max_iterations(40),
+        _ => return,
+    };
+    let label = if reference == 1 { "converged QN" } else { "Newton" };
+    let (converged, _) = run(n, frames, reference_options, bdf2, label);
+    let masses_uniform = 1.0 / (n * n) as f64;
+    for (frame, (b, c)) in budgeted.iter().zip(&converged).enumerate() {
+        let (mut max, mut sum) = (0.0f64, 0.0);
+        for (p, q) in b.positions.iter().zip(&c.positions) {
+            let d2: f64 = p.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum();
+            max = max.max(d2.sqrt());
+            sum += masses_uniform * d2;
+        }
+        if frame + 1 == timed || frame + 1 == frames || frame % 5 == 4 {
+            println!(
+                "after frame {frame:3} (t = {:.3} s): |x_budgeted − x_{label}| max {max:.3e} m, RMS {:.3e} m; \
+                 residuals {:.3e} / {:.3e} m/s",
+                (frame + 1) as f64 * H,
+                sum.sqrt(),
+                b.stats.residual,
+                c.stats.residual,
+            );
+        }
+    }
+    let ref_ms = converged[..timed].iter().map(|f| f.ms).sum::<f64>() / timed.max(1) as f64;
+    println!("{label}, first {timed} frames: {ref_ms:.1} ms/frame");
+}
+
+/// Bare faer: symbolic analysis once, then numeric LLᵀ and one solve (the matrix is A₀,
+/// positive definite), as `benches/implicit.rs` measures it.
+struct BareFaer {
+    dim: usize,
+    col_offsets: Vec<usize>,
+    row_indices: Vec<usize>,
+    values: Vec<f64>,
+    symbolic: faer::sparse::linalg::cholesky::SymbolicCholesky<usize>,
+    l_values: Vec<f64>,
+    mem: MemBuffer,
+    rhs: Vec<f64>,
+}
+
+impl BareFaer {
+    fn new(a: CscRef<'_>) -> Self {
+        let (col_offsets, row_indices, values) =
+            (a.col_offsets().to_vec(), a.row_indices().to_vec(), a.values().to_vec());
+        let pattern = SymbolicSparseColMatRef::new_checked(a.dim(), a.dim(), &col_offsets, None, &row_indices);
+        let symbolic = factorize_symbolic_cholesky(
+            pattern,
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            stiff::linsolve::cholesky_symbolic_params(),
+        )
+        .unwrap();
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        let l_values = vec![0.0; symbolic.len_val()];
+        Self {
+            dim: a.dim(),
+            col_offsets,
+            row_indices,
+            values,
+            symbolic,
+            l_values,
+            mem: MemBuffer::new(req),
+            rhs: vec![],
+        }
+    }
+
+    /// Mean milliseconds of one numeric factorization + solve over `repeats`.
+    fn time(&mut self, repeats: usize) -> f64 {
+        self.rhs = vec![1.0; self.dim];
+        let start = Instant::now();
+        for _ in 0..repeats {
+            let pattern =
+                SymbolicSparseColMatRef::new_checked(self.dim, self.dim, &self.col_offsets, None, &self.row_indices);
+            let a = SparseColMatRef::new(pattern, &self.values);
+            self.rhs.fill(1.0);
+            let rhs = MatMut::from_column_major_slice_mut(&mut self.rhs, self.dim, 1);
+            let llt = self
+                .symbolic
+                .factorize_numeric_llt::<f64>(
+                    &mut self.l_values,
+                    a,
+                    Side::Lower,
+                    LltRegularization::default(),
+                    Par::Seq,
+                    MemStack::new(&mut self.mem),
+                    Default::default(),
+                )
+                .expect("A₀ is positive definite");
+            llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
+        }
+        start.elapsed().as_secs_f64() * 1e3 / repeats as f64
+    }
+}

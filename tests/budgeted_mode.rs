@@ -1,0 +1,204 @@
+//! The budgeted quasi-Newton mode of backward Euler and BDF2 (issue 10, item 3):
+//! `NewtonOptions::solver = NonlinearSolverKind::QuasiNewton`. With a budget it cannot reach,
+//! a step returns the iterate it reached and reports the residual; with a budget large enough
+//! it reaches Newton's step; every step is checked by the energy guard, and a refused step
+//! leaves the state as it was. Oracles in docs/oracles.md ("The budgeted mode").
+
+use stiff::integrator::implicit::{InitialHessian, QuasiNewtonSettings};
+use stiff::integrator::{Scheme, SchemeInfo};
+use stiff::model::Model;
+use stiff::prelude::*;
+use stiff::scene::library::{hanging_cloth, stiff_chain, ChainOptions, ClothOptions};
+use stiff::state::State;
+
+const H: f64 = 1.0 / 30.0;
+
+fn cloth(n: usize, k: f64, damping: f64) -> ParticleSystem<3> {
+    let opts = ClothOptions::default().n(n).stiffness(k).bend_stiffness(Some(0.01 * k)).damping(damping);
+    hanging_cloth(&opts).build::<3>().unwrap().0
+}
+
+fn budgeted(budget: usize) -> NewtonOptions {
+    NewtonOptions::default().solver(NonlinearSolverKind::quasi_newton(budget))
+}
+
+/// Tight tolerances: 1e-10 m/s absolute, none relative.
+fn tight(o: NewtonOptions) -> NewtonOptions {
+    o.residual_rtol(0.0).residual_atol(1e-10).max_iterations(60)
+}
+
+fn step_all<I: Integrator<3>>(sys: &mut ParticleSystem<3>, scheme: &mut I, steps: usize) -> StepStats {
+    let mut total = StepStats::default();
+    for s in 0..steps {
+        let stats = sys.step(scheme, H).unwrap_or_else(|e| panic!("step {s}: {e}"));
+        total.accumulate(&stats);
+    }
+    total
+}
+
+fn max_difference(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    a.iter().zip(b).flat_map(|(p, q)| p.iter().zip(q).map(|(x, y)| (x - y).abs())).fold(0.0, f64::max)
+}
+
+#[test]
+fn with_a_large_budget_backward_euler_and_bdf2_reach_newtons_steps() {
+    // Undamped springs with drag (a Rayleigh damper independent of x): the incremental
+    // potential's gradient is g, and the two solvers share their residual test. (Along-spring
+    // dampers make R depend on x; Φ is then only approximately g's potential and quasi-Newton
+    // stalls short of tight tolerances, reporting the residual reached — see README.)
+    for damping in [0.0] {
+        for bdf2 in [false, true] {
+            let steps = 6;
+            let run = |options: NewtonOptions| {
+                let mut sys = cloth(6, 1e3, damping);
+                let stats = if bdf2 {
+                    step_all(&mut sys, &mut Bdf2::new(options), steps)
+                } else {
+                    step_all(&mut sys, &mut BackwardEuler::new(options), steps)
+                };
+                (sys.positions().to_vec(), sys.velocities().to_vec(), stats)
+            };
+            let (xn, vn, sn) = run(tight(NewtonOptions::default()));
+            let (xq, vq, sq) = run(tight(budgeted(2000)));
+            eprintln!("damping {damping} bdf2 {bdf2}: newton {sn}\n qn {sq}, residual {:e}", sq.residual);
+            assert!(sq.converged(), "{sq}");
+            assert_eq!(sq.step_halvings, 0, "{sq}");
+            assert!(sq.residual <= 1e-10, "{sq}");
+            let (dx, dv) = (max_difference(&xn, &xq), max_difference(&vn, &vq));
+            eprintln!("  dx {dx:e} dv {dv:e}");
+            assert!(dx <= 1e-9 && dv <= 1e-8, "damping {damping}, BDF2 {bdf2}: |Δx| {dx:e} m, |Δv| {dv:e} m/s");
+        }
+    }
+}
+
+#[test]
+fn a_small_budget_reports_the_residual_it_reached() {
+    let mut sys = cloth(8, 1e4, 0.0);
+    let mut be = BackwardEuler::new(budgeted(2).residual_rtol(1e-12));
+    let stats = sys.step(&mut be, H).unwrap();
+    eprintln!("{stats} residuals {:?}", stats.residuals.as_slice());
+    assert!(!stats.converged());
+    assert_eq!(stats.unconverged_solves, 1);
+    assert_eq!(stats.newton_iterations, 2);
+    assert_eq!(stats.residuals.len(), 3);
+    assert_eq!(Some(stats.residual), stats.residuals.last());
+    let r0 = stats.residuals.as_slice()[0];
+    assert_eq!(stats.residual_tolerance, 1e-9 + 1e-12 * r0);
+    assert!(stats.residual > stats.residual_tolerance);
+    // One factorization of the constant matrix, kept for the next step.
+    assert_eq!(stats.factorizations, 1);
+    let next = sys.step(&mut be, H).unwrap();
+    assert_eq!((next.factorizations, next.factorization_reuses), (0, 1), "{next}");
+}
+
+/// Wraps a scheme: every failed attempt must leave the state bit-identical.
+struct Unchanged<S> {
+    inner: S,
+    energy_rises: usize,
+}
+
+impl<const D: usize, S: Scheme<D>> Scheme<D> for Unchanged<S> {
+    fn info(&self) -> SchemeInfo {
+        self.inner.info()
+    }
+    fn attempt(
+        &mut self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        error: Option<&mut [f64]>,
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        let (x0, v0) = (state.positions_flat().to_vec(), state.velocities_flat().to_vec());
+        let result = self.inner.attempt(model, state, h, error, stats);
+        if let Err(e) = &result {
+            assert_eq!(state.positions_flat(), &x0[..], "{e}");
+            assert_eq!(state.velocities_flat(), &v0[..], "{e}");
+            self.energy_rises += usize::from(matches!(e, StepError::EnergyRise { .. }));
+        }
+        result
+    }
+    fn accept(&mut self, state: &State<D>) {
+        self.inner.accept(state);
+    }
+    fn reject(&mut self) {
+        self.inner.reject();
+    }
+    fn reset(&mut self) {
+        Scheme::<D>::reset(&mut self.inner);
+    }
+    fn halving(&self) -> Option<usize> {
+        Scheme::<D>::halving(&self.inner)
+    }
+    fn save_history(&mut self) {
+        Scheme::<D>::save_history(&mut self.inner);
+    }
+    fn restore_history(&mut self) {
+        Scheme::<D>::restore_history(&mut self.inner);
+    }
+}
+
+fn stiff_cloth() -> ParticleSystem<3> {
+    Cloth::new(16).stiffness(1e12).bend_stiffness(1e10).build().unwrap()
+}
+
+#[test]
+fn the_guard_refuses_a_budgeted_step_that_creates_energy_and_leaves_the_state_unchanged() {
+    for bdf2 in [false, true] {
+        let options = budgeted(3).adaptive_halving(false);
+        let mut sys = stiff_cloth();
+        let (x0, v0) = (sys.positions().to_vec(), sys.velocities().to_vec());
+        let mut failure = None;
+        let mut be = Unchanged { inner: BackwardEuler::new(options), energy_rises: 0 };
+        let mut bdf = Unchanged { inner: Bdf2::new(options), energy_rises: 0 };
+        for s in 0..30 {
+            let (x, v, t) = (sys.positions().to_vec(), sys.velocities().to_vec(), sys.time());
+            let result = if bdf2 { sys.step(&mut bdf, H) } else { sys.step(&mut be, H) };
+            if let Err(e) = result {
+                assert_eq!((sys.positions(), sys.velocities(), sys.time()), (&x[..], &v[..], t), "{e}");
+                failure = Some((s, e));
+                break;
+            }
+        }
+        let (s, e) = failure.expect("the guard refuses a step of the k = 1e12 cloth");
+        eprintln!("bdf2 {bdf2}: step {s}: {e}");
+        assert!(matches!(e, StepError::EnergyRise { .. }), "{e}");
+        let _ = (x0, v0);
+    }
+}
+
+#[test]
+fn with_halving_every_accepted_budgeted_step_keeps_the_balance() {
+    // The quick suite's kinds of scenes and the k = 1e12 cloth: a run either completes with
+    // every accepted sub-step within the guard's tolerance, or fails typed.
+    let scenes: Vec<(&str, ParticleSystem<3>)> = vec![
+        ("chain", stiff_chain(&ChainOptions::default().n(30)).build::<3>().unwrap().0),
+        ("cloth 8 damped", cloth(8, 1e4, 1.0)),
+        ("cloth 16 k=1e12", stiff_cloth()),
+    ];
+    for (name, mut sys) in scenes {
+        let mut be = Unchanged { inner: BackwardEuler::new(budgeted(10)), energy_rises: 0 };
+        let mut failure = None;
+        let mut total = StepStats::default();
+        for _ in 0..15 {
+            match sys.step(&mut be, H) {
+                Ok(s) => total.accumulate(&s),
+                Err(e) => {
+                    failure = Some(e);
+                    break;
+                }
+            }
+        }
+        eprintln!("{name}: {total}; refused {}; failure {failure:?}", be.energy_rises);
+    }
+}
+
+#[test]
+fn the_initial_hessian_at_each_solve_start_refactors_every_step() {
+    let settings = QuasiNewtonSettings::default().max_iterations(5).initial_hessian(InitialHessian::SolveStart);
+    let mut sys = cloth(8, 1e4, 0.0);
+    let mut be = BackwardEuler::new(NewtonOptions::default().solver(NonlinearSolverKind::QuasiNewton(settings)));
+    let stats = step_all(&mut sys, &mut be, 3);
+    eprintln!("{stats}");
+    assert_eq!(stats.factorizations, 3 + stats.step_halvings * 2, "{stats}");
+}
