@@ -3,10 +3,12 @@
 //!
 //! ```text
 //! cargo run --release --example implicit_cloth -- [n=81] [frames=30] [rtol=1e-8] [max_iterations=40] \
-//!     [project_definite=0] [line_search=1] [projected_newton=default]
+//!     [project_definite=0] [line_search=1] [projected_newton=default] [budget=0]
 //! ```
 //! (`project_definite`, `line_search` and `projected_newton` are the [`NewtonOptions`] fields of
-//! those names, 0 or 1; `projected_newton` is left at its default unless given.)
+//! those names, 0 or 1; `projected_newton` is left at its default unless given. `budget` > 0
+//! runs the budgeted quasi-Newton mode instead of Newton, [`NonlinearSolverKind::QuasiNewton`]
+//! with that many iterations per frame; `examples/budgeted_cloth.rs` measures it in full.)
 //! The cloth is the one of the tests and the README's implicit figures,
 //! `Cloth::new(n).stiffness(1e6).bend_stiffness(1e6)`: an n×n grid (6 561 particles at n = 81) in
 //! the xy-plane, 1 kg in total, two corners of one edge pinned, structural + shear + bend springs
@@ -27,6 +29,8 @@ fn main() {
     let project_definite = arg(4, 0.0) != 0.0;
     let line_search = arg(5, 1.0) != 0.0;
     let projected_newton = arg(6, f64::from(u8::from(NewtonOptions::default().projected_newton))) != 0.0;
+    let budget = arg(7, 0.0) as usize;
+    let solver = if budget > 0 { NonlinearSolverKind::quasi_newton(budget) } else { NonlinearSolverKind::Newton };
     let h = 1.0 / 30.0;
 
     let mut sys = match Cloth::new(n).stiffness(1e6).bend_stiffness(1e6).build() {
@@ -43,11 +47,12 @@ fn main() {
         .project_definite(project_definite)
         .line_search(line_search)
         .projected_newton(projected_newton)
-        .adaptive_halving(true);
+        .adaptive_halving(true)
+        .solver(solver);
     let mut be = BackwardEuler::new(options);
     println!(
         "cloth {n}x{n} ({} particles, {} unknowns), k = 1e6 N/m, h = 1/30 s, relative residual {rtol:e}, \
-         projected Newton {projected_newton}",
+         projected Newton {projected_newton}, solver {solver:?}",
         sys.len(),
         3 * (sys.len() - 2)
     );
@@ -58,11 +63,13 @@ fn main() {
         let stats = sys.step(&mut be, h).unwrap_or_else(|e| panic!("frame {frame}: {e}"));
         total.accumulate(&stats);
         println!(
-            "frame {frame:3}: {:8.1} ms, {:3} Newton iterations, {:3} factorizations, {} halvings",
+            "frame {frame:3}: {:8.1} ms, {:3} Newton iterations, {:3} factorizations, {} halvings, residual {:.3e} m/s{}",
             t.elapsed().as_secs_f64() * 1e3,
             stats.newton_iterations,
             stats.factorizations,
             stats.step_halvings,
+            stats.residual,
+            if stats.converged() { "" } else { " (budget spent)" },
         );
     }
     let wall = start.elapsed().as_secs_f64();

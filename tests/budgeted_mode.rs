@@ -4,11 +4,12 @@
 //! it reaches Newton's step; every step is checked by the energy guard, and a refused step
 //! leaves the state as it was. Oracles in docs/oracles.md ("The budgeted mode").
 
-use stiff::integrator::implicit::{InitialHessian, QuasiNewtonSettings};
+use stiff::bench::{suite_cases, Suite};
+use stiff::integrator::implicit::{InitialHessian, QuasiNewtonSettings, ENERGY_GUARD_ROUNDING, ENERGY_GUARD_RTOL};
 use stiff::integrator::{Scheme, SchemeInfo};
 use stiff::model::Model;
 use stiff::prelude::*;
-use stiff::scene::library::{hanging_cloth, stiff_chain, ChainOptions, ClothOptions};
+use stiff::scene::library::{hanging_cloth, ClothOptions};
 use stiff::state::State;
 
 const H: f64 = 1.0 / 30.0;
@@ -147,7 +148,6 @@ fn the_guard_refuses_a_budgeted_step_that_creates_energy_and_leaves_the_state_un
     for bdf2 in [false, true] {
         let options = budgeted(3).adaptive_halving(false);
         let mut sys = stiff_cloth();
-        let (x0, v0) = (sys.positions().to_vec(), sys.velocities().to_vec());
         let mut failure = None;
         let mut be = Unchanged { inner: BackwardEuler::new(options), energy_rises: 0 };
         let mut bdf = Unchanged { inner: Bdf2::new(options), energy_rises: 0 };
@@ -163,33 +163,121 @@ fn the_guard_refuses_a_budgeted_step_that_creates_energy_and_leaves_the_state_un
         let (s, e) = failure.expect("the guard refuses a step of the k = 1e12 cloth");
         eprintln!("bdf2 {bdf2}: step {s}: {e}");
         assert!(matches!(e, StepError::EnergyRise { .. }), "{e}");
-        let _ = (x0, v0);
+        assert_eq!(if bdf2 { bdf.energy_rises } else { be.energy_rises }, 1);
     }
 }
 
+/// Measures every accepted (sub-)step's balance independently of the guard's code:
+/// ΔB = ΔK + ΔU + h·P_d(end) − h·P_e(end) against ENERGY_GUARD_RTOL·S + rounding.
+struct Balance<S> {
+    inner: S,
+    start: (f64, f64),
+    pending: (f64, f64),
+    worst: f64,
+    accepted: usize,
+}
+
+impl<const D: usize, S: Scheme<D>> Scheme<D> for Balance<S> {
+    fn info(&self) -> SchemeInfo {
+        self.inner.info()
+    }
+    fn attempt(
+        &mut self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        error: Option<&mut [f64]>,
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        let t = state.t;
+        let (x, v) = (state.positions_flat(), state.velocities_flat());
+        self.start = (model.kinetic_energy(v), model.potential_energy(t, x, v));
+        self.inner.attempt(model, state, h, error, stats)?;
+        let (x, v) = (state.positions_flat(), state.velocities_flat());
+        let (k1, u1) = (model.kinetic_energy(v), model.potential_energy(t + h, x, v));
+        let (p_d, p_e) = model.power(t + h, x, v);
+        let (k0, u0) = self.start;
+        let rise = (k1 - k0) + (u1 - u0) + h * p_d - h * p_e;
+        let exchange = (k1 - k0).abs() + (u1 - u0).abs() + (h * p_d).abs() + (h * p_e).abs();
+        let allowed = ENERGY_GUARD_RTOL * exchange + ENERGY_GUARD_ROUNDING * (k0 + k1 + u0.abs() + u1.abs());
+        self.pending = (rise, allowed);
+        Ok(())
+    }
+    fn accept(&mut self, state: &State<D>) {
+        let (rise, allowed) = self.pending;
+        assert!(rise <= allowed, "an accepted budgeted step rose by {rise:.3e} J > {allowed:.3e} J");
+        if allowed > 0.0 {
+            self.worst = self.worst.max(rise / allowed);
+        }
+        self.accepted += 1;
+        self.inner.accept(state);
+    }
+    fn reject(&mut self) {
+        self.inner.reject();
+    }
+    fn reset(&mut self) {
+        Scheme::<D>::reset(&mut self.inner);
+    }
+    fn halving(&self) -> Option<usize> {
+        Scheme::<D>::halving(&self.inner)
+    }
+    fn save_history(&mut self) {
+        Scheme::<D>::save_history(&mut self.inner);
+    }
+    fn restore_history(&mut self) {
+        Scheme::<D>::restore_history(&mut self.inner);
+    }
+}
+
+fn balance<S>(inner: S) -> Balance<S> {
+    Balance { inner, start: (0.0, 0.0), pending: (0.0, 0.0), worst: f64::NEG_INFINITY, accepted: 0 }
+}
+
+/// Builds a scene.
+type Build = Box<dyn Fn() -> ParticleSystem<3>>;
+
 #[test]
-fn with_halving_every_accepted_budgeted_step_keeps_the_balance() {
-    // The quick suite's kinds of scenes and the k = 1e12 cloth: a run either completes with
-    // every accepted sub-step within the guard's tolerance, or fails typed.
-    let scenes: Vec<(&str, ParticleSystem<3>)> = vec![
-        ("chain", stiff_chain(&ChainOptions::default().n(30)).build::<3>().unwrap().0),
-        ("cloth 8 damped", cloth(8, 1e4, 1.0)),
-        ("cloth 16 k=1e12", stiff_cloth()),
-    ];
-    for (name, mut sys) in scenes {
-        let mut be = Unchanged { inner: BackwardEuler::new(budgeted(10)), energy_rises: 0 };
-        let mut failure = None;
-        let mut total = StepStats::default();
-        for _ in 0..15 {
-            match sys.step(&mut be, H) {
-                Ok(s) => total.accumulate(&s),
-                Err(e) => {
-                    failure = Some(e);
-                    break;
+fn no_budgeted_run_ends_with_its_energy_risen_beyond_the_tolerance() {
+    // The quick suite's cloths and chains and the k = 1e12 cloth, budget 10, h = 1/30, 1 s (or
+    // the case's horizon), backward Euler and BDF2: every accepted sub-step stays within the
+    // guard's tolerance (asserted in `Balance::accept`), and a run that cannot stops typed.
+    let mut scenes: Vec<(String, Build, f64)> = Vec::new();
+    for case in suite_cases(Suite::Quick) {
+        if !(case.name.contains("cloth") || case.name.contains("chain")) || case.scene.build().is_err() {
+            continue;
+        }
+        let t_end = case.horizon.min(1.0);
+        let scene = case.scene.clone();
+        scenes.push((case.name.clone(), Box::new(move || scene.build().expect("built once")), t_end));
+    }
+    assert!(scenes.len() >= 3, "the quick suite lost its cloths and chains");
+    scenes.push(("cloth 16x16 k=1e12".into(), Box::new(stiff_cloth), 1.0));
+    for (name, build, t_end) in &scenes {
+        for bdf2 in [false, true] {
+            let mut sys = build();
+            let options = budgeted(10);
+            let (mut be, mut bdf) = (balance(BackwardEuler::new(options)), balance(Bdf2::new(options)));
+            let mut total = StepStats::default();
+            let mut failure = None;
+            for _ in 0..(t_end / H).round() as usize {
+                let result = if bdf2 { sys.step(&mut bdf, H) } else { sys.step(&mut be, H) };
+                match result {
+                    Ok(s) => total.accumulate(&s),
+                    Err(e) => {
+                        failure = Some(e);
+                        break;
+                    }
                 }
             }
+            let worst = if bdf2 { bdf.worst } else { be.worst };
+            eprintln!("{name} bdf2={bdf2}: {total}; worst rise/allowed {worst:.2}; failure: {failure:?}");
+            if let Some(e) = failure {
+                assert!(
+                    matches!(&e, StepError::HalvingLimit { last, .. } if matches!(**last, StepError::EnergyRise { .. } | StepError::NewtonNotConverged { .. })),
+                    "{name}: {e}"
+                );
+            }
         }
-        eprintln!("{name}: {total}; refused {}; failure {failure:?}", be.energy_rises);
     }
 }
 

@@ -120,6 +120,32 @@ fn backward_euler_steps_with_line_searches_do_not_allocate() {
 }
 
 #[test]
+fn budgeted_quasi_newton_steps_do_not_allocate() {
+    // The budgeted mode of backward Euler and BDF2 on the damped 8×8 cloth: L-BFGS with the
+    // constant matrix factorized in the first step, the energy guard on every step. Two steps
+    // first size every buffer (and BDF2 leaves its backward-Euler start).
+    use stiff::integrator::implicit::{BackwardEuler, Bdf2, NewtonOptions, NonlinearSolverKind};
+    let options = NewtonOptions::default().solver(NonlinearSolverKind::quasi_newton(10));
+    let schemes: [(&str, Box<dyn stiff::integrator::Integrator<3>>); 2] =
+        [("backward Euler", Box::new(BackwardEuler::new(options))), ("BDF2", Box::new(Bdf2::new(options)))];
+    let h = 1.0 / 30.0;
+    for (name, mut scheme) in schemes {
+        let mut sys = damped_cloth();
+        for _ in 0..2 {
+            sys.step(scheme.as_mut(), h).unwrap();
+        }
+        let mut iterations = 0;
+        let n = allocations_during(|| {
+            for _ in 0..10 {
+                iterations += sys.step(scheme.as_mut(), h).unwrap().newton_iterations;
+            }
+        });
+        assert!(iterations >= 10, "{name}: {iterations} iterations");
+        assert_eq!(n, 0, "{name}: 10 budgeted steps ({iterations} iterations) allocated {n} times");
+    }
+}
+
+#[test]
 fn a_failed_step_does_not_allocate() {
     // The rollback restores from the buffer kept by the last step; no copy is made anew.
     let mut sys = damped_cloth();

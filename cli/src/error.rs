@@ -27,6 +27,9 @@ pub enum CliError {
         /// The output file asked for.
         output: PathBuf,
     },
+    /// `--budget` with `--solver newton` (Newton runs to convergence, it has no budget).
+    #[error("--budget applies to --solver quasi-newton; Newton runs to convergence (see --help)")]
+    BudgetWithNewton,
     /// The run stopped early or was not started (limits, a failed step, the energy check).
     #[error(transparent)]
     Run(stiff::scene::RunError),

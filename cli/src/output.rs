@@ -63,6 +63,11 @@ pub struct Stats {
     pub time_assembly_s: f64,
     pub time_factorization_s: f64,
     pub time_solve_s: f64,
+    /// Nonlinear solves that stopped at their budget (`--solver quasi-newton`).
+    pub unconverged_solves: usize,
+    /// The residual the last solve reached and its tolerance (m/s).
+    pub last_residual: f64,
+    pub last_residual_tolerance: f64,
 }
 
 impl Stats {
@@ -86,6 +91,9 @@ impl Stats {
             time_assembly_s: s.time_assembly.as_secs_f64(),
             time_factorization_s: s.time_factorization.as_secs_f64(),
             time_solve_s: s.time_solve.as_secs_f64(),
+            unconverged_solves: s.unconverged_solves,
+            last_residual: s.residual,
+            last_residual_tolerance: s.residual_tolerance,
         }
     }
 }

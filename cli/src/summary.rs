@@ -75,6 +75,13 @@ pub fn print(r: &RunReport, w: &mut impl Write) -> io::Result<()> {
         "newton       {} iterations ({:.2} per step), {} factorizations, {} factorization reuses",
         s.newton_iterations, s.newton_iterations_per_step, s.factorizations, s.factorization_reuses
     )?;
+    if s.unconverged_solves > 0 {
+        writeln!(
+            w,
+            "  budget     {} solves stopped at their iteration budget (last residual {:.3e} m/s, tolerance {:.3e})",
+            s.unconverged_solves, s.last_residual, s.last_residual_tolerance
+        )?;
+    }
     writeln!(w, "energy [J]    {:>14}{:>14}{:>14}{:>14}", "kinetic", "potential", "dissipated", "balance")?;
     energy_row(w, "t = 0", &r.energy_start)?;
     energy_row(w, &format!("t = {}", Num(r.t)), &r.energy)?;

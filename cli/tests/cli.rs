@@ -431,3 +431,36 @@ fn bench_references_only_computes_then_reads_the_cache_and_the_shipped_directory
     assert!(third.ends_with("stored"), "{third}");
     assert!(!fresh.join("cache").exists(), "a shipped reference is not copied into the cache");
 }
+
+#[test]
+fn run_with_the_budgeted_solver_reports_the_residual_it_reached() {
+    let scene = generated("budget-cloth.json", &["scene", "cloth", "--n", "6"]);
+    let scene = scene.to_str().unwrap();
+    let output = scratch("budget-cloth-final.json");
+    let run = ["run", scene, "--integrator", "backward-euler", "--dt", "0.05", "--t-end", "0.2"];
+    let budgeted = [&run[..], &["--solver", "quasi-newton", "--budget", "2", "--output", output.to_str().unwrap()]];
+    let out = stiff(&budgeted.concat());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let summary = text(&out.stdout);
+    assert!(summary.contains("stopped at their iteration budget"), "{summary}");
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&output).unwrap()).unwrap();
+    let stats = &json["stats"];
+    let (steps, iterations) = (stats["steps"].as_u64().unwrap(), stats["newton_iterations"].as_u64().unwrap());
+    let halvings = stats["step_halvings"].as_u64().unwrap();
+    assert_eq!(steps, 4);
+    // At most the budget per (sub-)step: every halving adds two sub-steps for one refused attempt.
+    assert!(iterations <= 2 * (steps + 2 * halvings), "{stats}");
+    assert!(stats["unconverged_solves"].as_u64().is_some_and(|u| u > 0), "{stats}");
+    assert!(stats["last_residual"].as_f64().unwrap() > stats["last_residual_tolerance"].as_f64().unwrap());
+    // Newton has no budget; an unknown solver is a usage error.
+    let out = stiff(&[&run[..], &["--solver", "newton", "--budget", "3"]].concat());
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains("--budget applies to --solver quasi-newton"), "{}", text(&out.stderr));
+    let out = stiff(&[&run[..], &["--solver", "gauss-seidel"]].concat());
+    assert_eq!(out.status.code(), Some(2));
+    // --budget alone selects the budgeted mode; Newton converges and stops at no budget.
+    let out = stiff(&[&run[..], &["--budget", "1"]].concat());
+    assert!(out.status.success() && text(&out.stdout).contains("iteration budget"), "{}", text(&out.stdout));
+    let out = stiff(&[&run[..], &["--solver", "newton"]].concat());
+    assert!(out.status.success() && !text(&out.stdout).contains("iteration budget"), "{}", text(&out.stdout));
+}
