@@ -4,14 +4,16 @@
 //! ```text
 //! cargo run --release --example implicit_cloth -- [n=81] [frames=30] [rtol=1e-8] [max_iterations=40] \
 //!     [project_definite=0] [line_search=1] [projected_newton=default] [trust_region=default] \
-//!     [predictor=0]
+//!     [predictor=0] [budget=0]
 //! ```
 //! (`project_definite`, `line_search`, `projected_newton` and `trust_region` are the
 //! [`NewtonOptions`] fields of those names, 0 or 1; `projected_newton` and `trust_region` are
 //! left at their defaults unless given; `predictor` 0 starts Newton from v₀, 1 from
-//! `Predictor::LINEAR`.) The last line also times one factorization + solve of the run's last
-//! Newton matrix by the library's direct solver (faer's Cholesky, or LDLᵀ when indefinite; best
-//! of 3) and prints the frame time as a multiple of it.
+//! `Predictor::LINEAR`; `budget` > 0 runs the budgeted quasi-Newton mode instead of Newton,
+//! [`NonlinearSolverKind::QuasiNewton`] with that many iterations per frame;
+//! `examples/budgeted_cloth.rs` measures it in full.) The last line also times one
+//! factorization + solve of the run's last Newton matrix by the library's direct solver (faer's
+//! Cholesky, or LDLᵀ when indefinite; best of 3) and prints the frame time as a multiple of it.
 //! The cloth is the one of the tests and the README's implicit figures,
 //! `Cloth::new(n).stiffness(1e6).bend_stiffness(1e6)`: an n×n grid (6 561 particles at n = 81) in
 //! the xy-plane, 1 kg in total, two corners of one edge pinned, structural + shear + bend springs
@@ -36,6 +38,8 @@ fn main() {
     let projected_newton = arg(6, f64::from(u8::from(NewtonOptions::default().projected_newton))) != 0.0;
     let trust_region = arg(7, f64::from(u8::from(NewtonOptions::default().trust_region))) != 0.0;
     let predictor = if arg(8, 0.0) != 0.0 { Predictor::LINEAR } else { Predictor::Start };
+    let budget = arg(9, 0.0) as usize;
+    let solver = if budget > 0 { NonlinearSolverKind::quasi_newton(budget) } else { NonlinearSolverKind::Newton };
     let h = 1.0 / 30.0;
 
     let mut sys = match Cloth::new(n).stiffness(1e6).bend_stiffness(1e6).build() {
@@ -53,11 +57,12 @@ fn main() {
         .line_search(line_search)
         .projected_newton(projected_newton)
         .trust_region(trust_region)
-        .adaptive_halving(true);
+        .adaptive_halving(true)
+        .solver(solver);
     let mut be = BackwardEuler::new(options).with_predictor(predictor);
     println!(
         "cloth {n}x{n} ({} particles, {} unknowns), k = 1e6 N/m, h = 1/30 s, relative residual {rtol:e}, \
-         projected Newton {projected_newton}, trust region {trust_region}, predictor {predictor:?}",
+         projected Newton {projected_newton}, trust region {trust_region}, predictor {predictor:?}, solver {solver:?}",
         sys.len(),
         3 * (sys.len() - 2)
     );
@@ -68,11 +73,13 @@ fn main() {
         let stats = sys.step(&mut be, h).unwrap_or_else(|e| panic!("frame {frame}: {e}"));
         total.accumulate(&stats);
         println!(
-            "frame {frame:3}: {:8.1} ms, {:3} Newton iterations, {:3} factorizations, {} halvings",
+            "frame {frame:3}: {:8.1} ms, {:3} Newton iterations, {:3} factorizations, {} halvings, residual {:.3e} m/s{}",
             t.elapsed().as_secs_f64() * 1e3,
             stats.newton_iterations,
             stats.factorizations,
             stats.step_halvings,
+            stats.residual,
+            if stats.converged() { "" } else { " (budget spent)" },
         );
     }
     let wall = start.elapsed().as_secs_f64();

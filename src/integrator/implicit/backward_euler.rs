@@ -1,5 +1,6 @@
 use super::common::{
-    end_derivative, fit, free_accelerations, velocity_stage, write_end, write_estimate, ImplicitSolver, StartPoint,
+    end_derivative, fit, free_accelerations, velocity_stage, write_end, write_estimate, BudgetGuard, ImplicitSolver,
+    StartPoint,
 };
 use super::damping_reference::DampingReference;
 use super::{NewtonOptions, NewtonSolver, Predictor};
@@ -27,6 +28,12 @@ use crate::state::State;
 /// acceleration) and a₀ the acceleration at the start (carried over from the previous step,
 /// else one force evaluation). The estimate is O(h²): the controller's order is k = 2. A fixed
 /// step computes no estimate.
+///
+/// With [`NewtonOptions::solver`] = [`super::NonlinearSolverKind::QuasiNewton`] (the budgeted
+/// mode) the step is solved by L-BFGS within an iteration budget instead and checked by the
+/// energy guard ([`super::StepEnergy`], as [`super::LinearizedBackwardEuler`]): a step that
+/// creates energy is halved when [`NewtonOptions::adaptive_halving`] is on, else fails with
+/// [`StepError::EnergyRise`], the state as before the step.
 ///
 /// ```
 /// use stiff::prelude::*;
@@ -202,10 +209,11 @@ impl<const D: usize> Scheme<D> for BackwardEuler {
             }
             _ => &self.v0,
         };
+        let guard = BudgetGuard::start(newton, model, state);
         // Fixed steps freeze the dampers along d̂(x_n) (`DampingJacobian::Frozen`): an O(h)
         // direction error, which keeps order 1; error-controlled ones see the true force.
         let x0 = &self.x0;
-        self.reference.solve(error.is_none(), |k| x0[k], newton, model, state, &problem, guess, stats)?;
+        self.reference.solve_step(error.is_none(), |k| x0[k], newton, model, state, &problem, guess, stats)?;
         let v1 = newton.solution();
         for k in 0..n {
             self.x1[k] = self.x0[k] + h * v1[k];
@@ -213,6 +221,7 @@ impl<const D: usize> Scheme<D> for BackwardEuler {
         }
         let dofs = newton.dofs();
         write_end(state, dofs, &self.x1, v1);
+        guard.check(model, state, h, (dofs, &self.x0, &self.v0), stats)?;
         if let Some(error) = error {
             for k in 0..n {
                 self.e_x[k] = 0.5 * h * (v1[k] - self.v0[k]);

@@ -1,5 +1,6 @@
 use super::common::{
-    end_derivative, fit, free_accelerations, velocity_stage, write_end, write_estimate, ImplicitSolver, StartPoint,
+    end_derivative, fit, free_accelerations, velocity_stage, write_end, write_estimate, BudgetGuard, ImplicitSolver,
+    StartPoint,
 };
 use super::damping_reference::DampingReference;
 use super::{NewtonOptions, NewtonSolver};
@@ -65,6 +66,12 @@ struct Saved {
 /// e = (1+ω)/(2+3ω)·(y₁ − p) (2/5 at ω = 1) estimates the local error, of order k = 3. The
 /// backward-Euler start uses its own estimate (h/2)(F₁ − F₀). Error control caps the step
 /// ratio at [`MAX_RATIO`]. A fixed step computes no estimate.
+///
+/// With [`NewtonOptions::solver`] = [`super::NonlinearSolverKind::QuasiNewton`] (the budgeted
+/// mode) the step is solved by L-BFGS within an iteration budget and checked by the energy
+/// guard ([`super::StepEnergy`], with backward Euler's end-point quadrature of the
+/// dissipation over the step h), halved or refused with [`StepError::EnergyRise`] as
+/// [`super::BackwardEuler`]'s.
 ///
 /// ```
 /// use stiff::prelude::*;
@@ -289,13 +296,14 @@ impl<const D: usize> Scheme<D> for Bdf2 {
             (h, 0.0)
         };
         let problem = velocity_stage(t, h, t + h, &self.x_bar, c, &self.v_bar);
+        let guard = BudgetGuard::start(newton, model, state);
         // Fixed steps freeze the dampers along d̂(x̄), x̄ = x_n + ω(x_n − x_{n−1}) (= 2x_n − x_{n−1}
         // at constant step; x_n for the backward-Euler start): an O(h²) error in the end point's
         // direction, which keeps order 2 (`DampingJacobian::Frozen`).
         let (x0, x_prev) = (&self.x0, &hist.x_prev);
         let x_ref = |k: usize| if with_history { x0[k] + w * (x0[k] - x_prev[k]) } else { x0[k] };
         let freeze = error.is_none();
-        self.reference.solve(freeze, x_ref, newton, model, state, &problem, &self.guess, stats)?;
+        self.reference.solve_step(freeze, x_ref, newton, model, state, &problem, &self.guess, stats)?;
         let v1 = newton.solution();
         for k in 0..n {
             self.x1[k] = self.x_bar[k] + c * v1[k];
@@ -303,6 +311,7 @@ impl<const D: usize> Scheme<D> for Bdf2 {
         }
         let dofs = newton.dofs();
         write_end(state, dofs, &self.x1, v1);
+        guard.check(model, state, h, (dofs, &self.x0, &self.v0), stats)?;
         if let Some(error) = error {
             if with_history {
                 let (w2, factor) = (w * w, (1.0 + w) / (2.0 + 3.0 * w));

@@ -44,8 +44,47 @@ impl DampingReference {
         guess: &[f64],
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
+        self.solve_with(NewtonSolver::solve, freeze, x_ref, newton, model, state, problem, guess, stats)
+    }
+
+    /// [`DampingReference::solve`] by [`NewtonSolver::solve_step`]: Newton, or the budgeted
+    /// quasi-Newton mode when the options ask for it (backward Euler and BDF2).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn solve_step<const D: usize>(
+        &mut self,
+        freeze: bool,
+        x_ref: impl Fn(usize) -> f64,
+        newton: &mut NewtonSolver,
+        model: &mut Model<D>,
+        state: &State<D>,
+        problem: &NewtonProblem<'_>,
+        guess: &[f64],
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        self.solve_with(NewtonSolver::solve_step, freeze, x_ref, newton, model, state, problem, guess, stats)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn solve_with<const D: usize>(
+        &mut self,
+        solve: fn(
+            &mut NewtonSolver,
+            &mut Model<D>,
+            &NewtonProblem<'_>,
+            &[f64],
+            &mut StepStats,
+        ) -> Result<(), StepError>,
+        freeze: bool,
+        x_ref: impl Fn(usize) -> f64,
+        newton: &mut NewtonSolver,
+        model: &mut Model<D>,
+        state: &State<D>,
+        problem: &NewtonProblem<'_>,
+        guess: &[f64],
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
         let frozen = freeze && self.enabled && self.freeze(model, state, newton.dofs(), problem.t_eval, x_ref);
-        let result = newton.solve(model, problem, guess, stats);
+        let result = solve(newton, model, problem, guess, stats);
         if frozen {
             model.freeze_damping_directions(problem.t_eval, None);
         }
