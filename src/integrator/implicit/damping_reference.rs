@@ -13,6 +13,10 @@ use crate::integrator::{StepError, StepStats};
 use crate::model::Model;
 use crate::state::State;
 
+/// A solve of [`NewtonSolver`]: Newton alone, or by the options' solver kind.
+type SolveFn<const D: usize> =
+    fn(&mut NewtonSolver, &mut Model<D>, &NewtonProblem<'_>, &[f64], &mut StepStats) -> Result<(), StepError>;
+
 /// x̄ over all particles and over the free DOFs, sized once, and whether the scheme freezes.
 #[derive(Clone, Debug)]
 pub(crate) struct DampingReference {
@@ -67,13 +71,7 @@ impl DampingReference {
     #[allow(clippy::too_many_arguments)]
     fn solve_with<const D: usize>(
         &mut self,
-        solve: fn(
-            &mut NewtonSolver,
-            &mut Model<D>,
-            &NewtonProblem<'_>,
-            &[f64],
-            &mut StepStats,
-        ) -> Result<(), StepError>,
+        solve: SolveFn<D>,
         freeze: bool,
         x_ref: impl Fn(usize) -> f64,
         newton: &mut NewtonSolver,
