@@ -213,7 +213,17 @@ impl<const D: usize> Scheme<D> for BackwardEuler {
         // Fixed steps freeze the dampers along d̂(x_n) (`DampingJacobian::Frozen`): an O(h)
         // direction error, which keeps order 1; error-controlled ones see the true force.
         let x0 = &self.x0;
-        self.reference.solve_step(error.is_none(), |k| x0[k], newton, model, state, &problem, guess, stats)?;
+        self.reference.solve(
+            NewtonSolver::solve_step,
+            error.is_none(),
+            |k| x0[k],
+            newton,
+            model,
+            state,
+            &problem,
+            guess,
+            stats,
+        )?;
         let v1 = newton.solution();
         for k in 0..n {
             self.x1[k] = self.x0[k] + h * v1[k];

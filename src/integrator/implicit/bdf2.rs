@@ -303,7 +303,17 @@ impl<const D: usize> Scheme<D> for Bdf2 {
         let (x0, x_prev) = (&self.x0, &hist.x_prev);
         let x_ref = |k: usize| if with_history { x0[k] + w * (x0[k] - x_prev[k]) } else { x0[k] };
         let freeze = error.is_none();
-        self.reference.solve_step(freeze, x_ref, newton, model, state, &problem, &self.guess, stats)?;
+        self.reference.solve(
+            NewtonSolver::solve_step,
+            freeze,
+            x_ref,
+            newton,
+            model,
+            state,
+            &problem,
+            &self.guess,
+            stats,
+        )?;
         let v1 = newton.solution();
         for k in 0..n {
             self.x1[k] = self.x_bar[k] + c * v1[k];

@@ -33,43 +33,13 @@ impl Default for DampingReference {
 }
 
 impl DampingReference {
-    /// Solves `problem` with the dampers frozen at x̄ (free DOFs: `x_ref(k)`, the others at
-    /// their position at the problem's evaluation time), then thaws them, whatever the outcome.
-    /// With `freeze` false, or freezing disabled, this is the plain solve.
+    /// Solves `problem` by `solve` ([`NewtonSolver::solve`], or [`NewtonSolver::solve_step`]
+    /// where the options' solver kind applies: backward Euler and BDF2) with the dampers frozen
+    /// at x̄ (free DOFs: `x_ref(k)`, the others at their position at the problem's evaluation
+    /// time), then thaws them, whatever the outcome. With `freeze` false, or freezing disabled,
+    /// this is the plain solve.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn solve<const D: usize>(
-        &mut self,
-        freeze: bool,
-        x_ref: impl Fn(usize) -> f64,
-        newton: &mut NewtonSolver,
-        model: &mut Model<D>,
-        state: &State<D>,
-        problem: &NewtonProblem<'_>,
-        guess: &[f64],
-        stats: &mut StepStats,
-    ) -> Result<(), StepError> {
-        self.solve_with(NewtonSolver::solve, freeze, x_ref, newton, model, state, problem, guess, stats)
-    }
-
-    /// [`DampingReference::solve`] by [`NewtonSolver::solve_step`]: Newton, or the budgeted
-    /// quasi-Newton mode when the options ask for it (backward Euler and BDF2).
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn solve_step<const D: usize>(
-        &mut self,
-        freeze: bool,
-        x_ref: impl Fn(usize) -> f64,
-        newton: &mut NewtonSolver,
-        model: &mut Model<D>,
-        state: &State<D>,
-        problem: &NewtonProblem<'_>,
-        guess: &[f64],
-        stats: &mut StepStats,
-    ) -> Result<(), StepError> {
-        self.solve_with(NewtonSolver::solve_step, freeze, x_ref, newton, model, state, problem, guess, stats)
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn solve_with<const D: usize>(
         &mut self,
         solve: SolveFn<D>,
         freeze: bool,

@@ -154,7 +154,7 @@ impl<const D: usize> Scheme<D> for ImplicitMidpoint {
         let (x0, v0) = (&self.x0, &self.v0);
         let freeze = _error.is_none();
         let x_ref = |k: usize| x0[k] + 0.5 * h * v0[k];
-        self.reference.solve(freeze, x_ref, newton, model, state, &problem, &self.v0, stats)?;
+        self.reference.solve(NewtonSolver::solve, freeze, x_ref, newton, model, state, &problem, &self.v0, stats)?;
         let v1 = newton.solution();
         for k in 0..n {
             self.x1[k] = self.x0[k] + 0.5 * h * (self.v0[k] + v1[k]);

@@ -147,7 +147,7 @@ impl<const D: usize> Scheme<D> for LinearizedBackwardEuler {
         let problem = NewtonProblem { single_iteration: true, ..velocity_stage(t, h, t + h, &self.x0, h, &self.v0) };
         // The dampers frozen along d̂(x_n) (`DampingJacobian::Frozen`): a symmetric system.
         let x0 = &self.x0;
-        self.reference.solve(true, |k| x0[k], newton, model, state, &problem, &self.v0, stats)?;
+        self.reference.solve(NewtonSolver::solve, true, |k| x0[k], newton, model, state, &problem, &self.v0, stats)?;
         let v1 = newton.solution();
         for ((x1, x0), v) in self.x1.iter_mut().zip(&self.x0).zip(v1) {
             *x1 = x0 + h * v;
