@@ -4,13 +4,13 @@
 //! it reaches Newton's step; every step is checked by the energy guard, and a refused step
 //! leaves the state as it was. Oracles in docs/oracles.md ("The budgeted mode").
 
+mod common;
+
+use common::watched::Watched;
 use stiff::bench::{suite_cases, Suite};
-use stiff::integrator::implicit::{InitialHessian, QuasiNewtonSettings, ENERGY_GUARD_ROUNDING, ENERGY_GUARD_RTOL};
-use stiff::integrator::{Scheme, SchemeInfo};
-use stiff::model::Model;
+use stiff::integrator::implicit::{InitialHessian, QuasiNewtonSettings};
 use stiff::prelude::*;
 use stiff::scene::library::{hanging_cloth, ClothOptions};
-use stiff::state::State;
 
 const H: f64 = 1.0 / 30.0;
 
@@ -92,53 +92,6 @@ fn a_small_budget_reports_the_residual_it_reached() {
     assert_eq!((next.factorizations, next.factorization_reuses), (0, 1), "{next}");
 }
 
-/// Wraps a scheme: every failed attempt must leave the state bit-identical.
-struct Unchanged<S> {
-    inner: S,
-    energy_rises: usize,
-}
-
-impl<const D: usize, S: Scheme<D>> Scheme<D> for Unchanged<S> {
-    fn info(&self) -> SchemeInfo {
-        self.inner.info()
-    }
-    fn attempt(
-        &mut self,
-        model: &mut Model<D>,
-        state: &mut State<D>,
-        h: f64,
-        error: Option<&mut [f64]>,
-        stats: &mut StepStats,
-    ) -> Result<(), StepError> {
-        let (x0, v0) = (state.positions_flat().to_vec(), state.velocities_flat().to_vec());
-        let result = self.inner.attempt(model, state, h, error, stats);
-        if let Err(e) = &result {
-            assert_eq!(state.positions_flat(), &x0[..], "{e}");
-            assert_eq!(state.velocities_flat(), &v0[..], "{e}");
-            self.energy_rises += usize::from(matches!(e, StepError::EnergyRise { .. }));
-        }
-        result
-    }
-    fn accept(&mut self, state: &State<D>) {
-        self.inner.accept(state);
-    }
-    fn reject(&mut self) {
-        self.inner.reject();
-    }
-    fn reset(&mut self) {
-        Scheme::<D>::reset(&mut self.inner);
-    }
-    fn halving(&self) -> Option<usize> {
-        Scheme::<D>::halving(&self.inner)
-    }
-    fn save_history(&mut self) {
-        Scheme::<D>::save_history(&mut self.inner);
-    }
-    fn restore_history(&mut self) {
-        Scheme::<D>::restore_history(&mut self.inner);
-    }
-}
-
 fn stiff_cloth() -> ParticleSystem<3> {
     Cloth::new(16).stiffness(1e12).bend_stiffness(1e10).build().unwrap()
 }
@@ -149,8 +102,8 @@ fn the_guard_refuses_a_budgeted_step_that_creates_energy_and_leaves_the_state_un
         let options = budgeted(3).adaptive_halving(false);
         let mut sys = stiff_cloth();
         let mut failure = None;
-        let mut be = Unchanged { inner: BackwardEuler::new(options), energy_rises: 0 };
-        let mut bdf = Unchanged { inner: Bdf2::new(options), energy_rises: 0 };
+        let mut be = Watched::new(BackwardEuler::new(options));
+        let mut bdf = Watched::new(Bdf2::new(options));
         for s in 0..30 {
             let (x, v, t) = (sys.positions().to_vec(), sys.velocities().to_vec(), sys.time());
             let result = if bdf2 { sys.step(&mut bdf, H) } else { sys.step(&mut be, H) };
@@ -167,72 +120,6 @@ fn the_guard_refuses_a_budgeted_step_that_creates_energy_and_leaves_the_state_un
     }
 }
 
-/// Measures every accepted (sub-)step's balance independently of the guard's code:
-/// ΔB = ΔK + ΔU + h·P_d(end) − h·P_e(end) against ENERGY_GUARD_RTOL·S + rounding.
-struct Balance<S> {
-    inner: S,
-    start: (f64, f64),
-    pending: (f64, f64),
-    worst: f64,
-    accepted: usize,
-}
-
-impl<const D: usize, S: Scheme<D>> Scheme<D> for Balance<S> {
-    fn info(&self) -> SchemeInfo {
-        self.inner.info()
-    }
-    fn attempt(
-        &mut self,
-        model: &mut Model<D>,
-        state: &mut State<D>,
-        h: f64,
-        error: Option<&mut [f64]>,
-        stats: &mut StepStats,
-    ) -> Result<(), StepError> {
-        let t = state.t;
-        let (x, v) = (state.positions_flat(), state.velocities_flat());
-        self.start = (model.kinetic_energy(v), model.potential_energy(t, x, v));
-        self.inner.attempt(model, state, h, error, stats)?;
-        let (x, v) = (state.positions_flat(), state.velocities_flat());
-        let (k1, u1) = (model.kinetic_energy(v), model.potential_energy(t + h, x, v));
-        let (p_d, p_e) = model.power(t + h, x, v);
-        let (k0, u0) = self.start;
-        let rise = (k1 - k0) + (u1 - u0) + h * p_d - h * p_e;
-        let exchange = (k1 - k0).abs() + (u1 - u0).abs() + (h * p_d).abs() + (h * p_e).abs();
-        let allowed = ENERGY_GUARD_RTOL * exchange + ENERGY_GUARD_ROUNDING * (k0 + k1 + u0.abs() + u1.abs());
-        self.pending = (rise, allowed);
-        Ok(())
-    }
-    fn accept(&mut self, state: &State<D>) {
-        let (rise, allowed) = self.pending;
-        assert!(rise <= allowed, "an accepted budgeted step rose by {rise:.3e} J > {allowed:.3e} J");
-        if allowed > 0.0 {
-            self.worst = self.worst.max(rise / allowed);
-        }
-        self.accepted += 1;
-        self.inner.accept(state);
-    }
-    fn reject(&mut self) {
-        self.inner.reject();
-    }
-    fn reset(&mut self) {
-        Scheme::<D>::reset(&mut self.inner);
-    }
-    fn halving(&self) -> Option<usize> {
-        Scheme::<D>::halving(&self.inner)
-    }
-    fn save_history(&mut self) {
-        Scheme::<D>::save_history(&mut self.inner);
-    }
-    fn restore_history(&mut self) {
-        Scheme::<D>::restore_history(&mut self.inner);
-    }
-}
-
-fn balance<S>(inner: S) -> Balance<S> {
-    Balance { inner, start: (0.0, 0.0), pending: (0.0, 0.0), worst: f64::NEG_INFINITY, accepted: 0 }
-}
-
 /// Builds a scene.
 type Build = Box<dyn Fn() -> ParticleSystem<3>>;
 
@@ -240,7 +127,7 @@ type Build = Box<dyn Fn() -> ParticleSystem<3>>;
 fn no_budgeted_run_ends_with_its_energy_risen_beyond_the_tolerance() {
     // The quick suite's cloths and chains and the k = 1e12 cloth, budget 10, h = 1/30, 1 s (or
     // the case's horizon), backward Euler and BDF2: every accepted sub-step stays within the
-    // guard's tolerance (asserted in `Balance::accept`), and a run that cannot stops typed.
+    // guard's tolerance (measured by `Watched`, asserted below), and a run that cannot stops typed.
     let mut scenes: Vec<(String, Build, f64)> = Vec::new();
     for case in suite_cases(Suite::Quick) {
         if !(case.name.contains("cloth") || case.name.contains("chain")) || case.scene.build().is_err() {
@@ -256,7 +143,7 @@ fn no_budgeted_run_ends_with_its_energy_risen_beyond_the_tolerance() {
         for bdf2 in [false, true] {
             let mut sys = build();
             let options = budgeted(10);
-            let (mut be, mut bdf) = (balance(BackwardEuler::new(options)), balance(Bdf2::new(options)));
+            let (mut be, mut bdf) = (Watched::new(BackwardEuler::new(options)), Watched::new(Bdf2::new(options)));
             let mut total = StepStats::default();
             let mut failure = None;
             for _ in 0..(t_end / H).round() as usize {
@@ -269,7 +156,16 @@ fn no_budgeted_run_ends_with_its_energy_risen_beyond_the_tolerance() {
                     }
                 }
             }
-            let worst = if bdf2 { bdf.worst } else { be.worst };
+            let accepted = if bdf2 { &bdf.accepted } else { &be.accepted };
+            for m in accepted {
+                assert!(
+                    m.rise() <= m.allowed(),
+                    "{name}: an accepted budgeted step rose by {:.3e} J > {:.3e} J",
+                    m.rise(),
+                    m.allowed()
+                );
+            }
+            let worst = if bdf2 { bdf.worst_ratio() } else { be.worst_ratio() };
             eprintln!("{name} bdf2={bdf2}: {total}; worst rise/allowed {worst:.2}; failure: {failure:?}");
             if let Some(e) = failure {
                 assert!(

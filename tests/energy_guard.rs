@@ -8,128 +8,12 @@
 //! `ENERGY_GUARD_RTOL`·S + `ENERGY_GUARD_ROUNDING`·(K₀ + K₁ + |U₀| + |U₁|),
 //! S = |ΔK| + |ΔU| + h·|P_d| + h·|P_e|.
 
-use stiff::integrator::implicit::{StepEnergy, ENERGY_GUARD_ROUNDING, ENERGY_GUARD_RTOL};
-use stiff::integrator::{Scheme, SchemeInfo};
-use stiff::model::Model;
+mod common;
+
+use common::watched::Watched;
+use stiff::integrator::implicit::StepEnergy;
+use stiff::integrator::Scheme;
 use stiff::prelude::*;
-use stiff::state::State;
-
-/// The balance terms of one step, measured by the test.
-#[derive(Clone, Copy, Debug, Default)]
-struct Measured {
-    k0: f64,
-    u0: f64,
-    k1: f64,
-    u1: f64,
-    diss: f64,
-    ext: f64,
-}
-
-impl Measured {
-    fn rise(&self) -> f64 {
-        (self.k1 - self.k0) + (self.u1 - self.u0) + self.diss - self.ext
-    }
-    fn allowed(&self) -> f64 {
-        let s = (self.k1 - self.k0).abs() + (self.u1 - self.u0).abs() + self.diss.abs() + self.ext.abs();
-        ENERGY_GUARD_RTOL * s + ENERGY_GUARD_ROUNDING * (self.k0 + self.k1 + self.u0.abs() + self.u1.abs())
-    }
-}
-
-/// Wraps a scheme: measures every accepted attempt, and checks that every failed attempt left
-/// the state bit-identical (what halving retries from) and failed with a typed error.
-struct Watched<S> {
-    inner: S,
-    start: Measured,
-    x0: Vec<f64>,
-    v0: Vec<f64>,
-    pending: Measured,
-    accepted: Vec<Measured>,
-    energy_rises: usize,
-    potential_rises: usize,
-}
-
-impl<S> Watched<S> {
-    fn new(inner: S) -> Self {
-        Self {
-            inner,
-            start: Measured::default(),
-            x0: Vec::new(),
-            v0: Vec::new(),
-            pending: Measured::default(),
-            accepted: Vec::new(),
-            energy_rises: 0,
-            potential_rises: 0,
-        }
-    }
-}
-
-impl<const D: usize, S: Scheme<D>> Scheme<D> for Watched<S> {
-    fn info(&self) -> SchemeInfo {
-        self.inner.info()
-    }
-    fn attempt(
-        &mut self,
-        model: &mut Model<D>,
-        state: &mut State<D>,
-        h: f64,
-        error: Option<&mut [f64]>,
-        stats: &mut StepStats,
-    ) -> Result<(), StepError> {
-        let t = state.t;
-        let (x, v) = (state.positions_flat(), state.velocities_flat());
-        self.start =
-            Measured { k0: model.kinetic_energy(v), u0: model.potential_energy(t, x, v), ..Measured::default() };
-        self.x0 = x.to_vec();
-        self.v0 = v.to_vec();
-        match self.inner.attempt(model, state, h, error, stats) {
-            Ok(()) => {
-                let (x, v) = (state.positions_flat(), state.velocities_flat());
-                let (p_d, p_e) = model.power(t + h, x, v);
-                self.pending = Measured {
-                    k1: model.kinetic_energy(v),
-                    u1: model.potential_energy(t + h, x, v),
-                    diss: h * p_d,
-                    ext: h * p_e,
-                    ..self.start
-                };
-                Ok(())
-            }
-            Err(e) => {
-                assert_eq!(state.positions_flat(), &self.x0[..], "a failed attempt moved the positions: {e}");
-                assert_eq!(state.velocities_flat(), &self.v0[..], "a failed attempt changed the velocities: {e}");
-                match &e {
-                    StepError::EnergyRise { t: te, h: he, before, after, allowed } => {
-                        assert_eq!((*te, *he), (t, h));
-                        assert!(after > allowed && allowed >= before, "{e}");
-                        // `before` is K₀ + U₀ of the state the attempt started from.
-                        let b = self.start.k0 + self.start.u0;
-                        assert!(
-                            (before - b).abs() <= 1e-12 * (self.start.k0 + self.start.u0.abs()) + 1e-300,
-                            "{before} vs {b}"
-                        );
-                        self.energy_rises += 1;
-                    }
-                    StepError::StepCheckFailed { .. } => self.potential_rises += 1,
-                    other => panic!("unexpected failure of a linearized step: {other}"),
-                }
-                Err(e)
-            }
-        }
-    }
-    fn accept(&mut self, state: &State<D>) {
-        self.accepted.push(self.pending);
-        self.inner.accept(state);
-    }
-    fn reject(&mut self) {
-        self.inner.reject();
-    }
-    fn reset(&mut self) {
-        Scheme::<D>::reset(&mut self.inner);
-    }
-    fn halving(&self) -> Option<usize> {
-        Scheme::<D>::halving(&self.inner)
-    }
-}
 
 fn stiff_cloth() -> ParticleSystem<3> {
     Cloth::new(16).stiffness(1e12).bend_stiffness(1e10).build().unwrap()
@@ -145,9 +29,11 @@ fn run<S: Scheme<3>>(sys: &mut ParticleSystem<3>, scheme: &mut Watched<S>, h: f6
             assert_eq!(sys.velocities(), &v0[..], "velocities changed by the failed step: {e}");
             assert_eq!(sys.time(), t0);
             assert_eq!(sys.energy(), e0);
+            assert_eq!(scheme.other_failures, 0, "unexpected failure of a linearized step: {e}");
             return Some(e);
         }
     }
+    assert_eq!(scheme.other_failures, 0, "unexpected failure of a linearized step");
     None
 }
 

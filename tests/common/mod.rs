@@ -101,6 +101,7 @@ pub fn max_diff(a: &[f64], b: &[f64]) -> f64 {
 }
 
 mod random_scenes;
+pub mod watched;
 // Not every test binary uses the random scenes.
 #[allow(unused_imports)]
 pub use random_scenes::*;
