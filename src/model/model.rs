@@ -512,31 +512,9 @@ impl<const D: usize> Model<D> {
         (k_scale, d_scale): (f64, f64),
         project_definite: bool,
     ) -> bool {
-        self.topo.refresh(&self.forces, &self.kinds);
-        let with_d = self.properties.velocity_dependent && d_scale != 0.0;
-        let d_scale = if with_d { d_scale } else { 0.0 };
-        a.fill(0.0);
-        let pattern = self.topo.current_pattern().expect("refreshed above");
-        let dofs = self.topo.dofs();
-        for (k, &slot) in pattern.diagonal_slots().iter().enumerate() {
-            a[slot] = self.masses[dofs.particle(k / D)];
-        }
-        let ctx = ctx!(self, t, x, v);
-        for (fi, force) in self.forces.iter().enumerate() {
-            if !force.properties().has_jacobian {
-                continue;
-            }
-            let mut w = JacobianWriter::combined(
-                pattern.force_slots(fi),
-                pattern.diagonal_slots(),
-                a,
-                k_scale,
-                d_scale,
-                project_definite,
-            );
-            force.add_jacobian(&ctx, &mut w);
-        }
-        with_d
+        let write =
+            |force: &dyn Force<D>, ctx: &EvalContext<'_, D>, w: &mut JacobianWriter<'_, D>| force.add_jacobian(ctx, w);
+        self.assemble_mass_plus(t, (x, v), a, (k_scale, d_scale), project_definite, write)
     }
 
     /// Writes the constant matrix of the quasi-Newton mode, A₀ = M + k_scale·K̄ + d_scale·D̄,
@@ -549,6 +527,25 @@ impl<const D: usize> Model<D> {
         (x, v): (&[f64], &[f64]),
         a: &mut [f64],
         (k_scale, d_scale): (f64, f64),
+    ) -> bool {
+        let write = |force: &dyn Force<D>, ctx: &EvalContext<'_, D>, w: &mut JacobianWriter<'_, D>| {
+            if !force.add_constant_jacobian(w) {
+                force.add_jacobian(ctx, w);
+            }
+        };
+        self.assemble_mass_plus(t, (x, v), a, (k_scale, d_scale), true, write)
+    }
+
+    /// M + k_scale·K + d_scale·D into `a`, each force's part written by `write` through a
+    /// combined writer (D skipped when no force depends on v); returns whether D was included.
+    fn assemble_mass_plus(
+        &mut self,
+        t: f64,
+        (x, v): (&[f64], &[f64]),
+        a: &mut [f64],
+        (k_scale, d_scale): (f64, f64),
+        project_definite: bool,
+        write: impl Fn(&dyn Force<D>, &EvalContext<'_, D>, &mut JacobianWriter<'_, D>),
     ) -> bool {
         self.topo.refresh(&self.forces, &self.kinds);
         let with_d = self.properties.velocity_dependent && d_scale != 0.0;
@@ -565,10 +562,8 @@ impl<const D: usize> Model<D> {
                 continue;
             }
             let (slots, diagonal) = (pattern.force_slots(fi), pattern.diagonal_slots());
-            let mut w = JacobianWriter::combined(slots, diagonal, a, k_scale, d_scale, true);
-            if !force.add_constant_jacobian(&mut w) {
-                force.add_jacobian(&ctx, &mut w);
-            }
+            let mut w = JacobianWriter::combined(slots, diagonal, a, k_scale, d_scale, project_definite);
+            write(force.as_ref(), &ctx, &mut w);
         }
         with_d
     }
