@@ -264,3 +264,29 @@ fn parallel_spring_forces_do_not_allocate() {
     });
     assert_eq!(n, 0, "steps with parallel spring forces allocated {n} times on the calling thread");
 }
+
+#[test]
+fn error_controlled_vbdf_steps_do_not_allocate() {
+    // The variable-order NDF on the damped 100-particle chain: order and step changes,
+    // re-spaced histories, kept and refreshed factorizations, carried-rate Newton.
+    use stiff::driver::AdaptiveStepper;
+    use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions};
+    let case = stiff::bench::find_case("chain-100-damped").unwrap();
+    let mut sys = case.scene.build().unwrap();
+    sys.set_energy_tracking(false);
+    let o = AdaptiveOptions::with_tolerances(1e-6, 1e-6);
+    let mut s = AdaptiveStepper::new(embedded_scheme(IntegratorKind::Vbdf, &o), o).unwrap();
+    for _ in 0..50 {
+        s.step(&mut sys, case.horizon).unwrap();
+    }
+    let before = *s.stats();
+    let n = allocations_during(|| {
+        for _ in 0..200 {
+            s.step(&mut sys, case.horizon).unwrap();
+        }
+    });
+    let st = s.stats();
+    let (factorizations, orders) = (st.factorizations() - before.factorizations(), s.scheme().info().order);
+    assert!(factorizations > 0, "no factorization in the counted steps");
+    assert_eq!(n, 0, "200 vbdf steps ({factorizations} factorizations, order {orders} at the end) allocated {n} times");
+}

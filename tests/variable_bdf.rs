@@ -146,6 +146,54 @@ fn factorizations_are_kept_across_steps_on_the_damped_chain() {
     // CVODE's rules keep a factorization for up to 20 steps while c = h/α_q moves by ≤ 30 %.
     assert!(st.factorizations() * 8 < st.accepted, "{} factorizations for {} steps", st.factorizations(), st.accepted);
     assert!(per_step < 2.0, "{per_step} Newton iterations per attempt");
+    // CVODE's carried-rate test ends most solves after one update without a residual at it:
+    // about one force evaluation per attempt (two, a residual at the guess and one at the
+    // update, without it: 1 788 steps, 5 023 evaluations at 1e-5 before).
+    let evals = st.force_evaluations() as f64 / st.attempts() as f64;
+    eprintln!("{} predicted convergences, {evals:.2} force evaluations per attempt", st.work.predicted_convergences);
+    assert!(st.work.predicted_convergences * 10 > st.accepted * 7, "{} predicted", st.work.predicted_convergences);
+    assert!(evals < 1.5, "{evals:.2} force evaluations per attempt");
+}
+
+#[test]
+fn the_carried_rate_test_saves_residuals_without_moving_the_result() {
+    // On the pendulum chain at rtol = atol = 1e-7: with and without CVODE's carried-rate test
+    // the runs reach T within the same error of the reference (each well inside the error the
+    // tolerance allows, ~1e-6 here), and with it Newton evaluates fewer residuals.
+    let exact = reference_at(&[T]);
+    let run = |predicted: bool| {
+        let mut sys = chain();
+        let o = AdaptiveOptions::with_tolerances(1e-7, 1e-7);
+        let scheme = VariableBdf::ndf().with_predicted_convergence(predicted);
+        let mut s = AdaptiveStepper::new(Box::new(scheme), o).unwrap();
+        let st = s.run_until(&mut sys, T, |_, _| {}).unwrap();
+        (max_error(sys.positions(), &exact[0].0), st)
+    };
+    let (e_on, on) = run(true);
+    let (e_off, off) = run(false);
+    eprintln!(
+        "carried rate: error {e_on:.3e}, {} steps, {} evaluations, {} predicted; \
+         measured: error {e_off:.3e}, {} steps, {} evaluations",
+        on.accepted,
+        on.force_evaluations(),
+        on.work.predicted_convergences,
+        off.accepted,
+        off.force_evaluations()
+    );
+    assert_eq!(off.work.predicted_convergences, 0);
+    assert!(
+        on.work.predicted_convergences * 2 > on.accepted,
+        "{} predicted of {}",
+        on.work.predicted_convergences,
+        on.accepted
+    );
+    assert!(
+        on.force_evaluations() * 4 < off.force_evaluations() * 3,
+        "{} vs {}",
+        on.force_evaluations(),
+        off.force_evaluations()
+    );
+    assert!(e_on < 3.0 * e_off.max(1e-7), "error {e_on:e} with the carried rate, {e_off:e} without");
 }
 
 #[test]

@@ -57,6 +57,9 @@ pub struct StepStats {
     /// budgeted quasi-Newton mode, [`crate::integrator::implicit::NonlinearSolverKind`]);
     /// their steps were accepted with the residual reached. Always 0 with Newton.
     pub unconverged_solves: usize,
+    /// Newton solves ended after one iteration by the carried contraction, without a residual
+    /// at the result ([`crate::integrator::implicit::NewtonOptions::predicted_convergence`]).
+    pub predicted_convergences: usize,
 }
 
 impl StepStats {
@@ -88,6 +91,7 @@ impl StepStats {
             self.residual_tolerance = o.residual_tolerance;
         }
         self.unconverged_solves += o.unconverged_solves;
+        self.predicted_convergences += o.predicted_convergences;
     }
 
     /// True when every solve counted here reached its tolerance (no budget ran out).

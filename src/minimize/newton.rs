@@ -176,6 +176,7 @@ pub(crate) fn minimize<const D: usize>(
         linear_solver: LinearSolverChoice::Direct,
         dense_fraction: DEFAULT_DENSE_FRACTION,
         reuse_linear_factorization: false,
+        predicted_convergence: false,
     };
     let mut problem = EnergyProblem { energy, prox, ones: &ws.ones, terms: &mut ws.terms, failed: None };
     let mut stats = SolveStats::default();

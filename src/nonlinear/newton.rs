@@ -98,6 +98,9 @@ pub struct Newton {
     pub(super) phi: f64,
     /// The trust region's buffers and carried radius.
     pub(super) trust: TrustRegion,
+    /// The last contraction observed with the held factorization ([`NewtonSettings::predicted_convergence`]);
+    /// `None` after a new factorization.
+    pub(super) rate: Option<f64>,
 }
 
 impl Newton {
@@ -112,6 +115,7 @@ impl Newton {
         self.trust.forget_radius();
         self.refactor = false;
         self.verified = false;
+        self.rate = None;
     }
 
     /// The last iterate: the root after a successful [`Newton::solve`].
@@ -255,6 +259,10 @@ impl Newton {
                 }
                 return Ok(());
             }
+            if iteration == 1 && self.predicts_convergence(problem, s, linear, global) {
+                stats.predicted_convergences += 1;
+                return Ok(());
+            }
             let (r_new, searched_residual, full_step) = match s.globalization {
                 Globalization::Descent => (self.descend(problem, s, r, tolerance, iteration, stats)?, false, false),
                 _ if global => self.update_projected(problem, s, r, stats),
@@ -266,6 +274,7 @@ impl Newton {
                 return Err(non_finite(NonFiniteQuantity::Residual, iteration, r_new));
             }
             let contraction = r_new / r;
+            self.rate = Some(contraction);
             if projecting {
                 // Exact Newton once a full definite step contracts well (the local phase);
                 // back to definite directions when an exact full step is refused.
@@ -297,6 +306,40 @@ impl Newton {
             }
         }
         Err(self.not_converged(max_iterations, r, tolerance, failed_update))
+    }
+
+    /// [`NewtonSettings::predicted_convergence`]: after the first solve of an iteration with a
+    /// held factorization whose contraction θ < 1 was observed, takes the update v + Δv as the
+    /// root when θ/(1 − θ)·‖Δv‖ ≤ update_atol + update_rtol·‖v + Δv‖ — the update test with
+    /// the carried rate instead of one measured at the cost of a residual (CVODE's test,
+    /// Hindmarsh et al., *ACM TOMS* 31, 2005, §2.1). Returns whether it did; the residual at
+    /// the root is then not known ([`Newton::residual`] holds the one at the guess).
+    fn predicts_convergence<P: NonlinearProblem>(
+        &mut self,
+        problem: &P,
+        s: &NewtonSettings,
+        linear: bool,
+        global: bool,
+    ) -> bool {
+        let plain = matches!(s.globalization, Globalization::None | Globalization::Merit);
+        let Some(theta) = self.rate else { return false };
+        if !s.predicted_convergence || !s.modified_newton || !s.update_test || linear || global || s.definite || !plain
+        {
+            return false;
+        }
+        if theta.is_nan() || theta >= 1.0 {
+            return false;
+        }
+        for ((t, vk), dk) in self.trial.iter_mut().zip(&self.v).zip(&self.dir) {
+            *t = vk + dk;
+        }
+        let estimate = theta / (1.0 - theta) * problem.step_norm(&self.dir);
+        let allowed = s.update_atol + s.update_rtol * problem.step_norm(&self.trial);
+        if estimate <= allowed {
+            std::mem::swap(&mut self.v, &mut self.trial);
+            return true;
+        }
+        false
     }
 
     /// The update test's estimate of the error left after the last update, and what it must
@@ -498,6 +541,7 @@ impl Newton {
             if self.system.precond_is_symmetric() {
                 let result = self.system.factor_preconditioner(key, project, problem.weights(), stats);
                 self.refactor = false;
+                self.rate = None;
                 // Simplified Newton's solves with P are not exact even on a linear problem.
                 self.stale = s.modified_newton;
                 if s.modified_newton {
@@ -513,6 +557,7 @@ impl Newton {
         let symmetric = symmetric || (project && self.system.values_are_symmetric());
         let result = self.system.factor(key, project, s.linear_solver, symmetric, problem.weights(), stats);
         self.refactor = false;
+        self.rate = None;
         result.map(|_| ()).map_err(|source| NonlinearError::LinearSolve { source, iteration })
     }
 

@@ -134,4 +134,8 @@ pub struct NewtonSettings {
     pub dense_fraction: f64,
     /// On a linear problem, factor once and reuse while the key holds.
     pub reuse_linear_factorization: bool,
+    /// With `modified_newton`, end a solve after its first update without a residual at it
+    /// when the contraction θ observed earlier with the held factorization gives
+    /// θ/(1 − θ)·‖Δv‖ ≤ `update_atol` + `update_rtol`·‖v‖ (CVODE's carried rate).
+    pub predicted_convergence: bool,
 }

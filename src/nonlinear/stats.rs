@@ -90,4 +90,7 @@ pub struct SolveStats {
     pub time_factorization: Duration,
     /// Time spent in triangular solves / CG.
     pub time_solve: Duration,
+    /// Solves ended after their first update by the carried contraction, without a residual
+    /// at the root ([`super::NewtonSettings::predicted_convergence`]).
+    pub predicted_convergences: usize,
 }

@@ -39,5 +39,6 @@ pub(crate) fn newton_settings(globalization: Globalization) -> NewtonSettings {
         linear_solver: LinearSolverChoice::Direct,
         dense_fraction: 2.0,
         reuse_linear_factorization: true,
+        predicted_convergence: false,
     }
 }

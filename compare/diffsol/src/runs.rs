@@ -11,6 +11,10 @@ use stiff::integrator::IntegratorKind;
 use crate::cpu_clock::CpuClock;
 use crate::particle_ode::{exact_jacobian_system, system_with_damping, ParticleOde};
 
+/// Steps between two reads of the thread CPU clock against the time limit, for both
+/// libraries: a read is a system call (≈ 0.5 µs, 2–3 % of a 25 µs implicit step).
+const LIMIT_CHECK_STEPS: usize = 64;
+
 /// diffsol's stiff solvers compared.
 #[derive(Clone, Copy, Debug)]
 pub enum DiffsolMethod {
@@ -108,22 +112,30 @@ pub fn stiff_run(case: &BenchCase, kind: IntegratorKind, tol: f64, reference: &[
             Err(e) => return (0.0, Err(e.to_string())),
         };
         let start = CpuClock::now();
+        let mut steps = 0usize;
         while !reached(sys.time(), case.horizon) {
             if let Err(e) = s.step(&mut sys, case.horizon) {
                 return (start.elapsed(), Err(e.to_string()));
             }
-            if start.elapsed() > limit {
+            steps += 1;
+            if steps % LIMIT_CHECK_STEPS == 0 && start.elapsed() > limit {
                 return (start.elapsed(), Err(format!("over {limit} s at t = {}", sys.time())));
             }
         }
         let time = start.elapsed();
         let st = s.stats();
         let note = format!(
-            "({} rejected, {} Newton failures, {} factorizations, {} f-evals)",
+            "({} rejected, {} Newton failures, {} factorizations, {} f-evals, {} Newton iterations, {} predicted; \
+             assembly {:.3} s, factorization {:.3} s, solves {:.3} s)",
             st.rejected,
             st.newton_failures,
             st.factorizations(),
-            st.force_evaluations()
+            st.force_evaluations(),
+            st.work.newton_iterations,
+            st.work.predicted_convergences,
+            st.work.time_assembly.as_secs_f64(),
+            st.work.time_factorization.as_secs_f64(),
+            st.work.time_solve.as_secs_f64()
         );
         (time, Ok((sys.positions().to_vec(), st.accepted, st.work.scheme_switches, note)))
     });
@@ -180,11 +192,13 @@ where
     S: OdeSolverMethod<'a, ParticleOde>,
 {
     s.set_stop_time(t_end).map_err(|e| e.to_string())?;
+    let mut steps = 0usize;
     loop {
         match s.step().map_err(|e| e.to_string())? {
             OdeSolverStopReason::TstopReached => break,
             _ => {
-                if start.elapsed() > limit {
+                steps += 1;
+                if steps % LIMIT_CHECK_STEPS == 0 && start.elapsed() > limit {
                     return Err(format!("over {limit} s at t = {}", s.state().t));
                 }
             }

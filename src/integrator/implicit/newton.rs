@@ -182,6 +182,7 @@ impl NewtonSolver {
             linear_solver: o.linear_solver,
             dense_fraction: o.dense_fraction,
             reuse_linear_factorization: o.reuse_linear_factorization,
+            predicted_convergence: o.predicted_convergence,
         }
     }
 
@@ -278,4 +279,5 @@ pub(crate) fn add_solve_stats(stats: &mut StepStats, s: &SolveStats) {
     stats.time_assembly += s.time_assembly;
     stats.time_factorization += s.time_factorization;
     stats.time_solve += s.time_solve;
+    stats.predicted_convergences += s.predicted_convergences;
 }

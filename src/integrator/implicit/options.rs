@@ -161,6 +161,13 @@ pub struct NewtonOptions {
     /// [`NonlinearSolverKind::Newton`]; [`NonlinearSolverKind::QuasiNewton`] is the budgeted
     /// mode for animation, checked by the energy guard). Other schemes ignore it.
     pub solver: NonlinearSolverKind,
+    /// With `modified_newton`, accept the first update of a solve without evaluating the
+    /// residual at it when the contraction θ observed in an earlier solve with the same
+    /// factorization bounds the error it leaves: θ/(1 − θ)·‖Δv‖ within the update test
+    /// (CVODE's convergence test with its carried rate estimate, Hindmarsh et al., *ACM TOMS*
+    /// 31, 2005, §2.1). Saves one force evaluation per converged step; default false (the
+    /// variable-order BDF sets it: its error estimate sees what such a step leaves).
+    pub predicted_convergence: bool,
 }
 
 chainable_setters!(NewtonOptions {
@@ -183,6 +190,7 @@ chainable_setters!(NewtonOptions {
     max_halvings: usize,
     trust_region: bool,
     solver: NonlinearSolverKind,
+    predicted_convergence: bool,
 });
 
 impl Default for NewtonOptions {
@@ -207,6 +215,7 @@ impl Default for NewtonOptions {
             max_halvings: 10,
             trust_region: false,
             solver: NonlinearSolverKind::Newton,
+            predicted_convergence: false,
         }
     }
 }

@@ -48,7 +48,10 @@ pub enum BdfFamily {
 /// ([`NewtonOptions::reuse_step_ratio`]) and Newton contracts; it is refreshed after
 /// `REFACTOR_STEPS` steps on a nonlinear scene, and after a convergence failure with an old
 /// factorization the attempt is retried at once with a fresh one (the driver shrinks h only if
-/// that fails too). Linear scenes keep one factorization while c does not move.
+/// that fails too). Linear scenes keep one factorization while c does not move. As in CVODE,
+/// a step's Newton may end after its first update without a residual at the result, when the
+/// contraction observed earlier with the held factorization bounds what the update leaves
+/// ([`NewtonOptions::predicted_convergence`]): one force evaluation and one solve per step.
 ///
 /// **Order and step** (Shampine & Reichelt §2.3): after q + 1 steps at the same h and order,
 /// the errors of orders q − 1, q, q + 1 (C_{q−1}·D_q, C_q·d, C_{q+1}·D_{q+2}) give step factors
@@ -119,6 +122,8 @@ pub struct VariableBdf {
     h_try: f64,
     /// The attempt's result is ready to be accepted.
     pending: bool,
+    /// Newton's carried-rate convergence test ([`NewtonOptions::predicted_convergence`]).
+    predicted: bool,
 }
 
 impl VariableBdf {
@@ -160,6 +165,7 @@ impl VariableBdf {
             error_buf: Vec::new(),
             h_try: 0.0,
             pending: false,
+            predicted: true,
         }
     }
 
@@ -178,6 +184,14 @@ impl VariableBdf {
     pub fn with_orders(mut self, min: usize, max: usize) -> Self {
         self.max_order = max.clamp(1, MAX_ORDER);
         self.min_order = min.clamp(1, self.max_order);
+        self
+    }
+
+    /// Whether a step's Newton solve may end after its first update by CVODE's carried-rate
+    /// test, without a residual at the result ([`NewtonOptions::predicted_convergence`];
+    /// default true: one force evaluation per step instead of two on the damped chains).
+    pub fn with_predicted_convergence(mut self, on: bool) -> Self {
+        self.predicted = on;
         self
     }
 
@@ -307,9 +321,15 @@ impl VariableBdf {
         let c = h / coef.alpha;
         // y⁽⁰⁾ into y1 (d is formed from it after the solve), ψ into d.
         self.history.predict(q, coef.alpha, &self.gammas, &mut self.y1, &mut self.d);
-        for k in 0..n {
-            self.x_hat[k] = self.y1[k] - self.d[k];
-            self.v_bar[k] = self.y1[n + k] - self.d[n + k];
+        {
+            let (pred_x, pred_v) = self.y1.split_at(n);
+            let (psi_x, psi_v) = self.d.split_at(n);
+            for (((xh, vb), (px, pv)), (sx, sv)) in
+                self.x_hat.iter_mut().zip(&mut self.v_bar).zip(pred_x.iter().zip(pred_v)).zip(psi_x.iter().zip(psi_v))
+            {
+                *xh = px - sx;
+                *vb = pv - sv;
+            }
         }
         self.guess.copy_from_slice(&self.y1[n..]);
         let problem = NewtonProblem {
@@ -344,17 +364,25 @@ impl VariableBdf {
         }
         self.last_iterations = stats.newton_iterations - iterations;
         result?;
-        let v1 = self.newton.solution();
-        let ec = coef.error_constant;
+        let v1 = &self.newton.solution()[..n];
+        let (ec, inv_c) = (coef.error_constant, 1.0 / c);
+        // One pass over sub-slices of length n (no bounds checks, no division: this loop was
+        // 10 % of a step on a 100-particle chain with per-element indexing and /c).
+        let (y1x, y1v) = self.y1.split_at_mut(n);
+        let (y1x, y1v) = (&mut y1x[..n], &mut y1v[..n]);
+        let (dx, dv) = self.d.split_at_mut(n);
+        let (dx, dv) = (&mut dx[..n], &mut dv[..n]);
+        let (x_hat, v_bar, a1) = (&self.x_hat[..n], &self.v_bar[..n], &mut self.a1[..n]);
+        let (e_x, e_v) = (&mut self.e_x[..n], &mut self.e_v[..n]);
         for k in 0..n {
-            let x1 = self.x_hat[k] + c * v1[k];
-            self.d[k] = x1 - self.y1[k];
-            self.d[n + k] = v1[k] - self.y1[n + k];
-            self.y1[k] = x1;
-            self.y1[n + k] = v1[k];
-            self.a1[k] = (v1[k] - self.v_bar[k]) / c;
-            self.e_x[k] = ec * self.d[k];
-            self.e_v[k] = ec * self.d[n + k];
+            let x1 = x_hat[k] + c * v1[k];
+            dx[k] = x1 - y1x[k];
+            dv[k] = v1[k] - y1v[k];
+            y1x[k] = x1;
+            y1v[k] = v1[k];
+            a1[k] = (v1[k] - v_bar[k]) * inv_c;
+            e_x[k] = ec * dx[k];
+            e_v[k] = ec * dv[k];
         }
         let dofs = self.newton.dofs();
         write_end(state, dofs, &self.y1[..n], v1);
@@ -526,7 +554,11 @@ impl<const D: usize> Scheme<D> for VariableBdf {
         self.rtol = options.rtol;
         self.atol_x = options.atol;
         self.atol_v = options.velocity_atol();
-        let newton = NewtonOptions { max_iterations: NEWTON_ITERATIONS, ..adaptive_newton_options(options, self.base) };
+        let newton = NewtonOptions {
+            max_iterations: NEWTON_ITERATIONS,
+            predicted_convergence: self.predicted,
+            ..adaptive_newton_options(options, self.base)
+        };
         self.newton.set_options(newton);
     }
 }
