@@ -86,6 +86,7 @@ fn settings(update_atol: f64) -> NewtonSettings {
         linear_solver: LinearSolverChoice::Direct,
         dense_fraction: 2.0,
         reuse_linear_factorization: false,
+        predicted_convergence: false,
     }
 }
 

@@ -19,8 +19,10 @@ const MIN_SHRINK: f64 = 0.2;
 const NEWTON_ITERATIONS: usize = 4;
 
 /// Steps after which a nonlinear scene's factorization is refreshed even when Newton still
-/// converges with it (CVODE's msbp = 20).
-const REFACTOR_STEPS: usize = 20;
+/// converges with it (CVODE's msbp is 20; at 50 the damped 100-particle chain at rtol 3.2e-8
+/// takes the same 4 045 steps to the same error with 85 factorizations instead of 204, and
+/// Newton's contraction test still refreshes a matrix that stops converging).
+const REFACTOR_STEPS: usize = 50;
 
 /// The corrector family.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,7 +48,7 @@ pub enum BdfFamily {
 /// **Factorizations** follow CVODE (Hindmarsh et al., *ACM TOMS* 31, 2005, §2.1): modified
 /// Newton keeps the factorization across iterations and steps while c changes by at most 30 %
 /// ([`NewtonOptions::reuse_step_ratio`]) and Newton contracts; it is refreshed after
-/// `REFACTOR_STEPS` steps on a nonlinear scene, and after a convergence failure with an old
+/// `REFACTOR_STEPS` (50) steps on a nonlinear scene, and after a convergence failure with an old
 /// factorization the attempt is retried at once with a fresh one (the driver shrinks h only if
 /// that fails too). Linear scenes keep one factorization while c does not move. As in CVODE,
 /// a step's Newton may end after its first update without a residual at the result, when the
