@@ -62,8 +62,11 @@ fn run(n: usize, frames: usize, options: NewtonOptions, bdf2: bool, label: &str)
         let stats = result.unwrap_or_else(|e| panic!("{label}, frame {frame}: {e}"));
         let ms = t.elapsed().as_secs_f64() * 1e3;
         println!(
-            "{label} frame {frame:3}: {ms:8.1} ms, {:4} iterations, {:2} factorizations, {} halvings, \
-             residual {:.3e} m/s (tolerance {:.3e}, {})",
+            "{label} frame {frame:3}: {ms:8.1} ms (assembly {:.1}, factorization {:.1}, solve {:.1}), {:4} iterations, \
+             {:2} factorizations, {} halvings, residual {:.3e} m/s (tolerance {:.3e}, {})",
+            stats.time_assembly.as_secs_f64() * 1e3,
+            stats.time_factorization.as_secs_f64() * 1e3,
+            stats.time_solve.as_secs_f64() * 1e3,
             stats.newton_iterations,
             stats.factorizations,
             stats.step_halvings,

@@ -186,3 +186,44 @@ fn the_initial_hessian_at_each_solve_start_refactors_every_step() {
     eprintln!("{stats}");
     assert_eq!(stats.factorizations, 3 + stats.step_halvings * 2, "{stats}");
 }
+
+#[test]
+fn the_constant_matrix_is_factorized_through_its_scalar_laplacian() {
+    // Liu's A₀ = M + h²·Σ k·(A_i A_iᵀ ⊗ I) is L ⊗ I₃ over the free DOFs: the solver factorizes
+    // L, one row per free particle, not A₀ (linsolve::KroneckerSolver).
+    let mut sys = cloth(8, 1e4, 0.5);
+    let free = sys.model().dofs().n_coupled();
+    let mut be = BackwardEuler::new(budgeted(5));
+    sys.step(&mut be, H).unwrap();
+    let direct = be.newton().direct_solver();
+    assert_eq!(direct.dim(), free, "A₀ was factorized whole ({} rows)", direct.dim());
+    // Newton's own matrix (stretched springs, anisotropic) is factorized whole.
+    let mut newton = BackwardEuler::new(NewtonOptions::default());
+    sys.step(&mut newton, H).unwrap();
+    assert_eq!(newton.newton().direct_solver().dim(), 3 * free);
+}
+
+#[test]
+fn a_halved_budgeted_step_factorizes_the_half_step_once_and_the_full_step_never_again() {
+    // The 81×81 cloth's k = 1e6 at 24×24: the guard halves some frames of budget 10. The two
+    // latest factorizations are kept (A₀(h) and A₀(h/2)), and the second half step has h/2
+    // exactly (not t_end − t, which differs in the last bit and would refactor): a frame halved
+    // once factorizes A₀(h/2) at most once, and the frame after it reuses A₀(h).
+    let mut sys = Cloth::new(24).stiffness(1e6).bend_stiffness(1e6).build().unwrap();
+    let mut be = BackwardEuler::new(budgeted(10).adaptive_halving(true));
+    let mut checked = 0;
+    let mut previous_halvings = 0;
+    for frame in 0..30 {
+        let s = sys.step(&mut be, H).unwrap();
+        eprintln!("frame {frame}: {s}");
+        if s.step_halvings == 1 {
+            assert!(s.factorizations <= 1, "frame {frame}: {s}");
+        }
+        if previous_halvings == 1 && s.step_halvings == 0 {
+            assert_eq!(s.factorizations, 0, "frame {frame} after a frame halved once refactorized A₀(h): {s}");
+            checked += 1;
+        }
+        previous_halvings = s.step_halvings;
+    }
+    assert!(checked > 0, "no frame halved once was followed by a whole one: the test lost its subject");
+}

@@ -43,6 +43,15 @@ fn validated<'a>(dim: usize, col_offsets: &'a [usize], row_indices: &'a [usize])
     unsafe { SymbolicSparseColMatRef::new_unchecked(dim, dim, col_offsets, None, row_indices) }
 }
 
+/// Scratch for numeric LLᵀ / LDLᵀ with `sym` and for solves with up to `columns` right-hand sides.
+fn cholesky_scratch(sym: &SymbolicCholesky<usize>, columns: usize) -> StackReq {
+    StackReq::any_of(&[
+        sym.factorize_numeric_llt_scratch::<f64>(PAR, Default::default()),
+        sym.factorize_numeric_ldlt_scratch::<f64>(PAR, Default::default()),
+        sym.solve_in_place_scratch::<f64>(columns.max(1), PAR),
+    ])
+}
+
 /// What one numeric factorization did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Factorization {
@@ -112,6 +121,8 @@ pub struct SparseDirectSolver {
     symbolic_analyses: usize,
     dense_fraction: f64,
     dense: Option<DenseDirectSolver>,
+    /// Right-hand sides the Cholesky scratch `mem` is sized to solve at once.
+    rhs_columns: usize,
 }
 
 impl Default for SparseDirectSolver {
@@ -132,6 +143,7 @@ impl Default for SparseDirectSolver {
             symbolic_analyses: 0,
             dense_fraction: DEFAULT_DENSE_FRACTION,
             dense: None,
+            rhs_columns: 1,
         }
     }
 }
@@ -213,12 +225,7 @@ impl SparseDirectSolver {
             .map_err(|_| oom.clone())?;
         self.l_values.clear();
         self.l_values.resize(sym.len_val(), 0.0);
-        let req = StackReq::any_of(&[
-            sym.factorize_numeric_llt_scratch::<f64>(PAR, Default::default()),
-            sym.factorize_numeric_ldlt_scratch::<f64>(PAR, Default::default()),
-            sym.solve_in_place_scratch::<f64>(1, PAR),
-        ]);
-        self.mem = MemBuffer::try_new(req).map_err(|_| oom)?;
+        self.mem = MemBuffer::try_new(cholesky_scratch(&sym, self.rhs_columns)).map_err(|_| oom)?;
         self.cholesky = Some(sym);
         self.key = Some(key);
         self.symbolic_analyses += 1;
@@ -230,6 +237,11 @@ impl SparseDirectSolver {
     /// [`SparseDirectSolver::set_pattern`] makes by comparing the whole pattern.
     pub fn holds_pattern(&self, key: u64, dim: usize, nnz: usize) -> bool {
         self.key == Some(key) && self.dim == dim && self.row_indices.len() == nnz
+    }
+
+    /// Dimension of the current pattern.
+    pub fn dim(&self) -> usize {
+        self.dim
     }
 
     /// Number of symbolic analyses done so far (Cholesky and LU).
@@ -393,6 +405,41 @@ impl SparseDirectSolver {
                 return self.dense.as_mut().expect("dense pattern").solve_in_place(rhs);
             }
             LinearSolverKind::Pcg | LinearSolverKind::Gmres => unreachable!("not produced by this solver"),
+        }
+        if rhs.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(LinearSolveError::NonFiniteSolution { dim })
+        }
+    }
+
+    /// Overwrites the `columns` right-hand sides stored column-major in `rhs` (each of the
+    /// matrix dimension) with A⁻¹·rhs, in one pass over the factor for Cholesky and LDLᵀ. The
+    /// scratch grows on the first call with more columns than before, and never again.
+    pub fn solve_columns_in_place(&mut self, rhs: &mut [f64], columns: usize) -> Result<(), LinearSolveError> {
+        let dim = self.dim;
+        assert_eq!(rhs.len(), dim * columns, "right-hand sides must be `columns` columns of the matrix dimension");
+        let kind = self.factored.expect("factorize succeeded before solve_columns_in_place");
+        let sym = match (kind, &self.cholesky) {
+            (LinearSolverKind::Cholesky | LinearSolverKind::Ldlt, Some(sym)) => sym,
+            _ => {
+                for column in rhs.chunks_exact_mut(dim.max(1)) {
+                    self.solve_in_place(column)?;
+                }
+                return Ok(());
+            }
+        };
+        if columns > self.rhs_columns {
+            let oom = LinearSolveError::OutOfMemory { dim, nnz: self.row_indices.len() };
+            self.mem = MemBuffer::try_new(cholesky_scratch(sym, columns)).map_err(|_| oom)?;
+            self.rhs_columns = columns;
+        }
+        let block = MatMut::from_column_major_slice_mut(rhs, dim, columns);
+        let stack = MemStack::new(&mut self.mem);
+        if kind == LinearSolverKind::Cholesky {
+            LltRef::new(sym, &self.l_values).solve_in_place_with_conj(Conj::No, block, PAR, stack);
+        } else {
+            LdltRef::new(sym, &self.l_values).solve_in_place_with_conj(Conj::No, block, PAR, stack);
         }
         if rhs.iter().all(|v| v.is_finite()) {
             Ok(())

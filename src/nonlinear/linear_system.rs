@@ -1,7 +1,9 @@
 use std::time::Instant;
 
 use super::{AssembledMatrix, LinearSolverChoice, MatrixKey, MatrixPattern, PcgOptions, SolveStats};
-use crate::linsolve::{CscRef, Gmres, LinearSolveError, LinearSolverKind, PcgSolver, SparseDirectSolver};
+use crate::linsolve::{
+    CscRef, Gmres, KroneckerSolver, LinearSolveError, LinearSolverKind, PcgSolver, SparseDirectSolver,
+};
 use crate::small_dense::invert_in_place;
 
 /// Krylov vectors kept per GMRES cycle (restart length m of GMRES(m)).
@@ -66,6 +68,10 @@ pub(crate) struct LinearSystem {
     /// GMRES iterations of the last Krylov solve (`usize::MAX` after a fallback).
     last_krylov_iterations: usize,
     direct: SparseDirectSolver,
+    /// The factor of L when the written head is L ⊗ I_block ([`KroneckerSolver`]).
+    kron: KroneckerSolver,
+    /// The held factorization is `kron`'s (the head was a Kronecker product), not `direct`'s.
+    reduced: bool,
     pcg: PcgSolver,
     held: Option<HeldKey>,
     weights: Vec<f64>,
@@ -153,7 +159,11 @@ impl LinearSystem {
 
     /// The direct solver (for diagnostics: factor size, supernodal or not).
     pub(crate) fn direct(&self) -> &SparseDirectSolver {
-        &self.direct
+        if self.reduced {
+            self.kron.direct()
+        } else {
+            &self.direct
+        }
     }
 
     /// Copies `pattern` unless its layout is the one held; drops the factorization either way
@@ -180,12 +190,18 @@ impl LinearSystem {
         self.precond_values.resize(pattern.row_indices.len(), 0.0);
         self.transpose.clear();
         self.transpose.resize(pattern.row_indices.len(), usize::MAX);
+        // One sweep over the columns: (j, i) is sought in column i at increasing j, so a cursor
+        // per column only moves forward — O(nnz), not a binary search per entry.
+        let mut cursor = self.col_offsets[..self.dim].to_vec();
         for j in 0..self.dim {
             for q in self.col_offsets[j]..self.col_offsets[j + 1] {
                 let i = self.row_indices[q];
-                let column = &self.row_indices[self.col_offsets[i]..self.col_offsets[i + 1]];
-                if let Ok(p) = column.binary_search(&j) {
-                    self.transpose[q] = self.col_offsets[i] + p;
+                let end = self.col_offsets[i + 1];
+                while cursor[i] < end && self.row_indices[cursor[i]] < j {
+                    cursor[i] += 1;
+                }
+                if cursor[i] < end && self.row_indices[cursor[i]] == j {
+                    self.transpose[q] = cursor[i];
                 }
             }
         }
@@ -275,7 +291,19 @@ impl LinearSystem {
             LinearSolverChoice::Direct | LinearSolverChoice::Lu => {
                 let (cd, cnnz) = (self.coupled_dim, self.coupled_nnz);
                 let mut kind = LinearSolverKind::Dense;
-                if cd > 0 {
+                let head = CscRef::new(cd, &self.col_offsets[..=cd], &self.row_indices[..cnnz], &self.values[..cnnz]);
+                // An isotropic matrix (the budgeted mode's constant one) is L ⊗ I: factorize L.
+                self.reduced = cd > 0
+                    && symmetric
+                    && solver == LinearSolverChoice::Direct
+                    && KroneckerSolver::is_kronecker(head, self.block);
+                if self.reduced {
+                    let (f, analysed) = self.kron.factorize(self.symbolic_version, head, self.block, true)?;
+                    stats.symbolic_analyses += usize::from(analysed);
+                    stats.indefinite_fallbacks += usize::from(f.indefinite_fallback);
+                    indefinite = f.indefinite_fallback;
+                    kind = f.kind;
+                } else if cd > 0 {
                     let (cp, ri) = (&self.col_offsets[..=cd], &self.row_indices[..cnnz]);
                     // `set_pattern` compares the whole pattern; this matrix's own version is enough.
                     if !self.direct.holds_pattern(self.symbolic_version, cd, cnnz)
@@ -362,7 +390,7 @@ impl LinearSystem {
                 }
                 let (head, tail) = dir.split_at_mut(self.coupled_dim);
                 if !head.is_empty() {
-                    self.direct.solve_in_place(head)?;
+                    solve_head(&mut self.direct, &mut self.kron, self.reduced, head)?;
                 }
                 apply_tail(tail, &self.tail_inverse, self.block, &mut self.tail_work);
                 if !tail.iter().all(|v| v.is_finite()) {
@@ -423,7 +451,7 @@ impl LinearSystem {
         let start = Instant::now();
         let (head, tail) = x.split_at_mut(self.coupled_dim);
         if !head.is_empty() {
-            self.direct.solve_in_place(head)?;
+            solve_head(&mut self.direct, &mut self.kron, self.reduced, head)?;
         }
         apply_tail(tail, &self.tail_inverse, self.block, &mut self.tail_work);
         stats.time_solve += start.elapsed();
@@ -468,12 +496,13 @@ impl LinearSystem {
                 }
             }
         };
-        let (direct, tail_inverse, tail_work) = (&mut self.direct, &self.tail_inverse, &mut self.tail_work);
-        let (coupled_dim, block) = (self.coupled_dim, self.block);
+        let (direct, kron, tail_inverse, tail_work) =
+            (&mut self.direct, &mut self.kron, &self.tail_inverse, &mut self.tail_work);
+        let (coupled_dim, block, reduced) = (self.coupled_dim, self.block, self.reduced);
         let precond = |r: &mut [f64]| {
             let (head, tail) = r.split_at_mut(coupled_dim);
             if !head.is_empty() {
-                direct.solve_in_place(head)?;
+                solve_head(direct, kron, reduced, head)?;
             }
             apply_tail(tail, tail_inverse, block, tail_work);
             Ok(())
@@ -493,6 +522,14 @@ impl LinearSystem {
                 // LU on the exact matrix: its tail is P's (uncoupled particles carry no spring).
                 let cnnz = self.coupled_nnz;
                 if self.coupled_dim > 0 {
+                    if self.reduced || !self.direct.holds_pattern(self.symbolic_version, self.coupled_dim, cnnz) {
+                        // The preconditioner was factorized reduced: A needs the full pattern.
+                        let (cp, ri) = (&self.col_offsets[..=self.coupled_dim], &self.row_indices[..cnnz]);
+                        if self.direct.set_pattern(self.symbolic_version, self.coupled_dim, cp, ri)? {
+                            stats.symbolic_analyses += 1;
+                        }
+                        self.reduced = false;
+                    }
                     self.direct.factorize(&self.values[..cnnz], false)?;
                 }
                 self.invert_tail()?;
@@ -514,6 +551,20 @@ fn symmetric_to_rounding(p: &[f64], transpose: &[usize], diagonal: &[usize]) -> 
         .iter()
         .enumerate()
         .all(|(q, &t)| t != usize::MAX && (p[q] - p[t]).abs() <= SYMMETRY_RTOL * p[q].abs().max(p[t].abs()) + floor)
+}
+
+/// x ← F⁻¹x with the held factor of the coupled head: L's when the head was reduced.
+fn solve_head(
+    direct: &mut SparseDirectSolver,
+    kron: &mut KroneckerSolver,
+    reduced: bool,
+    head: &mut [f64],
+) -> Result<(), LinearSolveError> {
+    if reduced {
+        kron.solve_in_place(head)
+    } else {
+        direct.solve_in_place(head)
+    }
 }
 
 /// Applies the inverted diagonal blocks (row-major b×b, one per block of `x`) in place.

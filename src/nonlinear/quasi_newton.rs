@@ -7,7 +7,10 @@
 //! over the last `memory` pairs (s, y) = (Δv, Δg), with H₀ = A₀⁻¹, A₀ the problem's constant
 //! matrix ([`NonlinearProblem::write_constant_matrix`]) factorized once and kept while the
 //! problem's [`MatrixKey`] and weights stay the same — across solves, so that a time step costs
-//! triangular solves and residuals, never a factorization. The step along d is accepted by
+//! triangular solves and residuals, never a factorization. The two latest factorizations are
+//! kept (a halved step alternates between h/2 and h). An isotropic A₀ — Liu's matrix is
+//! L ⊗ I over the coordinates — is factorized through its scalar L
+//! ([`crate::linsolve::KroneckerSolver`]): about D³ cheaper, and each solve D times cheaper. The step along d is accepted by
 //! Armijo backtracking on Φ; a direction that does not descend restarts the memory. The solve
 //! stops at the residual tolerance or after the iteration budget, and reports the residual
 //! reached either way: a budgeted solve is not an error.
@@ -118,6 +121,9 @@ const ENERGY_SLACK: f64 = 1e-12;
 #[derive(Default)]
 pub struct QuasiNewton {
     system: LinearSystem,
+    /// The factorization held before `system`'s, kept so that a step halved by the energy
+    /// guard (h/2, then h again) refactors neither A₀(h/2) twice nor A₀(h) after it.
+    previous: LinearSystem,
     v: Vec<f64>,
     g: Vec<f64>,
     g_new: Vec<f64>,
@@ -144,6 +150,7 @@ impl QuasiNewton {
     /// Drops the held factorization of A₀.
     pub fn reset(&mut self) {
         self.system.invalidate();
+        self.previous.invalidate();
     }
 
     /// The last iterate of the last solve.
@@ -280,6 +287,11 @@ impl QuasiNewton {
     ) -> Result<(), NonlinearError> {
         let key = problem.matrix_key();
         let keep = settings.initial_hessian != InitialHessian::SolveStart;
+        if keep && self.system.holds(key, true, settings.linear_solver, problem.weights()) {
+            stats.factorization_reuses += 1;
+            return Ok(());
+        }
+        std::mem::swap(&mut self.system, &mut self.previous);
         if keep && self.system.holds(key, true, settings.linear_solver, problem.weights()) {
             stats.factorization_reuses += 1;
             return Ok(());
