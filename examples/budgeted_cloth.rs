@@ -33,9 +33,22 @@ use stiff::prelude::*;
 
 const H: f64 = 1.0 / 30.0;
 
+/// CPU milliseconds used so far by every thread of this process (`CLOCK_PROCESS_CPUTIME_ID`):
+/// the frame's work on a machine shared with other jobs, where wall time also counts waiting
+/// for a core (the springs' forces run on rayon's pool, so one thread's clock is not enough).
+fn process_cpu_ms() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant POSIX clock.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "CLOCK_PROCESS_CPUTIME_ID is supported on Linux");
+    ts.tv_sec as f64 * 1e3 + 1e-6 * ts.tv_nsec as f64
+}
+
 /// One frame of a run.
 struct Frame {
     ms: f64,
+    /// CPU milliseconds of all threads ([`process_cpu_ms`]).
+    cpu_ms: f64,
     stats: StepStats,
     positions: Vec<[f64; 3]>,
 }
@@ -57,12 +70,13 @@ fn run(n: usize, frames: usize, options: NewtonOptions, bdf2: bool, label: &str)
     let mut bdf = Bdf2::new(options);
     let mut out = Vec::with_capacity(frames);
     for frame in 0..frames {
-        let t = Instant::now();
+        let (t, cpu) = (Instant::now(), process_cpu_ms());
         let result = if bdf2 { sys.step(&mut bdf, H) } else { sys.step(&mut be, H) };
         let stats = result.unwrap_or_else(|e| panic!("{label}, frame {frame}: {e}"));
         let ms = t.elapsed().as_secs_f64() * 1e3;
+        let cpu_ms = process_cpu_ms() - cpu;
         println!(
-            "{label} frame {frame:3}: {ms:8.1} ms (assembly {:.1}, factorization {:.1}, solve {:.1}), {:4} iterations, \
+            "{label} frame {frame:3}: {ms:8.1} ms, CPU {cpu_ms:8.1} ms (assembly {:.1}, factorization {:.1}, solve {:.1}), {:4} iterations, \
              {:2} factorizations, {} halvings, residual {:.3e} m/s (tolerance {:.3e}, {})",
             stats.time_assembly.as_secs_f64() * 1e3,
             stats.time_factorization.as_secs_f64() * 1e3,
@@ -74,7 +88,7 @@ fn run(n: usize, frames: usize, options: NewtonOptions, bdf2: bool, label: &str)
             stats.residual_tolerance,
             if stats.converged() { "converged" } else { "budget spent" },
         );
-        out.push(Frame { ms, stats, positions: sys.state().positions().to_vec() });
+        out.push(Frame { ms, cpu_ms, stats, positions: sys.state().positions().to_vec() });
     }
     let matrix = if bdf2 { bdf.newton().system_matrix() } else { be.newton().system_matrix() };
     (out, matrix.map(BareFaer::new))
@@ -108,12 +122,13 @@ fn main() {
     let (budgeted, bare) = run(n, frames, base.solver(qn(budget)), bdf2, "budgeted");
     let head = &budgeted[..timed];
     let frame_ms = head.iter().map(|f| f.ms).sum::<f64>() / timed.max(1) as f64;
+    let frame_cpu_ms = head.iter().map(|f| f.cpu_ms).sum::<f64>() / timed.max(1) as f64;
     let mut total = StepStats::default();
     head.iter().for_each(|f| total.accumulate(&f.stats));
     let per = |d: Duration| d.as_secs_f64() * 1e3 / timed.max(1) as f64;
     let bare_ms = bare.map_or(f64::NAN, |mut b| b.time(20));
     println!(
-        "budgeted, first {timed} frames: {frame_ms:.1} ms/frame (assembly {:.1}, factorization {:.1}, solve {:.1}), \
+        "budgeted, first {timed} frames: {frame_ms:.1} ms/frame, CPU {frame_cpu_ms:.1} ms/frame (assembly {:.1}, factorization {:.1}, solve {:.1}), \
          {:.1} iterations/frame, {:.2} factorizations/frame, {} halvings, {} solves at their budget; \
          one bare faer LLᵀ factorization + solve of A₀: {bare_ms:.1} ms; frame ÷ bare = {:.2}",
         per(total.time_assembly),

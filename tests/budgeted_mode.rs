@@ -206,9 +206,9 @@ fn the_constant_matrix_is_factorized_through_its_scalar_laplacian() {
 #[test]
 fn a_halved_budgeted_step_factorizes_the_half_step_once_and_the_full_step_never_again() {
     // The 81×81 cloth's k = 1e6 at 24×24: the guard halves some frames of budget 10. The two
-    // latest factorizations are kept (A₀(h) and A₀(h/2)), and the second half step has h/2
-    // exactly (not t_end − t, which differs in the last bit and would refactor): a frame halved
-    // once factorizes A₀(h/2) at most once, and the frame after it reuses A₀(h).
+    // latest factorizations are kept (A₀(h) and A₀(h/2)), and the second half step (t_end − t,
+    // h/2 up to the last bit) reuses A₀(h/2): a frame halved once factorizes A₀(h/2) at most
+    // once, and the frame after it reuses A₀(h).
     let mut sys = Cloth::new(24).stiffness(1e6).bend_stiffness(1e6).build().unwrap();
     let mut be = BackwardEuler::new(budgeted(10).adaptive_halving(true));
     let mut checked = 0;

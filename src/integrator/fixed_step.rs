@@ -6,8 +6,7 @@ use crate::state::State;
 /// it is (with `state.t` advanced to t + h for [`Scheme::accept`]), or, when the scheme allows
 /// it ([`Scheme::halving`]) and the attempt failed, retried as sub-steps: a failed sub-step is
 /// retried at half its size, the remaining sub-steps keep the reduced size, and the last one
-/// ends exactly at t + h (it keeps that size when the remainder differs from it by rounding,
-/// ≤ 10⁻¹²·h, so that factorizations cached for it stay valid). Every halving is counted in `step_halvings`; after the allowed number
+/// ends exactly at t + h. Every halving is counted in `step_halvings`; after the allowed number
 /// the step fails with [`StepError::HalvingLimit`] and the scheme's history is restored (a
 /// non-finite force fails at once: a smaller step does not repair a NaN). On failure the caller
 /// ([`crate::system::ParticleSystem::step`]) restores the state.
@@ -39,21 +38,17 @@ pub fn fixed_step<S: Scheme<D> + ?Sized, const D: usize>(
     while t < t_end {
         // The whole step is tried with h itself (t_end − t₀ may differ from h in the last bit,
         // which would defeat factorizations cached for h).
-        // A last sub-step within rounding of the others keeps their size, for the same reason
-        // (the halved step's factorizations are cached for h/2 and then for h again).
-        let remainder = t_end - t;
-        let last = remainder <= sub + slack;
         let h_try = if t == t0 && sub == h {
             h
-        } else if last && (remainder - sub).abs() > slack {
-            remainder
+        } else if t + sub >= t_end - slack {
+            t_end - t
         } else {
             sub
         };
         state.t = t;
         match scheme.attempt(model, state, h_try, None, &mut stats) {
             Ok(()) => {
-                t = if h_try == h || last { t_end } else { t + h_try };
+                t = if h_try == h || h_try == t_end - t { t_end } else { t + h_try };
                 state.t = t;
                 scheme.accept(state);
             }

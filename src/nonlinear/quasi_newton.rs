@@ -109,6 +109,10 @@ pub struct QuasiNewtonOutcome {
     pub converged: bool,
 }
 
+/// Relative difference of the matrix parameters (h and the scheme's coefficients) below which a
+/// held A₀ is reused: rounding, not another step size.
+const SAME_KEY: f64 = 1e-9;
+
 /// Armijo's sufficient-decrease constant c₁ of the line search on Φ.
 const ARMIJO: f64 = 1e-4;
 
@@ -287,12 +291,15 @@ impl QuasiNewton {
     ) -> Result<(), NonlinearError> {
         let key = problem.matrix_key();
         let keep = settings.initial_hessian != InitialHessian::SolveStart;
-        if keep && self.system.holds(key, true, settings.linear_solver, problem.weights()) {
+        // A₀ only preconditions L-BFGS: one held for a step size equal to this one up to rounding
+        // (a halved step's last sub-step, t_end − t, against h/2) serves as well.
+        let held = |s: &LinearSystem| s.holds_near(key, true, settings.linear_solver, problem.weights(), SAME_KEY);
+        if keep && held(&self.system) {
             stats.factorization_reuses += 1;
             return Ok(());
         }
         std::mem::swap(&mut self.system, &mut self.previous);
-        if keep && self.system.holds(key, true, settings.linear_solver, problem.weights()) {
+        if keep && held(&self.system) {
             stats.factorization_reuses += 1;
             return Ok(());
         }
