@@ -9,10 +9,13 @@
 //!
 //! Every path reads the same n̄: the force, its non-conservative part (the ledger's), the
 //! Rayleigh function and the Jacobian blocks. The directions are stored flat, D per spring, in
-//! a buffer sized once (no allocation per step).
+//! a buffer sized once (no allocation per step), with 1/ℓ̄ = 1/|x̄_i − x̄_j| for the derivative
+//! with respect to x̄ that gradients need: ∂n̄/∂x̄_i = (I − n̄n̄ᵀ)/ℓ̄, so
+//! ∂f_d,i/∂x̄_i = −(k_d/ℓ̄)[(u·n̄)(I − n̄n̄ᵀ) + n̄uᵀ(I − n̄n̄ᵀ)] = −∂f_d,i/∂x̄_j — the damper's
+//! x-derivative of `DampingJacobian::Full` taken at (x̄, u).
 
 use super::math::{dot, identity_plus_outer, sub};
-use super::{EvalContext, HookeanSpring};
+use super::{EvalContext, HookeanSpring, ParameterDerivatives};
 use crate::assembly::JacobianWriter;
 
 /// The frozen directions of a spring set, and whether they are in use.
@@ -20,6 +23,8 @@ use crate::assembly::JacobianWriter;
 pub(crate) struct FrozenDirections {
     /// n̄ of each spring (D numbers a spring), valid while `active`.
     directions: Vec<f64>,
+    /// 1/ℓ̄ of each spring (0 for coincident reference endpoints).
+    inv_lengths: Vec<f64>,
     active: bool,
 }
 
@@ -32,10 +37,12 @@ impl FrozenDirections {
     /// Freezes every spring's direction at `x_ref` (all particles).
     pub(crate) fn freeze<const D: usize>(&mut self, springs: &[HookeanSpring], x_ref: &[[f64; D]]) {
         self.directions.resize(D * springs.len(), 0.0);
+        self.inv_lengths.resize(springs.len(), 0.0);
         for (e, s) in springs.iter().enumerate() {
             let d = sub(&x_ref[s.i], &x_ref[s.j]);
             let l = dot(&d, &d).sqrt();
             let inv = if l > 0.0 { 1.0 / l } else { 0.0 };
+            self.inv_lengths[e] = inv;
             for (n, dr) in self.directions[D * e..D * (e + 1)].iter_mut().zip(d) {
                 *n = dr * inv;
             }
@@ -128,5 +135,51 @@ impl FrozenDirections {
         let n: [f64; D] = self.direction(e);
         let d = (jac.wants_damping() && s.damping != 0.0).then(|| identity_plus_outer(0.0, -s.damping, &n, &n));
         jac.add_pair(first, k_block, d.as_ref());
+    }
+
+    /// ∂f/∂x̄ of every damped spring at the evaluation velocities `ctx.v` into the K slots of
+    /// `jac` (block (i, i) = ∂f_i/∂x̄_i, see the module docs; the elastic part and D do not
+    /// depend on x̄). A spring frozen with coincident endpoints has n̄ = 0 held fixed: nothing.
+    pub(crate) fn add_reference_jacobian<const D: usize>(
+        &self,
+        springs: &[HookeanSpring],
+        ctx: &EvalContext<'_, D>,
+        jac: &mut JacobianWriter<'_, D>,
+    ) {
+        for (e, s) in springs.iter().enumerate() {
+            let inv_l = self.inv_lengths[e];
+            if s.damping == 0.0 || inv_l == 0.0 {
+                continue;
+            }
+            let n: [f64; D] = self.direction(e);
+            let u = sub(&ctx.v[s.i], &ctx.v[s.j]);
+            let un = dot(&u, &n);
+            let up: [f64; D] = std::array::from_fn(|c| u[c] - un * n[c]);
+            let a = s.damping * inv_l;
+            let block: [[f64; D]; D] = std::array::from_fn(|r| {
+                std::array::from_fn(|c| {
+                    let p = if r == c { 1.0 } else { 0.0 } - n[r] * n[c];
+                    -a * (un * p + n[r] * up[c])
+                })
+            });
+            jac.add_pair_stiffness(4 * e, &block);
+        }
+    }
+
+    /// ∂f/∂k_d of each selected spring along n̄: ∂f_i/∂k_d = −(n̄·u)n̄ = −∂f_j/∂k_d.
+    pub(crate) fn add_damping_derivatives<const D: usize>(
+        &self,
+        springs: &[HookeanSpring],
+        ctx: &EvalContext<'_, D>,
+        out: &mut ParameterDerivatives<'_, D>,
+    ) {
+        for (e, s) in springs.iter().enumerate() {
+            if !out.wants(e) {
+                continue;
+            }
+            let n: [f64; D] = self.direction(e);
+            let un = dot(&sub(&ctx.v[s.i], &ctx.v[s.j]), &n);
+            out.add_pair(e, s.i, s.j, &std::array::from_fn(|r| -un * n[r]));
+        }
     }
 }

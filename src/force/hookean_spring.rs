@@ -52,12 +52,11 @@ pub struct HookeanSpring {
 /// relative velocity of the springs' ends.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum DampingJacobian {
-    /// Exact ∂f/∂x including the damper's dependence on d̂ (non-symmetric; the default).
-    #[default]
+    /// Exact ∂f/∂x including the damper's dependence on d̂ (non-symmetric).
     Full,
     /// Symmetric approximation: the damper contributes to D only (linear convergence).
     Symmetric,
-    /// The frozen dashpot: while a fixed-step implicit scheme solves its step, the damper's
+    /// The frozen dashpot (the default): while a fixed-step implicit scheme solves its step, the damper's
     /// direction is taken at a reference position x̄ of that step,
     /// f_i = −k(ℓ − L)d̂ − k_d(d̂(x̄)·(v_i − v_j))d̂(x̄), so the damper is linear in v and
     /// independent of x: ∂f_d/∂x = 0, ∂f_d/∂v = −k_d d̂(x̄)d̂(x̄)ᵀ (symmetric, negative
@@ -83,6 +82,7 @@ pub enum DampingJacobian {
     /// adjoint has no term for x̄'s dependence on the previous states), so frames recorded with
     /// frozen dampers and fitted by `stiff fit` would be fitted with another model (measured: the
     /// CLI's chain fit recovers k_d = 1.26 instead of 2).
+    #[default]
     Frozen,
 }
 
@@ -361,7 +361,11 @@ impl<const D: usize> Force<D> for HookeanSprings {
         spring_parameters::set(spring, kind, index, value)
     }
 
+    /// While frozen, ∂f/∂k_d is taken along the frozen direction (the force the step solved).
     fn add_parameter_derivatives(&self, kind: usize, ctx: &EvalContext<'_, D>, out: &mut ParameterDerivatives<'_, D>) {
+        if kind == 1 && self.frozen.active() {
+            return self.frozen.add_damping_derivatives(&self.springs, ctx, out);
+        }
         spring_parameters::add_derivatives(&self.springs, kind, ctx, out);
     }
 
@@ -411,6 +415,16 @@ impl<const D: usize> Force<D> for HookeanSprings {
                 true
             }
         }
+    }
+
+    /// ∂f/∂x̄ of the frozen dampers, −(k_d/ℓ̄)[(u·n̄)(I − n̄n̄ᵀ) + n̄uᵀ(I − n̄n̄ᵀ)] per spring;
+    /// nothing when not frozen.
+    fn add_damping_reference_jacobian(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) -> bool {
+        if !self.frozen.active() {
+            return false;
+        }
+        self.frozen.add_reference_jacobian(&self.springs, ctx, jac);
+        true
     }
 }
 

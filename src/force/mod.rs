@@ -224,4 +224,22 @@ pub trait Force<const D: usize>: Send + Sync {
         let _ = jac;
         false
     }
+
+    /// While [`Force::freeze_damping_direction`] holds a reference x̄, adds ∂f/∂x̄ — the
+    /// derivative of the force with respect to the reference positions its frozen damper
+    /// direction was taken at, at the evaluation point `ctx` — into the K slots of the declared
+    /// blocks (block (i, j) = ∂f_i/∂x̄_j), and returns true; writes nothing and returns false
+    /// (the default) when the force has no frozen part. Gradients ([`crate::gradient`]) need
+    /// it: a frozen step's force f(x_e, u_e; x̄) depends on the history through x̄ as well as
+    /// through the evaluation point, while [`Force::add_exact_jacobian`] gives ∂f/∂x and ∂f/∂v
+    /// with x̄ held. For a spring's frozen damper f_d,i = −k_d(n̄·u)n̄ with n̄ = d̂(x̄), u the
+    /// evaluation's relative velocity, it is the damper's x-derivative of
+    /// [`crate::force::DampingJacobian::Full`] taken at (x̄, u):
+    /// −(k_d/ℓ̄)[(u·n̄)(I − n̄n̄ᵀ) + n̄uᵀ(I − n̄n̄ᵀ)] (not symmetric). While frozen,
+    /// [`Force::add_parameter_derivatives`] must also differentiate the frozen force (∂f/∂k_d
+    /// along n̄).
+    fn add_damping_reference_jacobian(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) -> bool {
+        let _ = (ctx, jac);
+        false
+    }
 }

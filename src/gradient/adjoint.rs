@@ -7,6 +7,9 @@
 //! 2. Aᵀμ = w with A = ∂G/∂v₊ = M − h_f·c_v·D − h_f·c_x·K at the converged point;
 //! 3. ξ = h_f·Kᵀμ, ζ = h_f·Dᵀμ, and for each history state j:
 //!    x̄_{n−j} += p_j·x̄₊ + a_j·ξ, v̄_{n−j} += r·q_j·x̄₊ + b_j·ξ + e_j·ζ + g_j·M·μ;
+//!    with frozen dampers (K, D, A the frozen force's, A symmetric) also ξ̄ = h_f·K̄ᵀμ,
+//!    K̄ = ∂f/∂x̄, and x̄_{n−j} += α_j·ξ̄, v̄_{n−j} += β_j·ξ̄ (x̄'s coefficients, see
+//!    [`super::StepRule`]);
 //! 4. dL/dp += h_f·μᵀ·∂f/∂p − μᵀ·(∂M/∂p)·(v₊ − v_b),
 //!
 //! then ∂ℓ_n/∂y_n is added to the adjoint of y_n, which is then complete (only steps n and
@@ -79,7 +82,7 @@ pub fn adjoint_gradient<const D: usize>(
             let y_prev = if step > first { tape.state(step - 1).0 } else { &tape.checkpoints[s].y_prev[..] };
             let h_prev = if step > 0 { run.h } else { 0.0 };
             let rule = run.scheme.rule(step, t0, run.h, h_prev);
-            sweep.step(model, params, &rule, step, (y0, y_prev, y1))?;
+            sweep.step(model, params, &rule, step, (y0, y_prev, y1), run.frozen_damping)?;
             sweep.add_loss(model, loss, step, y0, t0, &initial)?;
             sweep.rotate();
         }
@@ -107,6 +110,8 @@ struct Sweep<const D: usize> {
     mu: Vec<f64>,
     xi: Vec<f64>,
     zeta: Vec<f64>,
+    /// h_f·K̄ᵀμ (frozen dampers).
+    xi_ref: Vec<f64>,
     /// h_f·μ over all particles (zero at non-free ones), for the ∂f/∂p contraction.
     lambda: Vec<f64>,
     grad: Vec<f64>,
@@ -133,6 +138,7 @@ impl<const D: usize> Sweep<D> {
             mu: vec![0.0; n],
             xi: vec![0.0; n],
             zeta: vec![0.0; n],
+            xi_ref: vec![0.0; n],
             lambda: vec![0.0; len],
             grad: vec![0.0; n_params],
             state: initial.clone(),
@@ -164,20 +170,38 @@ impl<const D: usize> Sweep<D> {
     }
 
     /// One step of the backward recurrence (module docs), from `next` into `current` and
-    /// `previous`, and into the parameter gradient.
+    /// `previous`, and into the parameter gradient; the dampers frozen at the step's x̄ for
+    /// it (and thawed after it, whatever the outcome) as the forward solve froze them.
     fn step(
+        &mut self,
+        model: &mut Model<D>,
+        params: &Parameters,
+        rule: &StepRule,
+        step: usize,
+        (y0, y_prev, y1): (&[f64], &[f64], &[f64]),
+        frozen_damping: bool,
+    ) -> Result<(), GradientError> {
+        let ((x0, v0), (xp, vp), (_, v1)) = (split(y0), split(y_prev), split(y1));
+        rule.history_terms([x0, xp], [v0, vp], &mut self.x_hat, &mut self.u_hat, &mut self.v_base);
+        let u_hat = rule.has_u_history().then_some(&self.u_hat[..]);
+        self.lin.set_point(model, rule, &self.full, (&self.x_hat, u_hat), v1);
+        if frozen_damping {
+            self.lin.freeze(model, rule, &self.full, [x0, xp], [v0, vp]);
+        }
+        let result = self.frozen_step(model, params, rule, step, v1);
+        self.lin.thaw(model);
+        result
+    }
+
+    fn frozen_step(
         &mut self,
         model: &Model<D>,
         params: &Parameters,
         rule: &StepRule,
         step: usize,
-        (y0, y_prev, y1): (&[f64], &[f64], &[f64]),
+        v1: &[f64],
     ) -> Result<(), GradientError> {
         let n = self.full.len();
-        let ((x0, v0), (xp, vp), (_, v1)) = (split(y0), split(y_prev), split(y1));
-        rule.history_terms([x0, xp], [v0, vp], &mut self.x_hat, &mut self.u_hat, &mut self.v_base);
-        let u_hat = rule.has_u_history().then_some(&self.u_hat[..]);
-        self.lin.set_point(model, rule, &self.full, (&self.x_hat, u_hat), v1);
         self.lin.assemble(model, rule);
         self.lin.factor(true, step)?;
         let (xbar1, vbar1) = self.next.split_at(n);
@@ -189,9 +213,14 @@ impl<const D: usize> Sweep<D> {
         let hf = rule.force_scale;
         self.lin.k_mul(&self.mu, &mut self.xi, true);
         self.lin.d_mul(&self.mu, &mut self.zeta, true);
+        let frozen = self.lin.frozen();
+        if frozen {
+            self.lin.kbar_mul(&self.mu, &mut self.xi_ref, true);
+        }
         for k in 0..n {
             self.xi[k] *= hf;
             self.zeta[k] *= hf;
+            self.xi_ref[k] *= hf;
         }
         for j in 0..rule.depth {
             let target = if j == 0 { &mut self.current } else { &mut self.previous };
@@ -201,6 +230,14 @@ impl<const D: usize> Sweep<D> {
             for k in 0..n {
                 tx[k] += p * xbar1[k] + a * self.xi[k];
                 tv[k] += rq * xbar1[k] + b * self.xi[k] + e * self.zeta[k] + g * self.lin.mass[k] * self.mu[k];
+            }
+            if frozen {
+                // x̄ = Σ α_j·x_{n−j} + Σ β_j·v_{n−j}: ȳ_{n−j} += (α_j, β_j)·h_f·K̄ᵀμ.
+                let (alpha, beta) = (rule.ref_from_x[j], rule.ref_from_v[j]);
+                for k in 0..n {
+                    tx[k] += alpha * self.xi_ref[k];
+                    tv[k] += beta * self.xi_ref[k];
+                }
             }
         }
         self.parameter_terms(model, params, rule, v1);

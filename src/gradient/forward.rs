@@ -9,7 +9,9 @@
 //! A·v̇₊ = M·v̇_b + h_f·(K·ẋ_e′ + D·u̇_e′) + h_f·∂f/∂p − (∂M/∂p)(v₊ − v_b),
 //!
 //! with ẋ_e′ = Σ a_j·ẋ_{n−j} + Σ b_j·v̇_{n−j}, u̇_e′ = Σ e_j·v̇_{n−j}, v̇_b = Σ g_j·v̇_{n−j}, then
-//! ẋ₊ = Σ p_j·ẋ_{n−j} + r·(v̇₊ + Σ q_j·v̇_{n−j}); and dL/dp = Σ_n ∇ℓ_n·ẏ_n.
+//! ẋ₊ = Σ p_j·ẋ_{n−j} + r·(v̇₊ + Σ q_j·v̇_{n−j}); and dL/dp = Σ_n ∇ℓ_n·ẏ_n. With frozen dampers
+//! (K, D, ∂f/∂p those of the force frozen at x̄) the right-hand side also has h_f·K̄·ẋ̄,
+//! K̄ = ∂f/∂x̄ and ẋ̄ = Σ α_j·ẋ_{n−j} + Σ β_j·v̇_{n−j}.
 
 use std::time::Instant;
 
@@ -67,7 +69,7 @@ pub fn forward_sensitivities<const D: usize>(
     let np = params.len();
     let n_particles = initial.len();
     let mut lin = Linearization::new(model, &full, initial.positions_flat(), initial.velocities_flat())?;
-    let mut rollout = Rollout::new(model, &initial, run.newton);
+    let mut rollout = Rollout::new(model, &initial, run.newton, run.frozen_damping);
     // Tangents of y_{n+1}, y_n, y_{n−1}: x then v, parameter-major.
     let mut s_next = vec![0.0; 2 * n * np];
     let mut s_cur = vec![0.0; 2 * n * np];
@@ -101,6 +103,7 @@ pub fn forward_sensitivities<const D: usize>(
     let mut columns = vec![0.0; np * len];
     let (mut x_hat, mut u_hat, mut v_base) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut ex, mut eu, mut rhs, mut tmp) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut eref = vec![0.0; n];
     let mut stats = GradientStats::default();
     for step in 0..run.steps {
         let rule = rollout.rule(run.scheme, run.h);
@@ -111,59 +114,78 @@ pub fn forward_sensitivities<const D: usize>(
         rule.history_terms([x0, xp], [v0, vp], &mut x_hat, &mut u_hat, &mut v_base);
         let uh = rule.has_u_history().then_some(&u_hat[..]);
         lin.set_point(model, &rule, &full, (&x_hat, uh), v1);
-        lin.assemble(model, &rule);
-        lin.factor(false, step)?;
-        columns.fill(0.0);
-        {
-            let ctx = lin.context(model);
-            let forces = model.forces();
-            for (force, family, slots) in params.families() {
-                let mut out = ParameterDerivatives::columns(slots, &mut columns, n_particles);
-                forces[*force].add_parameter_derivatives(*family, &ctx, &mut out);
-            }
-            if let Some(slots) = params.mass_slots() {
-                for force in forces {
-                    let mut out = ParameterDerivatives::columns(slots, &mut columns, n_particles);
-                    force.add_mass_derivatives(&ctx, &mut out);
-                }
-            }
+        if run.frozen_damping {
+            lin.freeze(model, &rule, &full, [x0, xp], [v0, vp]);
         }
-        let d = rule.depth;
-        let hf = rule.force_scale;
-        for j in 0..np {
-            // Parameter j's column of the x part (0) or the v part (1) of a tangent.
-            let col = |part: usize| part * n * np + j * n..part * n * np + (j + 1) * n;
-            let (sxs, svs): ([&[f64]; 2], [&[f64]; 2]) =
-                ([&s_cur[col(0)], &s_prev[col(0)]], [&s_cur[col(1)], &s_prev[col(1)]]);
-            combine(&[(&rule.x_from_x[..d], &sxs[..d]), (&rule.x_from_v[..d], &svs[..d])], &mut ex);
-            combine(&[(&rule.u_from_v[..d], &svs[..d])], &mut eu);
-            combine(&[(&rule.base_from_v[..d], &svs[..d])], &mut rhs);
-            for (r, m) in rhs.iter_mut().zip(&lin.mass) {
-                *r *= m;
-            }
-            lin.k_mul(&ex, &mut tmp, false);
-            for (r, t) in rhs.iter_mut().zip(&tmp) {
-                *r += hf * t;
-            }
-            lin.d_mul(&eu, &mut tmp, false);
-            for (k, &i) in full.iter().enumerate() {
-                rhs[k] += hf * (tmp[k] + columns[j * len + i]);
-            }
-            if let Some(slots) = params.mass_slots() {
-                for (k, &i) in full.iter().enumerate() {
-                    if let Some((slot, w)) = slots.get(i / D) {
-                        if slot == j {
-                            rhs[k] -= w * (v1[k] - v_base[k]);
-                        }
+        // The dampers stay frozen at x̄ for the linearization, then thaw whatever the outcome.
+        let model_ref: &crate::model::Model<D> = model;
+        let result = (|| -> Result<(), GradientError> {
+            let model = model_ref;
+            lin.assemble(model, &rule);
+            lin.factor(false, step)?;
+            columns.fill(0.0);
+            {
+                let ctx = lin.context(model);
+                let forces = model.forces();
+                for (force, family, slots) in params.families() {
+                    let mut out = ParameterDerivatives::columns(slots, &mut columns, n_particles);
+                    forces[*force].add_parameter_derivatives(*family, &ctx, &mut out);
+                }
+                if let Some(slots) = params.mass_slots() {
+                    for force in forces {
+                        let mut out = ParameterDerivatives::columns(slots, &mut columns, n_particles);
+                        force.add_mass_derivatives(&ctx, &mut out);
                     }
                 }
             }
-            lin.solve(&mut rhs, step)?;
-            let (nx, nv) = s_next.split_at_mut(n * np);
-            let (nx, nv) = (&mut nx[j * n..(j + 1) * n], &mut nv[j * n..(j + 1) * n]);
-            nv.copy_from_slice(&rhs);
-            rule.end_position(sxs, svs, nv, nx);
-        }
+            let d = rule.depth;
+            let hf = rule.force_scale;
+            for j in 0..np {
+                // Parameter j's column of the x part (0) or the v part (1) of a tangent.
+                let col = |part: usize| part * n * np + j * n..part * n * np + (j + 1) * n;
+                let (sxs, svs): ([&[f64]; 2], [&[f64]; 2]) =
+                    ([&s_cur[col(0)], &s_prev[col(0)]], [&s_cur[col(1)], &s_prev[col(1)]]);
+                combine(&[(&rule.x_from_x[..d], &sxs[..d]), (&rule.x_from_v[..d], &svs[..d])], &mut ex);
+                combine(&[(&rule.u_from_v[..d], &svs[..d])], &mut eu);
+                combine(&[(&rule.base_from_v[..d], &svs[..d])], &mut rhs);
+                for (r, m) in rhs.iter_mut().zip(&lin.mass) {
+                    *r *= m;
+                }
+                lin.k_mul(&ex, &mut tmp, false);
+                for (r, t) in rhs.iter_mut().zip(&tmp) {
+                    *r += hf * t;
+                }
+                if lin.frozen() {
+                    // Frozen dampers: + h_f·K̄·ẋ̄ with ẋ̄ = Σ α_j·ẋ_{n−j} + Σ β_j·v̇_{n−j}.
+                    combine(&[(&rule.ref_from_x[..d], &sxs[..d]), (&rule.ref_from_v[..d], &svs[..d])], &mut eref);
+                    lin.kbar_mul(&eref, &mut tmp, false);
+                    for (r, t) in rhs.iter_mut().zip(&tmp) {
+                        *r += hf * t;
+                    }
+                }
+                lin.d_mul(&eu, &mut tmp, false);
+                for (k, &i) in full.iter().enumerate() {
+                    rhs[k] += hf * (tmp[k] + columns[j * len + i]);
+                }
+                if let Some(slots) = params.mass_slots() {
+                    for (k, &i) in full.iter().enumerate() {
+                        if let Some((slot, w)) = slots.get(i / D) {
+                            if slot == j {
+                                rhs[k] -= w * (v1[k] - v_base[k]);
+                            }
+                        }
+                    }
+                }
+                lin.solve(&mut rhs, step)?;
+                let (nx, nv) = s_next.split_at_mut(n * np);
+                let (nx, nv) = (&mut nx[j * n..(j + 1) * n], &mut nv[j * n..(j + 1) * n]);
+                nv.copy_from_slice(&rhs);
+                rule.end_position(sxs, svs, nv, nx);
+            }
+            Ok(())
+        })();
+        lin.thaw(model);
+        result?;
         std::mem::swap(&mut s_prev, &mut s_cur);
         std::mem::swap(&mut s_cur, &mut s_next);
         value += add_term(step + 1, rollout.state(), &s_cur, &mut grad)?;

@@ -2,6 +2,13 @@
 //! evaluation point (every force's [`crate::force::Force::add_exact_jacobian`], no projection),
 //! A = M − h_f·c_v·D − h_f·c_x·K, and solves with A or Aᵀ.
 //!
+//! With frozen dampers ([`crate::force::DampingJacobian::Frozen`], the default) the forces are
+//! frozen at the step's reference point x̄ ([`super::StepRule::reference_point`]) while the
+//! step is linearized, exactly as the forward solve was: K and D are then the frozen force's
+//! (A symmetric, Cholesky), ∂f/∂p is taken along the frozen directions, and K̄ = ∂f/∂x̄
+//! ([`crate::force::Force::add_damping_reference_jacobian`]) carries the dependence of the
+//! frozen directions on the history.
+//!
 //! A factorization is reused whenever the matrix to factor is bitwise the one factored last
 //! (a linear scene at fixed h: one factorization for the whole backward pass); a symmetric
 //! matrix goes to Cholesky, a non-symmetric one (damped springs, whose ∂f/∂x is not
@@ -48,6 +55,13 @@ pub(crate) struct Linearization<const D: usize> {
     k: Vec<f64>,
     d: Vec<f64>,
     a: Vec<f64>,
+    /// K̄ = ∂f/∂x̄, valid while `frozen`.
+    kbar: Vec<f64>,
+    /// Whether some force is frozen at x̄ (between [`Linearization::freeze`] and
+    /// [`Linearization::thaw`]), with x̄ over the free DOFs and over all particles.
+    frozen: bool,
+    x_ref: Vec<f64>,
+    x_ref_full: Vec<f64>,
     /// The values handed to the solver (A or Aᵀ) and whether they are in `factored`.
     to_factor: Vec<f64>,
     factored: Vec<f64>,
@@ -90,6 +104,10 @@ impl<const D: usize> Linearization<D> {
             k: vec![0.0; nnz],
             d: vec![0.0; nnz],
             a: vec![0.0; nnz],
+            kbar: vec![0.0; nnz],
+            frozen: false,
+            x_ref: vec![0.0; full.len()],
+            x_ref_full: x0.to_vec(),
             to_factor: vec![0.0; nnz],
             factored: vec![0.0; nnz],
             has_factor: false,
@@ -127,6 +145,40 @@ impl<const D: usize> Linearization<D> {
         }
     }
 
+    /// Freezes the model's dampers at the rule's reference point x̄ of the history `xs`, `vs`
+    /// (free DOFs; the others as at the current point, set by [`Linearization::set_point`]
+    /// first), as the forward solve froze them; true when some force froze. The caller must
+    /// [`Linearization::thaw`] whatever happens next.
+    pub(crate) fn freeze(
+        &mut self,
+        model: &mut Model<D>,
+        rule: &StepRule,
+        full: &[usize],
+        xs: [&[f64]; 2],
+        vs: [&[f64]; 2],
+    ) -> bool {
+        rule.reference_point(xs, vs, &mut self.x_ref);
+        self.x_ref_full.copy_from_slice(&self.x);
+        for (k, &i) in full.iter().enumerate() {
+            self.x_ref_full[i] = self.x_ref[k];
+        }
+        self.frozen = model.freeze_damping_directions(rule.t_eval, Some(&self.x_ref_full));
+        self.frozen
+    }
+
+    /// Thaws what [`Linearization::freeze`] froze.
+    pub(crate) fn thaw(&mut self, model: &mut Model<D>) {
+        if self.frozen {
+            model.freeze_damping_directions(self.t, None);
+            self.frozen = false;
+        }
+    }
+
+    /// True between a [`Linearization::freeze`] that froze some force and its thaw: K̄ is set.
+    pub(crate) fn frozen(&self) -> bool {
+        self.frozen
+    }
+
     /// The evaluation context at the current point.
     pub(crate) fn context<'a>(&'a self, model: &'a Model<D>) -> EvalContext<'a, D> {
         EvalContext { t: self.t, x: as_points(&self.x), v: as_points(&self.u), masses: model.masses() }
@@ -146,6 +198,14 @@ impl<const D: usize> Linearization<D> {
                 false,
             );
             force.add_exact_jacobian(&ctx, &mut w);
+        }
+        if self.frozen {
+            self.kbar.fill(0.0);
+            for (fi, force) in model.forces().iter().enumerate() {
+                let slots = self.pattern.force_slots(fi);
+                let mut w = JacobianWriter::new(slots, self.pattern.diagonal_slots(), &mut self.kbar, None, false);
+                force.add_damping_reference_jacobian(&ctx, &mut w);
+            }
         }
         let (cd, ck) = (rule.damping_coefficient(), rule.stiffness_coefficient());
         for ((a, k), d) in self.a.iter_mut().zip(&self.k).zip(&self.d) {
@@ -192,6 +252,11 @@ impl<const D: usize> Linearization<D> {
     /// out = Kᵀ·y (`transposed`) or K·y.
     pub(crate) fn k_mul(&self, y: &[f64], out: &mut [f64], transposed: bool) {
         self.mul(&self.k, y, out, transposed);
+    }
+
+    /// out = K̄ᵀ·y or K̄·y (K̄ = ∂f/∂x̄; only while [`Linearization::frozen`]).
+    pub(crate) fn kbar_mul(&self, y: &[f64], out: &mut [f64], transposed: bool) {
+        self.mul(&self.kbar, y, out, transposed);
     }
 
     /// out = Dᵀ·y or D·y.

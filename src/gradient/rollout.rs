@@ -1,5 +1,7 @@
 //! The forward run the gradients differentiate: the scheme's steps solved by the same
-//! [`NewtonSolver`] the integrators use, with the step rules of [`super::rule`].
+//! [`NewtonSolver`] the integrators use, with the step rules of [`super::rule`], and (by
+//! default) the spring dampers frozen at the rule's reference point x̄ for each solve, as the
+//! fixed-step integrators freeze them.
 
 use super::rule::{GradientScheme, StepRule};
 use super::GradientError;
@@ -28,6 +30,10 @@ pub(crate) struct Rollout<const D: usize> {
     x_hat: Vec<f64>,
     u_hat: Vec<f64>,
     v_base: Vec<f64>,
+    /// Whether each solve freezes the dampers, and x̄ over the free DOFs and over all particles.
+    frozen: bool,
+    x_ref: Vec<f64>,
+    x_ref_full: Vec<f64>,
     /// Index of the current state (0: the initial one) and the size of the step that led to it.
     pub(crate) index: usize,
     pub(crate) h_prev: f64,
@@ -37,8 +43,8 @@ pub(crate) struct Rollout<const D: usize> {
 
 impl<const D: usize> Rollout<D> {
     /// A run of `model` from `initial` with Newton `options` (halving off: each step of the run
-    /// is one step of the scheme).
-    pub(crate) fn new(model: &Model<D>, initial: &State<D>, options: NewtonOptions) -> Self {
+    /// is one step of the scheme), freezing the dampers in each solve when `frozen`.
+    pub(crate) fn new(model: &Model<D>, initial: &State<D>, options: NewtonOptions, frozen: bool) -> Self {
         let full: Vec<usize> =
             model.dofs().free_particles().iter().flat_map(|&p| (0..D).map(move |r| D * p + r)).collect();
         let n = full.len();
@@ -59,6 +65,9 @@ impl<const D: usize> Rollout<D> {
             x_hat: vec![0.0; n],
             u_hat: vec![0.0; n],
             v_base: vec![0.0; n],
+            frozen,
+            x_ref: vec![0.0; n],
+            x_ref_full: initial.positions_flat().to_vec(),
             index: 0,
             h_prev: 0.0,
             stats: StepStats::default(),
@@ -123,7 +132,22 @@ impl<const D: usize> Rollout<D> {
         let guess = &self.current[n..];
         self.stats.steps += 1;
         if n > 0 {
-            self.newton.solve(model, &problem, guess, &mut self.stats).map_err(wrap)?;
+            // As the fixed-step integrators (`DampingReference`): freeze at x̄, solve, thaw.
+            let frozen = self.frozen && {
+                let (xc, vc) = split(&self.current);
+                let (xp, vp) = split(&self.previous);
+                rule.reference_point([xc, xp], [vc, vp], &mut self.x_ref);
+                self.x_ref_full.copy_from_slice(self.state.positions_flat());
+                for (k, &i) in self.full.iter().enumerate() {
+                    self.x_ref_full[i] = self.x_ref[k];
+                }
+                model.freeze_damping_directions(rule.t_eval, Some(&self.x_ref_full))
+            };
+            let result = self.newton.solve(model, &problem, guess, &mut self.stats);
+            if frozen {
+                model.freeze_damping_directions(rule.t_eval, None);
+            }
+            result.map_err(wrap)?;
         }
         {
             let (xc, vc) = split(&self.current);

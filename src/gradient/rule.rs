@@ -33,15 +33,28 @@ impl GradientScheme {
         Self::ALL.into_iter().find(|s| s.name() == name)
     }
 
-    /// The integrator whose trajectory this scheme differentiates: the scheme with the exact
-    /// damper force in every step (`with_frozen_damping(false)`). The schemes' defaults freeze
-    /// the direction of `DampingJacobian::Frozen` spring dampers within a step, a different
-    /// (equally accurate) trajectory that these gradients do not differentiate.
+    /// The integrator whose trajectory this scheme differentiates by default: the scheme as it
+    /// runs, freezing the direction of [`crate::force::DampingJacobian::Frozen`] spring dampers
+    /// (the default) within each step ([`GradientRun::frozen_damping`] true).
+    ///
+    /// [`GradientRun::frozen_damping`]: super::GradientRun::frozen_damping
     pub fn integrator<const D: usize>(self, options: NewtonOptions) -> Box<dyn Integrator<D>> {
+        self.integrator_with(options, true)
+    }
+
+    /// The integrator of a run with [`GradientRun::frozen_damping`] = `frozen_damping`: with
+    /// false, the schemes' `with_frozen_damping(false)`, whose steps see the exact damper force.
+    ///
+    /// [`GradientRun::frozen_damping`]: super::GradientRun::frozen_damping
+    pub fn integrator_with<const D: usize>(
+        self,
+        options: NewtonOptions,
+        frozen_damping: bool,
+    ) -> Box<dyn Integrator<D>> {
         match self {
-            Self::BackwardEuler => Box::new(BackwardEuler::new(options).with_frozen_damping(false)),
-            Self::Bdf2 => Box::new(Bdf2::new(options).with_frozen_damping(false)),
-            Self::ImplicitMidpoint => Box::new(ImplicitMidpoint::new(options).with_frozen_damping(false)),
+            Self::BackwardEuler => Box::new(BackwardEuler::new(options).with_frozen_damping(frozen_damping)),
+            Self::Bdf2 => Box::new(Bdf2::new(options).with_frozen_damping(frozen_damping)),
+            Self::ImplicitMidpoint => Box::new(ImplicitMidpoint::new(options).with_frozen_damping(frozen_damping)),
         }
     }
 
@@ -78,6 +91,19 @@ impl std::fmt::Display for GradientScheme {
 ///
 /// with γ = (1+ω)/(1+2ω), a₀ = (1+ω)²/(1+2ω), a₁ = −ω²/(1+2ω). The Newton matrix is
 /// A = ∂G/∂v₊ = M − h_f·c_v·D − h_f·c_x·K.
+///
+/// Frozen dampers ([`crate::force::DampingJacobian::Frozen`]) read their direction at the
+/// reference point x̄ = Σ α_j·x_{n−j} + Σ β_j·v_{n−j}, the one the integrators freeze at:
+///
+/// | scheme | α | β |
+/// |---|---|---|
+/// | backward Euler (and BDF2's first step) | 1 | 0 |
+/// | implicit midpoint | 1 | h/2 |
+/// | BDF2 | 1 + ω, −ω | 0 |
+///
+/// so f = f(x_e, u_e, t_e; x̄); K and D are then the frozen force's (K without the damper's
+/// x-part: A is symmetric), and the history gets the extra term −h_f·K̄·∂x̄/∂y_{n−j} with
+/// K̄ = ∂f/∂x̄ ([`crate::force::Force::add_damping_reference_jacobian`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepRule {
     /// History states read: 1, or 2 for BDF2.
@@ -108,6 +134,10 @@ pub struct StepRule {
     pub end_from_v: [f64; 2],
     /// r.
     pub end_scale: f64,
+    /// α_j, the frozen dampers' reference point's coefficients of x_{n−j}.
+    pub ref_from_x: [f64; 2],
+    /// β_j, its coefficients of v_{n−j}.
+    pub ref_from_v: [f64; 2],
 }
 
 impl StepRule {
@@ -128,6 +158,8 @@ impl StepRule {
             end_from_x: [1.0, 0.0],
             end_from_v: [0.0; 2],
             end_scale: h,
+            ref_from_x: [1.0, 0.0],
+            ref_from_v: [0.0; 2],
         }
     }
 
@@ -148,6 +180,8 @@ impl StepRule {
             end_from_x: [1.0, 0.0],
             end_from_v: [1.0, 0.0],
             end_scale: 0.5 * h,
+            ref_from_x: [1.0, 0.0],
+            ref_from_v: [0.5 * h, 0.0],
         }
     }
 
@@ -174,6 +208,8 @@ impl StepRule {
             end_from_x: [a0, a1],
             end_from_v: [0.0; 2],
             end_scale: gh,
+            ref_from_x: [1.0 + w, -w],
+            ref_from_v: [0.0; 2],
         }
     }
 
@@ -233,6 +269,24 @@ impl StepRule {
         combine(&[(&self.x_from_x[..d], &xs[..d]), (&self.x_from_v[..d], &vs[..d])], x_hat);
         combine(&[(&self.u_from_v[..d], &vs[..d])], u_hat);
         combine(&[(&self.base_from_v[..d], &vs[..d])], v_base);
+    }
+
+    /// x̄ = Σ α_j·x_{n−j} + Σ β_j·v_{n−j} into `x_ref`, computed as the integrators do
+    /// (x_n + ω(x_n − x_{n−1}) + β₀·v_n, with ω = −α₁), so that the frozen directions agree
+    /// bitwise.
+    pub(crate) fn reference_point(&self, xs: [&[f64]; 2], vs: [&[f64]; 2], x_ref: &mut [f64]) {
+        let w = if self.depth > 1 { -self.ref_from_x[1] } else { 0.0 };
+        let b = self.ref_from_v[0];
+        for (k, x) in x_ref.iter_mut().enumerate() {
+            let mut r = xs[0][k];
+            if w != 0.0 {
+                r += w * (xs[0][k] - xs[1][k]);
+            }
+            if b != 0.0 {
+                r += b * vs[0][k];
+            }
+            *x = r;
+        }
     }
 
     /// x₊ = Σ p_j·x_{n−j} + r·(v₊ + Σ q_j·v_{n−j}) into `x_end`.

@@ -29,12 +29,26 @@ pub struct GradientRun {
     pub newton: NewtonOptions,
     /// How the backward pass gets the states (default [`Checkpointing::All`]).
     pub checkpointing: Checkpointing,
+    /// Whether each step freezes the direction of
+    /// [`crate::force::DampingJacobian::Frozen`] spring dampers at the scheme's reference point,
+    /// as the fixed-step integrators do by default (default true: the run is
+    /// [`GradientScheme::integrator`]'s trajectory, and the gradients are those of that
+    /// trajectory). With false, every step sees the exact damper force: the trajectory of the
+    /// integrators' `with_frozen_damping(false)` ([`GradientScheme::integrator_with`]).
+    pub frozen_damping: bool,
 }
 
 impl GradientRun {
     /// `steps` steps of `h` with `scheme`, tight Newton tolerances, every state stored.
     pub fn new(scheme: GradientScheme, h: f64, steps: usize) -> Self {
-        Self { scheme, h, steps, newton: Self::newton_options(), checkpointing: Checkpointing::All }
+        Self {
+            scheme,
+            h,
+            steps,
+            newton: Self::newton_options(),
+            checkpointing: Checkpointing::All,
+            frozen_damping: true,
+        }
     }
 
     /// Newton options for gradients: the adjoint is exact at the converged solution, so the
@@ -64,6 +78,19 @@ impl GradientRun {
     pub fn with_checkpointing(mut self, checkpointing: Checkpointing) -> Self {
         self.checkpointing = checkpointing;
         self
+    }
+
+    /// With the dampers frozen within each step (true, the default) or not (see
+    /// [`GradientRun::frozen_damping`]).
+    pub fn with_frozen_damping(mut self, frozen: bool) -> Self {
+        self.frozen_damping = frozen;
+        self
+    }
+
+    /// The integrator whose trajectory this run differentiates (its scheme, Newton options
+    /// and damper freezing).
+    pub fn integrator<const D: usize>(&self) -> Box<dyn crate::integrator::Integrator<D>> {
+        self.scheme.integrator_with(self.newton, self.frozen_damping)
     }
 
     pub(crate) fn check(&self) -> Result<(), GradientError> {
@@ -198,7 +225,7 @@ pub(crate) fn forward_pass<const D: usize>(
     stats: &mut GradientStats,
 ) -> Result<(f64, Rollout<D>), GradientError> {
     let start = Instant::now();
-    let mut rollout = Rollout::new(model, initial, run.newton);
+    let mut rollout = Rollout::new(model, initial, run.newton, run.frozen_damping);
     let full = rollout.full.clone();
     let mut total = loss_term(loss, 0, rollout.state(), &full, None)?;
     let mut tape = tape;
@@ -245,7 +272,7 @@ pub fn run_states<const D: usize>(
 ) -> Result<Vec<State<D>>, GradientError> {
     let (initial, _) = prepare(sys, run)?;
     let model = sys.model_mut();
-    let mut rollout = Rollout::new(model, &initial, run.newton);
+    let mut rollout = Rollout::new(model, &initial, run.newton, run.frozen_damping);
     let mut out = Vec::with_capacity(run.steps + 1);
     out.push(rollout.state().clone());
     for _ in 0..run.steps {
