@@ -50,6 +50,36 @@ fn params<const D: usize>(sys: &ParticleSystem<D>) -> Parameters {
 }
 
 #[test]
+fn chain_fit_recovers_stiffness_and_damping_from_frames_of_the_default_integrator() {
+    // The record is made as a user makes it: the default backward Euler (its spring dampers
+    // frozen within each step, `DampingJacobian::Frozen`), not the gradient's own run. The
+    // default gradient run differentiates that trajectory, so the fit recovers the truth; the
+    // exact-direction gradients (`with_frozen_damping(false)`) fit another model.
+    let h = 1.0 / 60.0;
+    let mut truth = chain(K, KD);
+    let mut be = BackwardEuler::new(GradientRun::newton_options());
+    let mut states = vec![truth.state().clone()];
+    for _ in 0..60 {
+        truth.step(&mut be, h).unwrap();
+        states.push(truth.state().clone());
+    }
+    let targets = record(&states);
+    let errors_of = |run: GradientRun| {
+        let mut sys = chain(2.0 * K, 0.5 * KD);
+        let p = params(&sys);
+        let report = fit(&mut sys, &p, &run, &targets, &FitOptions::default()).unwrap();
+        println!("frozen damping {}:\n{report}", run.frozen_damping);
+        report.relative_errors(&[K, KD])
+    };
+    let run = GradientRun::new(GradientScheme::BackwardEuler, h, 60);
+    let errors = errors_of(run);
+    assert!(errors.iter().all(|&e| e < 0.01), "relative errors {errors:?}");
+    let exact = errors_of(run.with_frozen_damping(false));
+    println!("exact-direction fit of the frozen record: relative errors {exact:?}");
+    assert!(exact[1] > 0.01, "the exact-direction model fits the frozen record too: {exact:?}");
+}
+
+#[test]
 fn chain_fit_recovers_stiffness_and_damping_from_a_noise_free_record() {
     for scheme in [GradientScheme::BackwardEuler, GradientScheme::ImplicitMidpoint] {
         let mut truth = chain(K, KD);

@@ -1,4 +1,4 @@
-//! The frozen dashpot (`DampingJacobian::Frozen`, opt-in; issue 10 item 1): the spring dampers'
+//! The frozen dashpot (`DampingJacobian::Frozen`, the default since session 6; issue 10 item 1): the spring dampers'
 //! direction taken at a reference point of the step while a fixed-step implicit scheme solves it.
 //!
 //! Oracles (docs/oracles.md, "Frozen dashpot"): the frozen force is −k(ℓ − L)d̂ − k_d(n̄·u)n̄, so
@@ -204,13 +204,15 @@ fn quadratic_constant(r: &[f64], local: f64, floor: f64) -> f64 {
 }
 
 #[test]
-fn newton_is_quadratic_with_the_frozen_dashpot_on_a_moving_chain_and_cloth() {
+fn newton_is_quadratic_with_the_default_frozen_dashpot_on_a_moving_chain_and_cloth() {
+    assert_eq!(DampingJacobian::default(), DampingJacobian::Frozen, "the frozen dashpot is the default");
     let options = NewtonOptions::default().residual_rtol(1e-12).residual_atol(1e-13);
     let h = 1.0 / 30.0;
     type Build = fn() -> ParticleSystem<3>;
     let cases: [(&str, Build, usize); 2] = [
-        ("chain", || scenes::damped_chain(Some(DampingJacobian::Frozen)), 5),
-        ("cloth", || scenes::damped_cloth(10, 1e4, Some(DampingJacobian::Frozen)), 4),
+        // The scenes' springs as built: the default treatment.
+        ("chain", || scenes::damped_chain(None), 5),
+        ("cloth", || scenes::damped_cloth(10, 1e4, None), 4),
     ];
     for (name, build, warmup) in cases {
         let mut sys = build();
@@ -327,11 +329,12 @@ fn iterations_per_step(mut sys: ParticleSystem<3>, h: f64) -> f64 {
 
 #[test]
 fn frozen_dashpot_newton_counts_stay_at_the_issue_targets() {
-    // Counts are deterministic; measured by `examples/newton_counts -- all frozen`
+    // Counts are deterministic; measured by `examples/newton_counts -- all default`
     // (docs/newton-counts.txt), each bound about one iteration per step above the measurement
     // (the file's convention in tests/newton_counts.rs): chain 6.40 / 4.67 / 3.19 at
-    // h = 0.1 / 1/30 / 0.01 (issue targets 8 / 6 / 4), 16×16 cloth 5.73 (target 6).
-    let frozen = Some(DampingJacobian::Frozen);
+    // h = 0.1 / 1/30 / 0.01 (issue targets 8 / 6 / 4), 16×16 cloth 5.73 (target 6). The scenes'
+    // springs as built: the default treatment, `Frozen`.
+    let frozen = None;
     for (h, measured, bound) in [(0.1, 6.40, 7.4), (1.0 / 30.0, 4.67, 5.7), (0.01, 3.19, 4.0)] {
         let per_step = iterations_per_step(scenes::damped_chain(frozen), h);
         assert!(per_step <= bound, "chain, h = {h}: {per_step:.2} it/step ({measured} measured)");

@@ -10,6 +10,15 @@
 //! - **checkpointing**: the gradient with `Every(c)` / `Sqrt` checkpoints equals the stored-tape
 //!   gradient, with the documented number of recomputed steps.
 //!
+//! The springs are built with the default `DampingJacobian::Frozen` and the runs keep the
+//! default `GradientRun::frozen_damping`: every step freezes the dampers' direction at the
+//! scheme's reference point x̄ (x_n, x_n + ω(x_n − x_{n−1}), x_n + (h/2)v_n), as the integrators
+//! do, so the checks above are of the frozen step's gradient — including the term of x̄'s
+//! dependence on the history (`Force::add_damping_reference_jacobian`), without which the
+//! chain's backward-Euler dL/dk is 1.5 % off. The exact-direction runs
+//! (`with_frozen_damping(false)`) are checked the same way on the chain, and the two
+//! trajectories are checked to differ (so neither check is of the other's).
+//!
 //! Tolerances: the 1e-6 relative against finite differences (ε = 1e-4·max(|p|, 0.01);
 //! observed worst 2e-8 on the chain, 3e-7 on the cloth: the finite differences' own error). A derivative whose signal
 //! L(p + ε) − L(p − ε) is below 1e-8·L is measured against that floor: the loss difference
@@ -155,6 +164,51 @@ fn chain_gradients_match_finite_differences_for_every_parameter_kind_and_scheme(
 }
 
 #[test]
+fn exact_direction_gradients_match_finite_differences_for_every_parameter_kind_and_scheme() {
+    for scheme in GradientScheme::ALL {
+        let mut sys = chain();
+        let run = GradientRun::new(scheme, 0.02, 20).with_frozen_damping(false);
+        let targets = shifted_targets(&mut sys, &run);
+        let list = parse(
+            &sys,
+            &[
+                "springs.stiffness",
+                "springs.damping",
+                "springs.rest_length[]",
+                "drag.coefficient",
+                "gravity.g",
+                "mass[]",
+                "x0",
+                "v0",
+            ],
+        );
+        let worst = check(&mut sys, &list, &run, &targets);
+        println!("chain {scheme} (exact direction): worst relative error vs finite differences {worst:.2e}");
+    }
+}
+
+#[test]
+fn frozen_and_exact_direction_runs_are_different_trajectories() {
+    for scheme in GradientScheme::ALL {
+        let run = GradientRun::new(scheme, 0.02, 20);
+        let frozen = run_states(&mut chain(), &run).unwrap();
+        let exact = run_states(&mut chain(), &run.with_frozen_damping(false)).unwrap();
+        let diff = frozen
+            .last()
+            .unwrap()
+            .positions()
+            .iter()
+            .flatten()
+            .zip(exact.last().unwrap().positions().iter().flatten())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        // The direction error is O(h) per step (O(h²) for BDF2 and midpoint): far above the
+        // runs' 1e-12 convergence, far below the motion (0.1–1 m).
+        assert!(diff > 1e-8 && diff < 1e-1, "{scheme}: frozen − exact after 20 steps = {diff:e} m");
+    }
+}
+
+#[test]
 fn cloth_gradients_match_finite_differences_for_every_parameter_kind_and_scheme() {
     for scheme in GradientScheme::ALL {
         let mut sys = cloth();
@@ -235,11 +289,11 @@ fn invalid_declarations_and_runs_are_typed_errors() {
 
 #[test]
 fn the_differentiated_run_is_the_integrators_trajectory() {
-    for scheme in GradientScheme::ALL {
+    for (scheme, frozen) in GradientScheme::ALL.into_iter().flat_map(|s| [(s, true), (s, false)]) {
         let mut sys = chain();
-        let run = GradientRun::new(scheme, 0.02, 15);
+        let run = GradientRun::new(scheme, 0.02, 15).with_frozen_damping(frozen);
         let states = run_states(&mut sys, &run).unwrap();
-        let mut integrator = scheme.integrator::<2>(run.newton);
+        let mut integrator = if frozen { scheme.integrator::<2>(run.newton) } else { run.integrator::<2>() };
         for (n, expected) in states.iter().enumerate().skip(1) {
             sys.step(integrator.as_mut(), run.h).unwrap();
             for (a, b) in sys.state().positions().iter().flatten().zip(expected.positions().iter().flatten()) {

@@ -33,10 +33,12 @@ fn quadratic_constant(r: &[f64], local: f64, floor: f64) -> f64 {
 }
 
 #[test]
-fn exact_damper_jacobian_is_the_default_and_newton_is_quadratic_on_a_moving_chain() {
-    // The default springs of a scene: exact Jacobian, solved by Cholesky-preconditioned GMRES.
-    let mut sys = scenes::damped_chain(None);
-    assert!(!sys.model().properties().symmetric, "the default damper Jacobian is the exact one");
+fn exact_damper_jacobian_is_solved_by_gmres_and_newton_is_quadratic_on_a_moving_chain() {
+    // Exact-direction dampers (`DampingJacobian::Full`, the default until session 5; the
+    // default frozen dashpot is tested in tests/frozen_dashpot.rs): exact Jacobian, solved by
+    // Cholesky-preconditioned GMRES.
+    let mut sys = scenes::damped_chain(Some(DampingJacobian::Full));
+    assert!(!sys.model().properties().symmetric, "the damper Jacobian is the exact one");
     let options = NewtonOptions::default().residual_rtol(1e-12).residual_atol(1e-13);
     let mut be = BackwardEuler::new(options);
     let h = 1.0 / 30.0;
@@ -65,8 +67,8 @@ fn exact_damper_jacobian_is_the_default_and_newton_is_quadratic_on_a_moving_chai
 }
 
 #[test]
-fn newton_is_quadratic_on_a_damped_moving_cloth() {
-    let mut sys = scenes::damped_cloth(10, 1e4, None);
+fn newton_is_quadratic_on_a_damped_moving_cloth_with_exact_direction_dampers() {
+    let mut sys = scenes::damped_cloth(10, 1e4, Some(DampingJacobian::Full));
     let options = NewtonOptions::default().residual_rtol(1e-12).residual_atol(1e-13);
     let mut be = BackwardEuler::new(options);
     let h = 1.0 / 30.0;
@@ -84,8 +86,8 @@ fn gmres_and_lu_take_the_same_step() {
     let options = NewtonOptions::default().residual_rtol(1e-10).residual_atol(1e-12);
     let lu = options.linear_solver(LinearSolverChoice::Lu);
     let h = 1.0 / 30.0;
-    let mut a = scenes::damped_cloth(8, 1e4, None);
-    let mut b = scenes::damped_cloth(8, 1e4, None);
+    let mut a = scenes::damped_cloth(8, 1e4, Some(DampingJacobian::Full));
+    let mut b = scenes::damped_cloth(8, 1e4, Some(DampingJacobian::Full));
     let (mut be_a, mut be_b) = (BackwardEuler::new(options), BackwardEuler::new(lu));
     for _ in 0..6 {
         let sa = a.step(&mut be_a, h).unwrap();

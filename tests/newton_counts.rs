@@ -67,7 +67,8 @@ fn a_crawling_newton_solve_gives_up_early_and_the_step_is_halved() {
     let mut options = NewtonOptions::default();
     options.adaptive_halving = false;
     let mut be = BackwardEuler::new(options);
-    let mut sys = scenes::damped_cloth(16, 1e4, None);
+    // Exact-direction dampers: with the default frozen dashpot no step of this run crawls.
+    let mut sys = scenes::damped_cloth(16, 1e4, Some(stiff::force::DampingJacobian::Full));
     let h = 0.1;
     let failure = (0..10).find_map(|_| {
         let before = sys.positions().to_vec();

@@ -102,9 +102,11 @@ fn backward_euler_steps_with_line_searches_do_not_allocate() {
     // The damped 8×8 cloth at h = 1/30: Newton's full step is refused in several steps and the
     // line searches run (on Φ, then on ‖g‖); with argmin's search they cloned their Vec
     // parameters (266 allocations in these 10 steps). Two steps first size every buffer.
+    // Exact-direction dampers (GMRES, a residual whose potential is approximate): with the
+    // default frozen dashpot no line search runs here.
     use stiff::integrator::implicit::{BackwardEuler, NewtonOptions};
     let mut sys = damped_cloth();
-    let mut be = BackwardEuler::new(NewtonOptions::default());
+    let mut be = BackwardEuler::new(NewtonOptions::default()).with_frozen_damping(false);
     let h = 1.0 / 30.0;
     for _ in 0..2 {
         sys.step(&mut be, h).unwrap();

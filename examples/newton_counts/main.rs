@@ -2,7 +2,7 @@
 //! iterations, factorizations and GMRES iterations per step, step halvings, wall time.
 //!
 //! ```text
-//! cargo run --release --example newton_counts -- [chain|cloth16|cloth32|all] [modes=sym,lu,gmres]
+//! cargo run --release --example newton_counts -- [chain|cloth16|cloth32|all] [modes=default,gmres]
 //! cargo run --release --example newton_counts -- guard
 //! cargo run --release --example newton_counts -- accuracy
 //! ```
@@ -16,7 +16,8 @@
 //! 0.01 kg, k = 1e5 N/m, k_d = 100 N·s/m) at h = 0.1, 1/30 and 0.01 s; the damped 16×16 and
 //! 32×32 hanging cloths (k = 1e4 N/m structural and shear, 1e2 bend, k_d = 1e-3 s·k) at
 //! h = 1/30 s; each over 1 s of simulation, fully converged backward Euler with the default
-//! `NewtonOptions`. Modes: `sym` = `DampingJacobian::Symmetric` (Cholesky, linear
+//! `NewtonOptions`. Modes: `default` = the springs as the scene library builds them (the
+//! default `DampingJacobian`, `Frozen` since session 6), `sym` = `DampingJacobian::Symmetric` (Cholesky, linear
 //! convergence), `lu` = `DampingJacobian::Full` with `LinearSolverChoice::Lu`, `gmres` =
 //! `DampingJacobian::Full` with the default `LinearSolverChoice::Direct` (GMRES on the exact
 //! matrix, preconditioned by the Cholesky factor of its symmetric part), `extrap` = `gmres` with
@@ -29,7 +30,8 @@
 //! keeps the line search, so `tr` changes only undamped runs), `tr-extrap` = `tr` with
 //! `Predictor::LINEAR`, `sym-tr` = `sym` with the trust region (symmetric, so it applies);
 //! `frozen` = `DampingJacobian::Frozen` (the dampers' direction frozen at x_n for the step:
-//! exact, symmetric Jacobian, Cholesky/LDLᵀ, line search on the exact incremental potential).
+//! exact, symmetric Jacobian, Cholesky/LDLᵀ, line search on the exact incremental potential;
+//! the default since session 6, so `frozen` and `default` print the same counts).
 //! Each row also splits the wall time into assembly, factorization and linear solves (GMRES
 //! included), and counts the LU fallbacks of GMRES.
 //! `accuracy` prints the largest particle position difference after 1 s between frozen and
@@ -98,44 +100,45 @@ fn main() {
         accuracy();
         return;
     }
-    let modes = args.get(1).map(String::as_str).unwrap_or("sym,lu,gmres");
+    let modes = args.get(1).map(String::as_str).unwrap_or("default,gmres");
     for mode in modes.split(',') {
         let default = NewtonOptions::default().projected_newton;
         let (jacobian, solver, predictor, projected, trust) = match mode {
-            "sym" => (DampingJacobian::Symmetric, LinearSolverChoice::Direct, Predictor::Start, default, false),
-            "lu" => (DampingJacobian::Full, LinearSolverChoice::Lu, Predictor::Start, default, false),
-            "gmres" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, default, false),
-            "frozen" => (DampingJacobian::Frozen, LinearSolverChoice::Direct, Predictor::Start, default, false),
-            "exact" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, false, false),
-            "proj" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, true, false),
-            "proj-extrap" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::LINEAR, true, false),
-            "extrap" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::LINEAR, default, false),
+            "default" => (None, LinearSolverChoice::Direct, Predictor::Start, default, false),
+            "sym" => (Some(DampingJacobian::Symmetric), LinearSolverChoice::Direct, Predictor::Start, default, false),
+            "lu" => (Some(DampingJacobian::Full), LinearSolverChoice::Lu, Predictor::Start, default, false),
+            "gmres" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::Start, default, false),
+            "frozen" => (Some(DampingJacobian::Frozen), LinearSolverChoice::Direct, Predictor::Start, default, false),
+            "exact" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::Start, false, false),
+            "proj" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::Start, true, false),
+            "proj-extrap" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::LINEAR, true, false),
+            "extrap" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::LINEAR, default, false),
             "extrap-half" => (
-                DampingJacobian::Full,
+                Some(DampingJacobian::Full),
                 LinearSolverChoice::Direct,
                 Predictor::Extrapolate { theta: 0.5 },
                 default,
                 false,
             ),
-            "tr" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::Start, default, true),
-            "tr-extrap" => (DampingJacobian::Full, LinearSolverChoice::Direct, Predictor::LINEAR, default, true),
-            "sym-tr" => (DampingJacobian::Symmetric, LinearSolverChoice::Direct, Predictor::Start, default, true),
+            "tr" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::Start, default, true),
+            "tr-extrap" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::LINEAR, default, true),
+            "sym-tr" => (Some(DampingJacobian::Symmetric), LinearSolverChoice::Direct, Predictor::Start, default, true),
             other => {
-                eprintln!("unknown mode '{other}' (sym, lu, gmres, frozen, exact, proj, proj-extrap, extrap, extrap-half, tr, tr-extrap, sym-tr)");
+                eprintln!("unknown mode '{other}' (default, sym, lu, gmres, frozen, exact, proj, proj-extrap, extrap, extrap-half, tr, tr-extrap, sym-tr)");
                 std::process::exit(2);
             }
         };
         let options = NewtonOptions::default().linear_solver(solver).projected_newton(projected).trust_region(trust);
         if which == "all" || which == "chain" {
             for h in [0.1, 1.0 / 30.0, 0.01] {
-                run(&format!("chain {mode}"), scenes::damped_chain(Some(jacobian)), h, 1.0, options, predictor);
+                run(&format!("chain {mode}"), scenes::damped_chain(jacobian), h, 1.0, options, predictor);
             }
         }
         for n in [16, 32] {
             if which == "all" || which == format!("cloth{n}") {
                 let sys = match std::env::var("NEWTON_DAMPING_TIME").ok().and_then(|d| d.parse().ok()) {
-                    Some(damping_time) => scenes::cloth(n, 1e4, damping_time, Some(jacobian)),
-                    None => scenes::damped_cloth(n, 1e4, Some(jacobian)),
+                    Some(damping_time) => scenes::cloth(n, 1e4, damping_time, jacobian),
+                    None => scenes::damped_cloth(n, 1e4, jacobian),
                 };
                 run(&format!("cloth {n}x{n} {mode}"), sys, 1.0 / 30.0, 1.0, options, predictor);
             }

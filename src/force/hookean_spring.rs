@@ -29,7 +29,7 @@ pub struct HookeanSpring {
 /// The damper f_i = −k_d((v_i − v_j)·d̂)d̂ depends on x through d̂; that part of ∂f/∂x,
 /// −(k_d/ℓ)[(u·d̂)(I − d̂d̂ᵀ) + d̂uᵀ(I − d̂d̂ᵀ)] with u = v_i − v_j, is not symmetric.
 ///
-/// `Frozen` (opt-in; see its variant) takes the damper's direction at a reference point
+/// `Frozen` (the default since session 6; see its variant) takes the damper's direction at a reference point
 /// of the step while a fixed-step implicit scheme solves it, so that no such part exists there:
 /// the Jacobian is exact *and* symmetric, Cholesky (LDLᵀ when indefinite) solves it, Newton
 /// converges quadratically and the line search minimizes the exact incremental potential.
@@ -38,9 +38,11 @@ pub struct HookeanSpring {
 /// damped chain 6.40 / 4.67 / 3.19 Newton iterations per step at h = 0.1 / 1/30 / 0.01
 /// against 9.70 / 5.53 / 3.60 with `Full`; the damped 16×16 cloth 5.73 against 8.10 (0.32 s
 /// against 0.98 s), the 32×32 one 9.50 against 17.87 (3.9 s against 14.4 s). Outside those
-/// solves (explicit and error-controlled schemes, gradients) it is `Full`.
+/// solves (explicit and error-controlled schemes) it is `Full`; [`crate::gradient`]
+/// differentiates the frozen step (with the dependence of the frozen direction on the previous
+/// states, [`Force::add_damping_reference_jacobian`]).
 ///
-/// `Full` (the default) writes it: Newton's Jacobian is exact and its local convergence
+/// `Full` (the default until session 5) writes it: Newton's Jacobian is exact and its local convergence
 /// quadratic. The implicit solver then runs GMRES on the exact system, right-preconditioned
 /// by the Cholesky factor of its symmetric part, and reports `LinearSolverKind::Gmres` (LU when
 /// GMRES does not converge): 10–15 GMRES iterations per Newton iteration, and a line search on
@@ -52,7 +54,8 @@ pub struct HookeanSpring {
 /// relative velocity of the springs' ends.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum DampingJacobian {
-    /// Exact ∂f/∂x including the damper's dependence on d̂ (non-symmetric).
+    /// Exact ∂f/∂x including the damper's dependence on d̂ (non-symmetric) in every step;
+    /// fixed implicit steps then solve with GMRES (see above).
     Full,
     /// Symmetric approximation: the damper contributes to D only (linear convergence).
     Symmetric,
@@ -74,14 +77,17 @@ pub enum DampingJacobian {
     /// x-derivative, which is exactly the Jacobian of this frozen force; here the force is
     /// frozen too, so that Newton's Jacobian is exact for it.
     ///
-    /// Everywhere else — explicit and error-controlled schemes, gradients, the energy ledger
-    /// between steps, `Force::add_force` outside a step — the force and its Jacobian are
-    /// exactly [`DampingJacobian::Full`]'s.
+    /// Everywhere else — explicit and error-controlled schemes, the energy ledger between
+    /// steps, `Force::add_force` outside a step — the force and its Jacobian are exactly
+    /// [`DampingJacobian::Full`]'s.
     ///
-    /// Not the default yet: [`crate::gradient`] differentiates the exact-direction step (the
-    /// adjoint has no term for x̄'s dependence on the previous states), so frames recorded with
-    /// frozen dampers and fitted by `stiff fit` would be fitted with another model (measured: the
-    /// CLI's chain fit recovers k_d = 1.26 instead of 2).
+    /// The default since session 6: [`crate::gradient`] differentiates the frozen step the
+    /// schemes take (x̄'s dependence on the previous states included, through
+    /// [`Force::add_damping_reference_jacobian`]), so `stiff fit` on frames recorded by
+    /// `stiff run` fits the model that made them (the CLI's chain fit recovers k_d = 2 within
+    /// 1 %; with session 5's exact-direction gradients it gave 1.26). A scheme's
+    /// `with_frozen_damping(false)` turns the freezing off (and
+    /// `GradientRun::with_frozen_damping(false)` differentiates that trajectory).
     #[default]
     Frozen,
 }
@@ -203,7 +209,7 @@ impl HookeanSprings {
         }
     }
 
-    /// Chooses how the damper's x-dependence enters K (default [`DampingJacobian::Full`]).
+    /// Chooses how the damper's x-dependence enters K (default [`DampingJacobian::Frozen`]).
     /// Unfreezes the directions.
     pub fn with_damping_jacobian(mut self, mode: DampingJacobian) -> Self {
         self.damping_jacobian = mode;

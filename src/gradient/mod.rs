@@ -13,16 +13,21 @@
 //!
 //! with the evaluation point x_e, u_e, the base v_b and the end position x₊ affine in the
 //! history and v₊. The forward run ([`run_states`]) solves each G = 0 by the integrators' own
-//! Newton solver to round-off, with the exact damper force: the trajectory of
-//! [`GradientScheme::integrator`] (the schemes with `with_frozen_damping(false)`; by default
-//! they freeze spring dampers' directions within a step, see
-//! [`crate::force::DampingJacobian::Frozen`]). At the converged v₊ the implicit function theorem gives
-//! ∂v₊/∂(·) = −A⁻¹·∂G/∂(·) with A = ∂G/∂v₊ = M − h_f·c_v·D − h_f·c_x·K, the Newton matrix
-//! with the **exact** K = ∂f/∂x, D = ∂f/∂v ([`crate::force::Force::add_exact_jacobian`]).
+//! Newton solver to round-off, as the schemes step by default: spring dampers
+//! ([`crate::force::DampingJacobian::Frozen`], the default) frozen along their direction at the
+//! step's reference point x̄ = Σ α_j·x_{n−j} + Σ β_j·v_{n−j} — the trajectory of
+//! [`GradientScheme::integrator`] ([`GradientRun::frozen_damping`]; with false, the
+//! exact-direction trajectory of the schemes' `with_frozen_damping(false)`). At the converged v₊
+//! the implicit function theorem gives ∂v₊/∂(·) = −A⁻¹·∂G/∂(·) with
+//! A = ∂G/∂v₊ = M − h_f·c_v·D − h_f·c_x·K, the Newton matrix with the **exact** K = ∂f/∂x,
+//! D = ∂f/∂v of the force the step solved ([`crate::force::Force::add_exact_jacobian`], the
+//! forces frozen at x̄ while the step is linearized: A is then symmetric) and, with frozen
+//! dampers, the extra history term −h_f·K̄·∂x̄/∂y_{n−j}, K̄ = ∂f/∂x̄
+//! ([`crate::force::Force::add_damping_reference_jacobian`]).
 //!
 //! - **Discrete adjoint** ([`adjoint_gradient`]): sweeping n = N−1 … 0 with the completed
 //!   adjoint ȳ_{n+1} = dL/dy_{n+1}, one solve Aᵀμ = v̄₊ + r·x̄₊ per step propagates
-//!   ȳ_n += (∂y₊/∂y_n)ᵀ·ȳ₊ (through μ, h_f·Kᵀμ and h_f·Dᵀμ) and accumulates
+//!   ȳ_n += (∂y₊/∂y_n)ᵀ·ȳ₊ (through μ, h_f·Kᵀμ, h_f·Dᵀμ and h_f·K̄ᵀμ) and accumulates
 //!   dL/dp += h_f·μᵀ·∂f/∂p − μᵀ·(∂M/∂p)(v₊ − v_b); dL/d(x₀, v₀) = ȳ₀. It is the exact gradient
 //!   of the discrete scheme (not a discretized continuous adjoint), and costs one extra
 //!   assembly, factorization and solve per step whatever the number of parameters. The states

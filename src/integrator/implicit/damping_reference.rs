@@ -22,7 +22,7 @@ type SolveFn<const D: usize> =
 pub(crate) struct DampingReference {
     free: Vec<f64>,
     full: Vec<f64>,
-    /// The scheme freezes (default true; off for the trajectory gradients differentiate).
+    /// The scheme freezes (default true; `with_frozen_damping(false)` turns it off).
     pub(crate) enabled: bool,
 }
 

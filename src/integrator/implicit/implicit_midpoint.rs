@@ -69,8 +69,8 @@ impl ImplicitMidpoint {
     }
 
     /// Whether fixed steps freeze the direction of [`crate::force::DampingJacobian::Frozen`]
-    /// spring dampers (default true). Off, every step sees the exact force, as
-    /// [`crate::gradient`] differentiates it.
+    /// spring dampers (default true). Off, every step sees the exact force
+    /// ([`crate::gradient`] differentiates either: `GradientRun::frozen_damping`).
     pub fn with_frozen_damping(mut self, on: bool) -> Self {
         self.reference.enabled = on;
         self

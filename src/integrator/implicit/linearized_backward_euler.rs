@@ -78,8 +78,8 @@ impl LinearizedBackwardEuler {
     }
 
     /// Whether fixed steps freeze the direction of [`crate::force::DampingJacobian::Frozen`]
-    /// spring dampers (default true). Off, every step sees the exact force, as
-    /// [`crate::gradient`] differentiates it.
+    /// spring dampers (default true). Off, every step sees the exact
+    /// force.
     pub fn with_frozen_damping(mut self, on: bool) -> Self {
         self.reference.enabled = on;
         self
