@@ -30,19 +30,24 @@ fn iterations_per_step(mut sys: ParticleSystem<3>, mut be: BackwardEuler, h: f64
 
 #[test]
 fn damped_cloth_at_animation_steps_needs_few_newton_iterations() {
-    // 16×16 damped cloth, h = 1/30, 1 s, default options: 8.10 measured (8.70 with the
-    // projected preconditioner, 11.4 before the globalization fix).
+    // 16×16 damped cloth, h = 1/30, 1 s, default options and springs (the frozen dashpot since
+    // session 6): 5.73 measured (issue target 6); with exact-direction dampers 8.10 (8.70 with
+    // the projected preconditioner, 11.4 before the globalization fix).
     let sys = scenes::damped_cloth(16, 1e4, None);
     let per_step = iterations_per_step(sys, BackwardEuler::default(), 1.0 / 30.0, 1.0);
-    assert!(per_step <= 9.1, "{per_step:.2} Newton iterations per step (8.10 measured)");
+    assert!(per_step <= 6.7, "{per_step:.2} Newton iterations per step (5.73 measured)");
+    let full = scenes::damped_cloth(16, 1e4, Some(stiff::force::DampingJacobian::Full));
+    let per_step = iterations_per_step(full, BackwardEuler::default(), 1.0 / 30.0, 1.0);
+    assert!(per_step <= 9.1, "exact-direction dampers: {per_step:.2} Newton iterations per step (8.10 measured)");
 }
 
 #[test]
 fn extrapolating_predictor_on_the_damped_cloth_stays_bounded() {
     // The same cloth with Newton started from v₀ + h·ā: 9.47 measured, no halving. It saved
     // iterations with the projected preconditioner (7.20 against 8.70); with the symmetric
-    // part it no longer does (9.47 against 8.10): it stays opt-in.
-    let sys = scenes::damped_cloth(16, 1e4, None);
+    // part it no longer does (9.47 against 8.10): it stays opt-in. (Exact-direction dampers,
+    // where these figures were measured.)
+    let sys = scenes::damped_cloth(16, 1e4, Some(stiff::force::DampingJacobian::Full));
     let be = BackwardEuler::default().with_predictor(Predictor::LINEAR);
     let per_step = iterations_per_step(sys, be, 1.0 / 30.0, 1.0);
     assert!(per_step <= 10.5, "{per_step:.2} Newton iterations per step (9.47 measured)");
@@ -50,9 +55,10 @@ fn extrapolating_predictor_on_the_damped_cloth_stays_bounded() {
 
 #[test]
 fn damped_chain_counts_stay_at_their_targets() {
-    // The damped chain (k = 1e5, k_d = 100, 0.01 kg): 5.53 at h = 1/30 and 3.60 at h = 0.01
-    // measured (issue targets 6 and 4; 46 and 14 with the symmetric damper Jacobian).
-    for (h, measured, bound) in [(1.0 / 30.0, 5.53, 6.0), (0.01, 3.60, 4.0)] {
+    // The damped chain (k = 1e5, k_d = 100, 0.01 kg), default springs (frozen dashpot):
+    // 6.40 / 4.67 / 3.19 at h = 0.1 / 1/30 / 0.01 measured (issue targets 8 / 6 / 4; 9.70 /
+    // 5.53 / 3.60 with exact-direction dampers, 121 / 43 / 12 with the symmetric Jacobian).
+    for (h, measured, bound) in [(0.1, 6.40, 7.4), (1.0 / 30.0, 4.67, 5.7), (0.01, 3.19, 4.0)] {
         let per_step = iterations_per_step(scenes::damped_chain(None), BackwardEuler::default(), h, 1.0);
         assert!(per_step <= bound, "h = {h}: {per_step:.2} Newton iterations per step ({measured} measured)");
     }
