@@ -17,6 +17,7 @@ mod scenes;
 mod common;
 
 use common::{dense, tight};
+use stiff::assembly::JacobianWriter;
 use stiff::force::{DampingJacobian, EvalContext, Force, Gravity, HookeanSpring, HookeanSprings};
 use stiff::linsolve::LinearSolverKind;
 use stiff::prelude::*;
@@ -110,6 +111,58 @@ fn frozen_force_jacobians_match_finite_differences_and_are_symmetric() {
     assert!(!sys.model().properties().symmetric);
     let (k_thawed, _) = sys.jacobians();
     assert_eq!(max_diff(&dense(&k_thawed), &dense(&k_exact)), 0.0);
+}
+
+#[test]
+fn the_reference_jacobian_is_the_derivative_of_the_frozen_force_in_the_reference_point() {
+    // K̄ = ∂f/∂x̄ (`Force::add_damping_reference_jacobian`, what the gradients of a frozen step
+    // need) against central differences of the force frozen at x̄ ± ε·e_c, at fixed x and v;
+    // step and tolerance as for K above (smallest reference distance ≈ 0.3 m).
+    let mut sys = damped_scene(DampingJacobian::Frozen);
+    let x_ref = reference_positions(&sys);
+    let t = sys.time();
+    let (x, v) = (sys.state().positions_flat().to_vec(), sys.state().velocities_flat().to_vec());
+    let pattern = sys.model_mut().pattern().clone();
+    let n = pattern.dim();
+    assert_eq!(n, x.len(), "every particle is free");
+    let mut kbar = vec![0.0; pattern.nnz()];
+    let written = {
+        let mut w = JacobianWriter::new(pattern.force_slots(0), pattern.diagonal_slots(), &mut kbar, None, false);
+        let (xp, vp) = (sys.positions().to_vec(), sys.velocities().to_vec());
+        let ctx = EvalContext { t, x: &xp, v: &vp, masses: sys.model().masses() };
+        let springs = &sys.model().forces()[0];
+        assert!(!springs.add_damping_reference_jacobian(&ctx, &mut w), "not frozen: no reference part");
+        assert!(sys.model_mut().freeze_damping_directions(t, Some(&x_ref)));
+        let ctx = EvalContext { t, x: &xp, v: &vp, masses: sys.model().masses() };
+        sys.model().forces()[0].add_damping_reference_jacobian(&ctx, &mut w)
+    };
+    assert!(written);
+    let mut k = vec![vec![0.0; n]; n];
+    let (cp, ri) = (pattern.col_offsets(), pattern.row_indices());
+    for c in 0..n {
+        for slot in cp[c]..cp[c + 1] {
+            k[ri[slot]][c] = kbar[slot];
+        }
+    }
+    let eps = 1e-5 * 0.3;
+    let mut fd = vec![vec![0.0; n]; n];
+    let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+    for c in 0..n {
+        let (mut rp, mut rm) = (x_ref.clone(), x_ref.clone());
+        rp[c] += eps;
+        rm[c] -= eps;
+        sys.model_mut().freeze_damping_directions(t, Some(&rp));
+        sys.model_mut().eval_forces(t, &x, &v, &mut fp);
+        sys.model_mut().freeze_damping_directions(t, Some(&rm));
+        sys.model_mut().eval_forces(t, &x, &v, &mut fm);
+        for r in 0..n {
+            fd[r][c] = (fp[r] - fm[r]) / (2.0 * eps);
+        }
+    }
+    // Not vacuous: the dampers move (|u| ~ 0.3 m/s, k_d = 3) and turn with x̄.
+    assert!(max_entry(&k) > 0.1, "K̄ is {:e} at most", max_entry(&k));
+    assert!(max_diff(&k, &fd) <= 1e-6 * max_entry(&k), "K̄: {:e} off (largest {:e})", max_diff(&k, &fd), max_entry(&k));
+    sys.model_mut().freeze_damping_directions(t, None);
 }
 
 #[test]
