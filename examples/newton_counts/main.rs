@@ -123,8 +123,12 @@ fn main() {
             "tr" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::Start, default, true),
             "tr-extrap" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::LINEAR, default, true),
             "sym-tr" => (Some(DampingJacobian::Symmetric), LinearSolverChoice::Direct, Predictor::Start, default, true),
+            // The default (frozen) dampers with the trust region and/or the extrapolating predictor.
+            "default-tr" => (None, LinearSolverChoice::Direct, Predictor::Start, default, true),
+            "default-extrap" => (None, LinearSolverChoice::Direct, Predictor::LINEAR, default, false),
+            "default-tr-extrap" => (None, LinearSolverChoice::Direct, Predictor::LINEAR, default, true),
             other => {
-                eprintln!("unknown mode '{other}' (default, sym, lu, gmres, frozen, exact, proj, proj-extrap, extrap, extrap-half, tr, tr-extrap, sym-tr)");
+                eprintln!("unknown mode '{other}' (default, sym, lu, gmres, frozen, exact, proj, proj-extrap, extrap, extrap-half, tr, tr-extrap, sym-tr, default-tr, default-extrap, default-tr-extrap)");
                 std::process::exit(2);
             }
         };
