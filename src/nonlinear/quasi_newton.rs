@@ -7,7 +7,10 @@
 //! over the last `memory` pairs (s, y) = (Δv, Δg), with H₀ = A₀⁻¹, A₀ the problem's constant
 //! matrix ([`NonlinearProblem::write_constant_matrix`]) factorized once and kept while the
 //! problem's [`MatrixKey`] and weights stay the same — across solves, so that a time step costs
-//! triangular solves and residuals, never a factorization. The step along d is accepted by
+//! triangular solves and residuals, never a factorization. The two latest factorizations are
+//! kept (a halved step alternates between h/2 and h). An isotropic A₀ — Liu's matrix is
+//! L ⊗ I over the coordinates — is factorized through its scalar L
+//! ([`crate::linsolve::KroneckerSolver`]): about D³ cheaper, and each solve D times cheaper. The step along d is accepted by
 //! Armijo backtracking on Φ; a direction that does not descend restarts the memory. The solve
 //! stops at the residual tolerance or after the iteration budget, and reports the residual
 //! reached either way: a budgeted solve is not an error.
@@ -106,6 +109,10 @@ pub struct QuasiNewtonOutcome {
     pub converged: bool,
 }
 
+/// Relative difference of the matrix parameters (h and the scheme's coefficients) below which a
+/// held A₀ is reused: rounding, not another step size.
+const SAME_KEY: f64 = 1e-9;
+
 /// Armijo's sufficient-decrease constant c₁ of the line search on Φ.
 const ARMIJO: f64 = 1e-4;
 
@@ -118,6 +125,9 @@ const ENERGY_SLACK: f64 = 1e-12;
 #[derive(Default)]
 pub struct QuasiNewton {
     system: LinearSystem,
+    /// The factorization held before `system`'s, kept so that a step halved by the energy
+    /// guard (h/2, then h again) refactors neither A₀(h/2) twice nor A₀(h) after it.
+    previous: LinearSystem,
     v: Vec<f64>,
     g: Vec<f64>,
     g_new: Vec<f64>,
@@ -144,6 +154,7 @@ impl QuasiNewton {
     /// Drops the held factorization of A₀.
     pub fn reset(&mut self) {
         self.system.invalidate();
+        self.previous.invalidate();
     }
 
     /// The last iterate of the last solve.
@@ -280,7 +291,15 @@ impl QuasiNewton {
     ) -> Result<(), NonlinearError> {
         let key = problem.matrix_key();
         let keep = settings.initial_hessian != InitialHessian::SolveStart;
-        if keep && self.system.holds(key, true, settings.linear_solver, problem.weights()) {
+        // A₀ only preconditions L-BFGS: one held for a step size equal to this one up to rounding
+        // (a halved step's last sub-step, t_end − t, against h/2) serves as well.
+        let held = |s: &LinearSystem| s.holds_near(key, true, settings.linear_solver, problem.weights(), SAME_KEY);
+        if keep && held(&self.system) {
+            stats.factorization_reuses += 1;
+            return Ok(());
+        }
+        std::mem::swap(&mut self.system, &mut self.previous);
+        if keep && held(&self.system) {
             stats.factorization_reuses += 1;
             return Ok(());
         }
