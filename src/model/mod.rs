@@ -5,6 +5,7 @@
 //! It sits below the integrators (which step a [`Model`] and a [`crate::state::State`]) and
 //! above forces and assembly; [`crate::system::ParticleSystem`] owns one of each.
 
+mod assembly;
 mod error;
 #[allow(clippy::module_inception)]
 mod model;
