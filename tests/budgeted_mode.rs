@@ -103,7 +103,7 @@ fn the_guard_refuses_a_budgeted_step_that_creates_energy_and_leaves_the_state_un
         let mut sys = stiff_cloth();
         let mut failure = None;
         let mut be = Watched::new(BackwardEuler::new(options));
-        let mut bdf = Watched::new(Bdf2::new(options));
+        let mut bdf = Watched::bdf2(Bdf2::new(options));
         for s in 0..30 {
             let (x, v, t) = (sys.positions().to_vec(), sys.velocities().to_vec(), sys.time());
             let result = if bdf2 { sys.step(&mut bdf, H) } else { sys.step(&mut be, H) };
@@ -143,7 +143,7 @@ fn no_budgeted_run_ends_with_its_energy_risen_beyond_the_tolerance() {
         for bdf2 in [false, true] {
             let mut sys = build();
             let options = budgeted(10);
-            let (mut be, mut bdf) = (Watched::new(BackwardEuler::new(options)), Watched::new(Bdf2::new(options)));
+            let (mut be, mut bdf) = (Watched::new(BackwardEuler::new(options)), Watched::bdf2(Bdf2::new(options)));
             let mut total = StepStats::default();
             let mut failure = None;
             for _ in 0..(t_end / H).round() as usize {

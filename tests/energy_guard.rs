@@ -11,7 +11,7 @@
 mod common;
 
 use common::watched::Watched;
-use stiff::integrator::implicit::StepEnergy;
+use stiff::integrator::implicit::{ResidualWork, StepEnergy};
 use stiff::integrator::Scheme;
 use stiff::prelude::*;
 
@@ -139,6 +139,79 @@ fn a_linear_overdamped_scene_passes_the_guard_on_every_step() {
                 "trapezoid rise {trapezoid:.3e} J, exchange {:.3e} J",
                 e.exchange()
             );
+        }
+    }
+}
+
+/// y ↦ yᵀAy for a dense symmetric A.
+fn quad(a: &[[f64; 3]; 3], y: &[f64; 3]) -> f64 {
+    (0..3).map(|i| (0..3).map(|j| y[i] * a[i][j] * y[j]).sum::<f64>()).sum()
+}
+
+fn mat_vec(a: &[[f64; 3]; 3], y: &[f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|i| (0..3).map(|j| a[i][j] * y[j]).sum())
+}
+
+/// G_A(a, b) = ¼(‖a‖²_A + ‖2a − b‖²_A).
+fn g_norm(a_mat: &[[f64; 3]; 3], a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    let two_a_b: [f64; 3] = std::array::from_fn(|k| 2.0 * a[k] - b[k]);
+    0.25 * (quad(a_mat, a) + quad(a_mat, &two_a_b))
+}
+
+#[test]
+fn bdf2s_g_energy_rises_by_the_residuals_work_less_its_second_differences() {
+    // The identity of `ResidualWork` (docs/oracles.md), on a linear 3-DOF system
+    // f = −Kx − Cv + f_e, constant step, for an arbitrary (unconverged) v₊ and for the converged
+    // one: E_G(n+1) − E_G(n) + h·P_d − h·P_e = (3/2)·v₊ᵀg − ¼(‖Δ²v‖²_M + ‖Δ²x‖²_K), with
+    // E_G = G_M(v₊, v_n) + G_K(x₊, x_n); converged (g = 0) it never rises.
+    let m = [[2.0, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 1.3]];
+    let k = [[300.0, -40.0, 10.0], [-40.0, 120.0, -25.0], [10.0, -25.0, 80.0]];
+    let cd = [[3.0, 0.5, 0.0], [0.5, 1.0, 0.2], [0.0, 0.2, 0.7]];
+    let fe = [0.3, -9.81, 1.0];
+    let h = 0.05;
+    let c = 2.0 * h / 3.0;
+    let (x_prev, x_n) = ([0.1, -0.2, 0.05], [0.12, -0.15, 0.02]);
+    let (v_prev, v_n) = ([0.4, 1.0, -0.6], [0.3, 0.8, -0.7]);
+    let x_bar: [f64; 3] = std::array::from_fn(|i| (4.0 * x_n[i] - x_prev[i]) / 3.0);
+    let v_bar: [f64; 3] = std::array::from_fn(|i| (4.0 * v_n[i] - v_prev[i]) / 3.0);
+    let force = |x: &[f64; 3], v: &[f64; 3]| -> [f64; 3] {
+        let (kx, cv) = (mat_vec(&k, x), mat_vec(&cd, v));
+        std::array::from_fn(|i| -kx[i] - cv[i] + fe[i])
+    };
+    let masses = [m[0][0], m[1][1], m[2][2]];
+    // The converged v₊ of (M + cC + c²K)v = M·v̄ − cK·x̄ + c·f_e, by Cramer's rule.
+    let a: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| m[i][j] + c * cd[i][j] + c * c * k[i][j]));
+    let kxb = mat_vec(&k, &x_bar);
+    let rhs: [f64; 3] = std::array::from_fn(|i| masses[i] * v_bar[i] - c * kxb[i] + c * fe[i]);
+    let det = |a: &[[f64; 3]; 3]| {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    };
+    let converged: [f64; 3] = std::array::from_fn(|col| {
+        let mut b = a;
+        for r in 0..3 {
+            b[r][col] = rhs[r];
+        }
+        det(&b) / det(&a)
+    });
+    for (case, v1) in [("unconverged", [0.9, -0.4, 0.2]), ("converged", converged)] {
+        let x1: [f64; 3] = std::array::from_fn(|i| x_bar[i] + c * v1[i]);
+        let f1 = force(&x1, &v1);
+        let work = ResidualWork::work_of(&masses, &v1, &v_bar, |i| f1[i], c, h / c);
+        let e_g = |x: &[f64; 3], xp: &[f64; 3], v: &[f64; 3], vp: &[f64; 3]| g_norm(&m, v, vp) + g_norm(&k, x, xp);
+        let (p_d, p_e) = (quad(&cd, &v1), (0..3).map(|i| v1[i] * fe[i]).sum::<f64>());
+        let balance = e_g(&x1, &x_n, &v1, &v_n) - e_g(&x_n, &x_prev, &v_n, &v_prev) + h * p_d - h * p_e;
+        let d2v: [f64; 3] = std::array::from_fn(|i| v1[i] - 2.0 * v_n[i] + v_prev[i]);
+        let d2x: [f64; 3] = std::array::from_fn(|i| x1[i] - 2.0 * x_n[i] + x_prev[i]);
+        let predicted = work - 0.25 * (quad(&m, &d2v) + quad(&k, &d2x));
+        let scale = e_g(&x1, &x_n, &v1, &v_n) + h * p_d.abs() + h * p_e.abs();
+        eprintln!("{case}: balance {balance:.6e} J, (3/2)v₊ᵀg − ¼(…) {predicted:.6e} J, W {work:.3e} J");
+        assert!((balance - predicted).abs() <= 1e-12 * scale, "{case}: {balance} vs {predicted}");
+        if case == "converged" {
+            assert!(work.abs() <= 1e-12 * scale, "converged W = {work:e}");
+            assert!(balance <= 1e-12 * scale, "converged BDF2 raised its G-energy by {balance:e} J");
+        } else {
+            assert!(work.abs() > 1e-3 * scale, "the unconverged case lost its subject");
         }
     }
 }

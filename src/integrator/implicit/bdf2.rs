@@ -3,7 +3,7 @@ use super::common::{
     StartPoint,
 };
 use super::damping_reference::DampingReference;
-use super::{NewtonOptions, NewtonSolver};
+use super::{NewtonOptions, NewtonSolver, ResidualWork};
 use crate::integrator::adaptive::AdaptiveOptions;
 use crate::integrator::{
     Implicitness, Scheme, SchemeInfo, SchemeType, Stability, StabilityModel, StepError, StepStats,
@@ -69,9 +69,10 @@ struct Saved {
 ///
 /// With [`NewtonOptions::solver`] = [`super::NonlinearSolverKind::QuasiNewton`] (the budgeted
 /// mode) the step is solved by L-BFGS within an iteration budget and checked by the energy
-/// guard ([`super::StepEnergy`], with backward Euler's end-point quadrature of the
-/// dissipation over the step h), halved or refused with [`StepError::EnergyRise`] as
-/// [`super::BackwardEuler`]'s.
+/// guard: the work W = v₊ᵀg/γ that the residual g it leaves does in BDF2's own energy balance
+/// ([`super::ResidualWork`], with its G-norm identity) may not exceed the tolerance of
+/// [`super::StepEnergy`] (one more force evaluation per step); a refused step is halved or
+/// fails with [`StepError::EnergyRise`] (`after` = K₀ + U₀ + W) as [`super::BackwardEuler`]'s.
 ///
 /// ```
 /// use stiff::prelude::*;
@@ -321,7 +322,29 @@ impl<const D: usize> Scheme<D> for Bdf2 {
         }
         let dofs = newton.dofs();
         write_end(state, dofs, &self.x1, v1);
-        guard.check(model, state, h, (dofs, &self.x0, &self.v0), stats)?;
+        // The budget's residual g(v₊) = M(v₊ − v̄) − c·f(x₊, v₊) of the equation solved (the
+        // dampers frozen again at x̄ when the solve froze them), and its work W = (h/c)·v₊ᵀg in
+        // BDF2's balance (`ResidualWork`): one force evaluation.
+        let mut work = 0.0;
+        if guard.is_on() {
+            let full = &mut self.full;
+            full.clear();
+            full.extend_from_slice(state.positions_flat());
+            let frozen = freeze && self.reference.enabled && {
+                for k in 0..n {
+                    full[dofs.full_indices()[k]] = x_ref(k);
+                }
+                model.freeze_damping_directions(t + h, Some(&full[..]))
+            };
+            model.eval_forces(t + h, state.positions_flat(), state.velocities_flat(), full);
+            stats.force_evaluations += 1;
+            if frozen {
+                model.freeze_damping_directions(t + h, None);
+            }
+            let idx = dofs.full_indices();
+            work = ResidualWork::work_of(dofs.masses(), v1, &self.v_bar, |k| full[idx[k]], c, h / c);
+        }
+        guard.check_work(model, state, h, work, (dofs, &self.x0, &self.v0), stats)?;
         if let Some(error) = error {
             if with_history {
                 let (w2, factor) = (w * w, (1.0 + w) / (2.0 + 3.0 * w));

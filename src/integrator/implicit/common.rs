@@ -1,7 +1,7 @@
 //! What the implicit schemes share: their Newton solver with its options, the velocity-stage
 //! Newton problem, and the bookkeeping of free-DOF values between steps.
 
-use super::energy_guard::StepEnergy;
+use super::energy_guard::{ResidualWork, StepEnergy};
 use super::{FreeDofs, NewtonOptions, NewtonProblem, NewtonSolver};
 use crate::integrator::adaptive::AdaptiveOptions;
 use crate::integrator::{StepError, StepStats};
@@ -102,8 +102,10 @@ pub(crate) fn velocity_stage<'a>(
 }
 
 /// The energy guard of a budgeted (quasi-Newton) step of backward Euler or BDF2: such a step
-/// is not converged by construction, so it must not create energy ([`StepEnergy`], the check
-/// of linearized backward Euler). Empty when the step runs Newton.
+/// is not converged by construction, so it must not create energy — backward Euler's balance
+/// ([`StepEnergy`], the check of linearized backward Euler; [`BudgetGuard::check`]), or for
+/// BDF2 the work of the residual it leaves in BDF2's balance ([`ResidualWork`];
+/// [`BudgetGuard::check_work`]). Empty when the step runs Newton.
 pub(crate) struct BudgetGuard(Option<StepEnergy>);
 
 impl BudgetGuard {
@@ -133,6 +135,37 @@ impl BudgetGuard {
         let t = state.t;
         energy.finish(model, h, t + h, state.positions_flat(), state.velocities_flat());
         let checked = energy.check(t, h);
+        if checked.is_err() {
+            write_end(state, dofs, x0, v0);
+        }
+        checked
+    }
+
+    /// True when the step runs the budgeted mode (the guard will check it).
+    pub(crate) fn is_on(&self) -> bool {
+        self.0.is_some()
+    }
+
+    /// As [`BudgetGuard::check`], but the rise counted is `work`, the residual's work W in
+    /// BDF2's balance ([`ResidualWork`]), against the same tolerance.
+    pub(crate) fn check_work<const D: usize>(
+        self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        work: f64,
+        (dofs, x0, v0): (&FreeDofs, &[f64], &[f64]),
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        let Some(mut energy) = self.0 else {
+            return Ok(());
+        };
+        if !model.power_is_zero() {
+            stats.force_evaluations += 1;
+        }
+        let t = state.t;
+        energy.finish(model, h, t + h, state.positions_flat(), state.velocities_flat());
+        let checked = ResidualWork { energy, work }.check(t, h);
         if checked.is_err() {
             write_end(state, dofs, x0, v0);
         }

@@ -166,3 +166,97 @@ impl StepEnergy {
         })
     }
 }
+
+/// The energy guard of BDF2's budgeted steps: the work the residual an unconverged step leaves
+/// does in BDF2's own energy balance, against the tolerance of [`StepEnergy`].
+///
+/// **What it measures.** A step of variable-step BDF2 ([`super::Bdf2`]) solves
+/// g(v₊) = M(v₊ − v̄) − γh·f(x₊, v₊, t₊) = 0 with x₊ = x̄ + γh·v₊; a budgeted step accepts an
+/// iterate with g ≠ 0, i.e. the exact BDF2 step of the system with the extra impulse g
+/// (force g/(γh)). The guard measures that impulse's work in BDF2's balance,
+///
+/// W = v₊ᵀg(v₊)/γ (γ = (1+ω)/(1+2ω), ω = h/h₋; 2/3 at constant step, 1 for the backward-Euler
+/// start, where W = v₁ᵀg is the residual term of [`StepEnergy`]'s identity),
+///
+/// and a step passes when W ≤ [`ENERGY_GUARD_RTOL`]·S + [`ENERGY_GUARD_ROUNDING`]·(K₀ + K₁ +
+/// |U₀| + |U₁|), S the energy the step exchanged as in [`StepEnergy`] (end-point quadrature —
+/// only as the scale). Converged BDF2 (g = 0) passes by construction, whatever its own
+/// quadrature of the energy does.
+///
+/// **The identity** (constant step, ω = 1, D y₊ = (3/2)y₊ − 2y_n + ½y_{n−1}: BDF2 is
+/// Dx₊ = h·v₊ and M·Dv₊ − h·f = (3/2)·g). Dahlquist's G-norm identity
+/// (Dy₊)ᵀAy₊ = G_A(y₊, y_n) − G_A(y_n, y_{n−1}) + ¼‖y₊ − 2y_n + y_{n−1}‖²_A,
+/// G_A(a, b) = ¼(‖a‖²_A + ‖2a − b‖²_A) (= ½‖a‖²_A at a = b), applied to v₊ᵀ(M·Dv₊ − h·f) with
+/// f = −Kx − Cv + f_e (K, C ≽ 0, linear forces) gives for E_G = G_M(v₊, v_n) + G_K(x₊, x_n),
+/// BDF2's energy (→ K + U for smooth motion),
+///
+/// E_G(n+1) − E_G(n) + h·P_d(t₊) − h·P_e(t₊) = (3/2)·v₊ᵀg − ¼(‖Δ²v‖²_M + ‖Δ²x‖²_K),
+///
+/// P_d = v₊ᵀCv₊, P_e = v₊ᵀf_e, Δ²y = y₊ − 2y_n + y_{n−1}: converged BDF2's G-energy never rises
+/// (G-stability), and an unconverged step's rise is at most W = (3/2)·v₊ᵀg. With a nonlinear U
+/// the balance has a further term, U's deviation from its quadratic model along the steps
+/// (as the Bregman term of [`StepEnergy`]), which belongs to BDF2 and not to the budget. The
+/// identity is checked numerically in tests/energy_guard.rs.
+///
+/// **Why this measure.** Backward Euler's ΔB of [`StepEnergy`] is not BDF2's balance and would
+/// refuse converged BDF2 steps; BDF2's G-energy balance itself (the left side above, with
+/// ½(U(x₊) + U(2x₊ − x_n)) for the potential part) is exact only for quadratic U and costs four
+/// potential evaluations. Measured on the quick suite's damped 8×8 k = 10⁶ cloth (budget 10,
+/// h = 1/30, every constant-step attempt): the G-energy balance follows W to within 0.01·S
+/// (W/S up to 3.5 on the first full step, G-balance/S 5.7) and would refuse 33 attempts where
+/// W refuses 40, so W — exact for converged BDF2, one force evaluation — is the guard. Its
+/// refusals there are real: the budget's residual does work of up to 3.5 times the energy the
+/// step exchanged (docs/oracles.md).
+///
+/// ```
+/// use stiff::integrator::implicit::{ResidualWork, StepEnergy};
+/// // A step that exchanged 2.5 J and whose residual did 0.5 J of work is refused.
+/// let energy = StepEnergy { kinetic_after: 1.5, potential_before: 1.0, ..StepEnergy::default() };
+/// let w = ResidualWork { energy, work: 0.5 };
+/// assert!(!w.passes());
+/// assert!(ResidualWork { energy, work: 0.1 }.passes());
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ResidualWork {
+    /// The step's energy terms (for the scale S and the reported balance).
+    pub energy: StepEnergy,
+    /// W = v₊ᵀg(v₊)/γ in J.
+    pub work: f64,
+}
+
+impl ResidualWork {
+    /// W = v₊ᵀg/γ of the free DOFs, with g_k = m_k(v₊ₖ − v̄ₖ) − c·f_k, c = γh (`masses`, `v1`,
+    /// `v_bar` and the end forces `f` of the free DOFs; `h_over_c` = 1/γ).
+    pub fn work_of(masses: &[f64], v1: &[f64], v_bar: &[f64], f: impl Fn(usize) -> f64, c: f64, h_over_c: f64) -> f64 {
+        let mut w = 0.0;
+        for k in 0..v1.len() {
+            w += v1[k] * (masses[k] * (v1[k] - v_bar[k]) - c * f(k));
+        }
+        h_over_c * w
+    }
+
+    /// The rise the guard counts: W.
+    pub fn rise(&self) -> f64 {
+        self.work
+    }
+
+    /// As [`StepEnergy::allowed_rise`].
+    pub fn allowed_rise(&self) -> f64 {
+        self.energy.allowed_rise()
+    }
+
+    /// True when W is finite and at most [`ResidualWork::allowed_rise`].
+    pub fn passes(&self) -> bool {
+        self.work.is_finite() && self.work <= self.allowed_rise()
+    }
+
+    /// `Ok` when the step [`ResidualWork::passes`], else [`StepError::EnergyRise`] for the step
+    /// from `t` of size `h`, with `before` = K₀ + U₀ and `after` = K₀ + U₀ + W.
+    pub fn check(&self, t: f64, h: f64) -> Result<(), StepError> {
+        if self.passes() {
+            return Ok(());
+        }
+        let before = self.energy.before();
+        Err(StepError::EnergyRise { t, h, before, after: before + self.work, allowed: before + self.allowed_rise() })
+    }
+}

@@ -49,7 +49,7 @@ mod vbdf;
 pub use backward_euler::BackwardEuler;
 pub use bdf2::{Bdf2, MAX_RATIO as BDF2_MAX_RATIO};
 pub use common::{adaptive_newton_options, NEWTON_SHARE};
-pub use energy_guard::{StepEnergy, ENERGY_GUARD_ROUNDING, ENERGY_GUARD_RTOL};
+pub use energy_guard::{ResidualWork, StepEnergy, ENERGY_GUARD_ROUNDING, ENERGY_GUARD_RTOL};
 pub use esdirk::{Esdirk, EsdirkMethod};
 pub use esdirk3::{Esdirk3, Esdirk3Method, ESDIRK3};
 pub use esdirk_tableau::{EsdirkTableau, MAX_STAGES};
