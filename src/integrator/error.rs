@@ -109,7 +109,8 @@ pub enum StepError {
         h: f64,
         /// K₀ + U₀ at the start of the step, in J.
         before: f64,
-        /// K₁ + U₁ + dissipated − external work over the step, in J.
+        /// K₁ + U₁ + dissipated − external work over the step, in J (a budgeted BDF2 step:
+        /// K₀ + U₀ + the residual's work, `implicit::ResidualWork`).
         after: f64,
         /// The largest `after` the guard accepts, in J.
         allowed: f64,

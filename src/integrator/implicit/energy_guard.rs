@@ -1,6 +1,7 @@
 //! The energy guard of steps that are not converged by construction (linearized backward
-//! Euler: one Newton iteration): a step may not create energy. The math and the tolerance are
-//! documented on [`StepEnergy`].
+//! Euler: one Newton iteration; the budgeted mode): a step may not create energy. The math and
+//! the tolerance are documented on [`StepEnergy`] (backward Euler's balance) and
+//! [`ResidualWork`] (BDF2's budgeted steps: the residual's work in BDF2's balance).
 
 use crate::integrator::StepError;
 use crate::model::Model;
