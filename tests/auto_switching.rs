@@ -146,13 +146,18 @@ fn run_case(name: &str, tol: f64) -> stiff::integrator::adaptive::AdaptiveStats 
 #[test]
 fn auto_stays_explicit_on_the_soft_cloth() {
     // The 8×8 cloth at k = 100 N/m: DOP853's steps at both tolerances are accuracy-limited or
-    // barely at the stability limit, and the run (53 and 129 steps) is far too short to repay
-    // even one trial of the implicit schemes (the first needs the explicit pair to have spent
-    // 8× a trial's least cost): no switch, no Newton iteration, no factorization.
+    // barely at the stability limit, and the run (≈ 60 and ≈ 170 steps) is far too short to
+    // repay even one trial of the implicit schemes (the first needs the explicit pair to have
+    // spent 8× a trial's least cost): no Newton iteration, no factorization. At most one trial
+    // of the other explicit pair (DOPRI5 for two windows of 40 steps, kept or left: two
+    // switches), which needs two checks at the stability limit, so none in the short run at 1e-3.
     for tol in [1e-3, 1e-6] {
         let st = run_case("cloth-8-k1e2", tol);
         eprintln!("cloth-8-k1e2 at {tol:.0e}: {} steps, {} rejected; {}", st.accepted, st.rejected, st.work);
-        assert_eq!(st.work.scheme_switches, 0, "tol {tol:e}");
+        assert!(st.work.scheme_switches <= 2, "tol {tol:e}: {} switches", st.work.scheme_switches);
+        if st.accepted < 2 * 40 {
+            assert_eq!(st.work.scheme_switches, 0, "tol {tol:e}");
+        }
         assert_eq!(st.work.factorizations, 0, "tol {tol:e}");
         assert_eq!(st.work.newton_iterations, 0, "tol {tol:e}");
     }
@@ -169,10 +174,54 @@ fn auto_switches_rarely_on_the_oscillator_bank_at_a_tight_tolerance() {
     // window undo it (each cost-based return doubles the next stint's dwell, and the measured
     // cost that caused it blocks a re-entry). The earlier rule, on wall time, made 484
     // switches and 809 rejections in 11 656 steps here. Counts only: no time is asserted.
+    // Two more for one trial of the other explicit pair (DOPRI5 tried and kept or left).
     let st = run_case("oscillator-bank", 1e-6);
     eprintln!("oscillator-bank at 1e-6: {} steps, {} rejected; {}", st.accepted, st.rejected, st.work);
-    assert!(st.work.scheme_switches <= 5, "{} switches", st.work.scheme_switches);
+    assert!(st.work.scheme_switches <= 7, "{} switches", st.work.scheme_switches);
     // Switching no longer costs rejections: each return to the explicit pair used to retry a
     // too-large step (a bound of 1 in 20 accepted steps; 4 in 7 378 measured).
     assert!(st.rejected * 20 <= st.accepted, "{} rejected of {}", st.rejected, st.accepted);
+}
+
+/// Runs `auto` on the registry case `name` at rtol = atol = `tol`; returns the stats and the
+/// scheme that took the last step.
+fn run_case_to_end(name: &str, tol: f64) -> (stiff::integrator::adaptive::AdaptiveStats, &'static str) {
+    let case = stiff::bench::find_case(name).expect("a registry case");
+    let mut sys = case.scene.build().unwrap();
+    sys.set_energy_tracking(false);
+    let o = AdaptiveOptions::with_tolerances(tol, tol);
+    let mut s = AdaptiveStepper::new(embedded_scheme(IntegratorKind::Auto, &o), o).unwrap();
+    s.run_until(&mut sys, case.horizon, |_, _| {}).unwrap();
+    (*s.stats(), s.scheme().active_scheme())
+}
+
+#[test]
+fn a_failed_implicit_trial_stops_at_its_budget() {
+    // The 8×8 cloth at k = 10⁴ N/m, rtol 1e-6: the explicit pair runs at its stability limit
+    // (h·ρ ≈ 1.8, ρ ≈ 3000 1/s) and wins (DOPRI5 0.02 s against Rodas5P's and the NDF's
+    // several times that), so the stiffness test's trial fails. Each candidate stops once it
+    // has cost 1/8 of what the explicit pair spent before it — a few Rodas5P steps, each one
+    // LU factorization — where the earlier rule ran Rodas5P's full 24-step trial (24
+    // factorizations, 4× DOPRI5's run time in all). ρ stays put, so the failed measurement is
+    // remembered and no second trial is made: at most one pair trial (2 switches) and one
+    // implicit trial (to Rodas5P, to the NDF, back: 3). Counts only.
+    let (st, last) = run_case_to_end("cloth-8-k1e4", 1e-6);
+    eprintln!("cloth-8-k1e4 at 1e-6: {} steps, last {last}; {}", st.accepted, st.work);
+    assert!(st.work.factorizations < 24, "{} factorizations", st.work.factorizations);
+    assert!(st.work.scheme_switches <= 5, "{} switches", st.work.scheme_switches);
+    assert!(matches!(last, "dopri5" | "dop853"), "ends on {last}");
+}
+
+#[test]
+fn the_explicit_pair_is_chosen_by_its_cost_at_the_stability_limit() {
+    // The 8×8 cloth at k = 10⁶ N/m, rtol 1e-6: rtol alone picks DOP853, but both pairs run at
+    // their stability limit (ρ ≈ 3·10⁴ 1/s) with the same evaluations per simulated second
+    // (≈ 41 000: 12 per step over h·ρ ≈ 3.4, 6 over ≈ 1.7), and DOPRI5's step carries a
+    // quarter of DOP853's stage combinations, so its measured cost per evaluation is lower:
+    // the pair trial keeps DOPRI5, which ends the run (the failed implicit trial, if any,
+    // returns to it).
+    let (st, last) = run_case_to_end("cloth-8-k1e6", 1e-6);
+    eprintln!("cloth-8-k1e6 at 1e-6: {} steps, last {last}; {}", st.accepted, st.work);
+    assert_eq!(last, "dopri5");
+    assert!(st.work.scheme_switches >= 1);
 }

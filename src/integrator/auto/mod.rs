@@ -5,14 +5,26 @@ use std::time::Instant;
 
 use super::adaptive::{AdaptiveOptions, ErrorNorm};
 use super::explicit::{Dop853, Dopri5};
-use super::implicit::{bdf_stability, BdfFamily, NewtonOptions, Rodas5p, StiffnessEstimate, VariableBdf};
+use super::implicit::{bdf_stability, Bdf2, BdfFamily, NewtonOptions, Rodas5p, StiffnessEstimate, VariableBdf};
 use super::{Implicitness, Scheme, SchemeInfo, SchemeType, StepError, StepStats};
 use crate::model::Model;
 use crate::state::State;
 use work::{Snapshot, UnitCosts, Window};
 
-/// At or below this rtol the explicit partner is DOP853, above it DOPRI5.
+/// At or below this rtol the run starts with DOP853, above it with DOPRI5 (while accuracy
+/// limits the step, the higher order takes fewer evaluations at tight tolerances); once the
+/// pair runs limited by stability the other pair is tried and the cheaper kept.
 const DOP853_AT_OR_BELOW: f64 = 1e-3;
+
+/// At or above this rtol adaptive BDF2 is an implicit partner, tried after Rodas5P and the NDF:
+/// loose tolerances let order 2 take long steps, each with a kept factorization (the Cholesky
+/// factor of simplified Newton) and 2–3 solves, against Rodas5P's LU and 8 solves per step;
+/// tighter ones shrink its step as rtol^(1/3).
+const BDF2_AT_OR_ABOVE: f64 = 1e-4;
+
+/// Windows of `CHECK_EVERY_EXPLICIT` steps the other explicit pair runs when tried (its cost is
+/// the least of them: the first holds its search for its own stable step).
+const PAIR_TRIAL_WINDOWS: usize = 2;
 
 /// Accepted explicit steps between two stiffness checks.
 const CHECK_EVERY_EXPLICIT: usize = 40;
@@ -45,9 +57,13 @@ const GAIN_OUT: f64 = 1.5;
 const TRIAL_STEPS: usize = 24;
 
 /// After a failed trial the explicit pair runs until it has spent this many times the trials'
-/// cost before the next (doubled after each further failure): trials cost at most about
-/// 1/(1 + this) of the run.
+/// cost before the next (doubled after each further failure), and a trial stops once it has
+/// cost 1/this of what the explicit pair spent so far: trials cost at most about 1/(1 + this)
+/// of the run whatever their factorizations cost (unknown before the first).
 const TRIAL_SPACING: f64 = 8.0;
+
+/// Accepted steps of a trial candidate before its budget is checked (see `TRIAL_SPACING`).
+const BUDGET_AFTER: usize = 4;
 
 /// Weight of the newest step in the running mean of the step size.
 const STEP_AVERAGE: f64 = 0.25;
@@ -68,12 +84,39 @@ pub enum AutoMode {
     Rosenbrock,
     /// The variable-order NDF.
     Bdf,
+    /// Adaptive BDF2 (an implicit partner at rtol ≥ 10⁻⁴ only).
+    Bdf2,
+}
+
+impl AutoMode {
+    /// The slot of an implicit mode in the per-scheme costs (Rodas5P 0, NDF 1, BDF2 2; the
+    /// explicit pair, which neither factors nor solves, shares slot 0).
+    fn slot(self) -> usize {
+        match self {
+            AutoMode::Explicit | AutoMode::Rosenbrock => 0,
+            AutoMode::Bdf => 1,
+            AutoMode::Bdf2 => 2,
+        }
+    }
 }
 
 /// The explicit partner.
-enum ExplicitPair {
-    Dopri5(Dopri5),
-    Dop853(Dop853),
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Pair {
+    Dopri5,
+    Dop853,
+}
+
+impl Pair {
+    fn other(self) -> Pair {
+        match self {
+            Pair::Dopri5 => Pair::Dop853,
+            Pair::Dop853 => Pair::Dopri5,
+        }
+    }
+    fn slot(self) -> usize {
+        usize::from(self == Pair::Dop853)
+    }
 }
 
 /// The phase of the choice.
@@ -85,11 +128,11 @@ enum Phase {
     Trial,
 }
 
-/// The automatic choice between an explicit pair (DOP853 at rtol ≤ 10⁻³, DOPRI5 above) and two
-/// implicit schemes — Rodas5P (`Rosenbrock`, L-stable, the better on oscillatory stiffness)
-/// and the variable-order NDF ([`VariableBdf`], the better on damped stiffness) — switching
-/// during the run: LSODA's idea (Petzold, *SIAM J. Sci. Stat. Comput.* 4, 1983), with costs
-/// counted as LSODA does rather than timed.
+/// The automatic choice between an explicit pair (DOP853 or DOPRI5) and implicit schemes —
+/// Rodas5P (`Rosenbrock`, L-stable, the better on oscillatory stiffness), the variable-order
+/// NDF ([`VariableBdf`], the better on damped stiffness) and, at rtol ≥ 10⁻⁴, adaptive
+/// [`Bdf2`] — switching during the run: LSODA's idea (Petzold, *SIAM J. Sci. Stat. Comput.* 4,
+/// 1983), with costs counted as LSODA does rather than timed.
 ///
 /// - **Cost model.** Every attempt's work is counted from [`StepStats`]: force evaluations
 ///   n_f, assemblies n_a, factorizations n_F and linear solves n_s (Newton iterations of the
@@ -104,13 +147,30 @@ enum Phase {
 ///   radius ρ of the Jacobian is estimated ([`StiffnessEstimate`]). When the mean step has
 ///   h·ρ ≥ `LIMITED_H_RHO` at `LIMITED_CHECKS` checks in a row, the pair is limited by
 ///   stability rather than accuracy, and an implicit scheme may take larger steps.
-/// - **Trials.** A stiff verdict runs Rodas5P, then the NDF, for `TRIAL_STEPS` steps each,
-///   costs each on the second half of its trial (the NDF's trial is twice as long: it climbs
-///   from order 1), and switches to the cheaper only when it is `GAIN_IN`× cheaper than the
-///   explicit pair; the NDF is not tried when Rodas5P's steps were no longer than the pair's,
-///   and a trial ends early, back to the pair, when ρ falls by more than `MEMORY_RHO_FACTOR`. After a failed trial the next waits until the
-///   explicit pair has spent `TRIAL_SPACING`× (then twice that, …) the trials' cost; a stiff
-///   verdict at a ρ within `MEMORY_RHO_FACTOR` of a measured one reuses that measurement.
+/// - **Which explicit pair.** The run starts with DOP853 at rtol ≤ 10⁻³, DOPRI5 above (while
+///   accuracy limits the step, the higher order wins at tight tolerances). When the pair is
+///   judged limited by stability (`LIMITED_CHECKS` checks) at a new ρ, the other pair runs for
+///   `PAIR_TRIAL_WINDOWS` windows and the one with the lower counted cost per simulated second
+///   (the least of its windows at that ρ, evaluations at each pair's own unit cost) is kept:
+///   at the stability limit the step is set by ρ, not by rtol, and DOPRI5's 6 evaluations per
+///   step over a stable interval h·ρ ≈ 3.3 may beat DOP853's 12 over ≈ 6 or not, depending on
+///   the spectrum and on what a stage's vector work costs beside an evaluation.
+/// - **Trials.** A stiff verdict runs the implicit candidates in turn — Rodas5P, the NDF and,
+///   at rtol ≥ 10⁻⁴, BDF2 — for `TRIAL_STEPS` steps each, costs each on the second half of
+///   its trial (the NDF's and BDF2's trials are twice as long: the NDF climbs from order 1,
+///   BDF2's step at most doubles per step), and switches to the cheapest only when it is
+///   `GAIN_IN`× cheaper than the explicit pair. The others are not tried when Rodas5P's steps
+///   were no longer than the pair's (accuracy, not stability, limits the step there). Unit
+///   costs of evaluations are the running pair's (each pair's measured apart). Each
+///   candidate stops as soon as it has cost 1/`TRIAL_SPACING` of what the explicit pair has
+///   spent so far (its factorizations are not known before it runs; checked from its
+///   `BUDGET_AFTER`-th step), judged then on all its steps, start included; and the trial
+///   ends, back to the pair, when ρ falls by more
+///   than `MEMORY_RHO_FACTOR`. The first trial waits until the pair has spent `TRIAL_SPACING`×
+///   the least cost of Rodas5P's trial (its evaluations and assemblies); after a
+///   failed trial the next waits until the pair has spent `TRIAL_SPACING`× (then twice that,
+///   …) the trials' cost; a stiff verdict at a ρ within `MEMORY_RHO_FACTOR` of a measured one
+///   reuses that measurement.
 /// - **Back, or to the other implicit scheme.** While implicit, ρ is checked every
 ///   `CHECK_EVERY_IMPLICIT` steps and the cost measured over windows of at least
 ///   `COST_WINDOW` steps. The run returns to the explicit pair at once when the implicit step
@@ -146,9 +206,15 @@ enum Phase {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub struct Auto {
-    explicit: ExplicitPair,
+    dopri5: Dopri5,
+    dop853: Dop853,
+    /// The explicit pair that runs in `AutoMode::Explicit`.
+    pair: Pair,
     rosenbrock: Rodas5p,
     bdf: VariableBdf,
+    bdf2: Bdf2,
+    /// rtol ≥ `BDF2_AT_OR_ABOVE`: BDF2 is a candidate, the first.
+    loose: bool,
     mode: AutoMode,
     phase: Phase,
     stiffness: StiffnessEstimate,
@@ -170,8 +236,15 @@ pub struct Auto {
     explicit_limited_cost: f64,
     explicit_step: f64,
     explicit_rho: f64,
-    /// Costs per simulated second of Rodas5P and the NDF (∞: not measured).
-    implicit_costs: [f64; 2],
+    /// Costs per simulated second of Rodas5P, the NDF and BDF2 (∞: not measured).
+    implicit_costs: [f64; 3],
+    /// Work of the running trial candidate since it started, and the simulated time it covered.
+    candidate: Window,
+    /// Least window cost per simulated second of DOPRI5 and DOP853 at ρ ≈ `pair_rho`
+    /// (∞: not run there), and the windows left of the other pair's trial.
+    pair_costs: [f64; 2],
+    pair_rho: f64,
+    pair_trial: usize,
     /// Cost (s at the unit costs) of the trials since the last successful one.
     trial_cost: f64,
     /// Explicit cost still to spend before the next trial, and the spacing factor.
@@ -200,9 +273,13 @@ impl Auto {
     /// `newton` as the base of its Newton options.
     pub fn new(options: &AdaptiveOptions, newton: NewtonOptions) -> Self {
         Self {
-            explicit: Self::pair_for(options.rtol),
+            dopri5: Dopri5::default(),
+            dop853: Dop853::default(),
+            pair: Self::pair_for(options.rtol),
             rosenbrock: Rodas5p::rodas5p(),
             bdf: VariableBdf::new(BdfFamily::Ndf, newton),
+            bdf2: Bdf2::new(newton),
+            loose: options.rtol >= BDF2_AT_OR_ABOVE,
             mode: AutoMode::Explicit,
             phase: Phase::Running,
             stiffness: StiffnessEstimate::default(),
@@ -218,7 +295,11 @@ impl Auto {
             explicit_limited_cost: f64::INFINITY,
             explicit_step: f64::NAN,
             explicit_rho: f64::NAN,
-            implicit_costs: [f64::INFINITY; 2],
+            implicit_costs: [f64::INFINITY; 3],
+            candidate: Window::default(),
+            pair_costs: [f64::INFINITY; 2],
+            pair_rho: 0.0,
+            pair_trial: 0,
             trial_cost: 0.0,
             trial_wait: 0.0,
             spacing: TRIAL_SPACING,
@@ -234,11 +315,11 @@ impl Auto {
         }
     }
 
-    fn pair_for(rtol: f64) -> ExplicitPair {
+    fn pair_for(rtol: f64) -> Pair {
         if rtol <= DOP853_AT_OR_BELOW {
-            ExplicitPair::Dop853(Dop853::default())
+            Pair::Dop853
         } else {
-            ExplicitPair::Dopri5(Dopri5::default())
+            Pair::Dopri5
         }
     }
 
@@ -258,21 +339,46 @@ impl Auto {
     }
 
     fn current<const D: usize>(&mut self) -> &mut dyn Scheme<D> {
-        match (self.mode, &mut self.explicit) {
-            (AutoMode::Explicit, ExplicitPair::Dopri5(s)) => s,
-            (AutoMode::Explicit, ExplicitPair::Dop853(s)) => s,
+        match (self.mode, self.pair) {
+            (AutoMode::Explicit, Pair::Dopri5) => &mut self.dopri5,
+            (AutoMode::Explicit, Pair::Dop853) => &mut self.dop853,
             (AutoMode::Rosenbrock, _) => &mut self.rosenbrock,
             (AutoMode::Bdf, _) => &mut self.bdf,
+            (AutoMode::Bdf2, _) => &mut self.bdf2,
         }
     }
 
     fn current_ref<const D: usize>(&self) -> &dyn Scheme<D> {
-        match (self.mode, &self.explicit) {
-            (AutoMode::Explicit, ExplicitPair::Dopri5(s)) => s,
-            (AutoMode::Explicit, ExplicitPair::Dop853(s)) => s,
+        match (self.mode, self.pair) {
+            (AutoMode::Explicit, Pair::Dopri5) => &self.dopri5,
+            (AutoMode::Explicit, Pair::Dop853) => &self.dop853,
             (AutoMode::Rosenbrock, _) => &self.rosenbrock,
             (AutoMode::Bdf, _) => &self.bdf,
+            (AutoMode::Bdf2, _) => &self.bdf2,
         }
+    }
+
+    /// The implicit candidates of a trial, in the order tried.
+    fn candidates(&self) -> &'static [AutoMode] {
+        if self.loose {
+            &[AutoMode::Rosenbrock, AutoMode::Bdf, AutoMode::Bdf2]
+        } else {
+            &[AutoMode::Rosenbrock, AutoMode::Bdf]
+        }
+    }
+
+    /// Runs the explicit pair `pair` from the next attempt on (a counted switch).
+    fn switch_pair(&mut self, pair: Pair) {
+        if pair == self.pair {
+            return;
+        }
+        self.pair = pair;
+        self.switches += 1;
+        self.switch_pending = true;
+        self.since_check = 0;
+        self.steps_in_mode = 0;
+        self.limited_checks = 0;
+        self.window = Window::default();
     }
 
     fn switch_to(&mut self, mode: AutoMode) {
@@ -289,6 +395,7 @@ impl Auto {
         self.steps_in_mode = 0;
         self.limited_checks = 0;
         self.window = Window::default();
+        self.candidate = Window::default();
     }
 }
 
@@ -364,11 +471,13 @@ impl<const D: usize> Scheme<D> for Auto {
         let mode = self.mode;
         let before = Snapshot::of(stats);
         // Explicit attempts are timed only until the evaluation cost is fixed.
-        let timer = (mode == AutoMode::Explicit && !self.units.evaluation.is_fixed()).then(Instant::now);
+        let timer =
+            (mode == AutoMode::Explicit && !self.units.evaluation[self.pair.slot()].is_fixed()).then(Instant::now);
         let result = self.current::<D>().attempt(model, state, h, Some(error), stats);
         let seconds = timer.map(|t| t.elapsed().as_secs_f64());
         let work = self.count(mode, &before, &Snapshot::of(stats), seconds);
         self.window.work.add(work);
+        self.candidate.work.add(work);
         result
     }
     fn error_norm(&self, norm: &ErrorNorm, error: &[f64], y0: &[f64], y1: &[f64]) -> f64 {
@@ -385,6 +494,8 @@ impl<const D: usize> Scheme<D> for Auto {
         if accepted {
             self.window.covered += h;
             self.window.steps += 1;
+            self.candidate.covered += h;
+            self.candidate.steps += 1;
             self.mean_step =
                 if self.steps_in_mode == 0 { h } else { self.mean_step + STEP_AVERAGE * (h - self.mean_step) };
             self.last_step = h;
@@ -399,12 +510,11 @@ impl<const D: usize> Scheme<D> for Auto {
         proposal
     }
     fn reset(&mut self) {
-        match &mut self.explicit {
-            ExplicitPair::Dopri5(s) => Scheme::<D>::reset(s),
-            ExplicitPair::Dop853(s) => Scheme::<D>::reset(s),
-        }
+        Scheme::<D>::reset(&mut self.dopri5);
+        Scheme::<D>::reset(&mut self.dop853);
         Scheme::<D>::reset(&mut self.rosenbrock);
         Scheme::<D>::reset(&mut self.bdf);
+        Scheme::<D>::reset(&mut self.bdf2);
         self.stiffness.reset();
     }
     fn max_step_ratio(&self) -> f64 {
@@ -414,16 +524,14 @@ impl<const D: usize> Scheme<D> for Auto {
         self.current_ref::<D>().end_derivative()
     }
     fn set_tolerances(&mut self, options: &AdaptiveOptions) {
-        // The run's tolerance picks the explicit partner (set before the first step).
-        let dop853 = options.rtol <= DOP853_AT_OR_BELOW;
-        if dop853 != matches!(self.explicit, ExplicitPair::Dop853(_)) {
-            self.explicit = Self::pair_for(options.rtol);
-        }
-        match &mut self.explicit {
-            ExplicitPair::Dopri5(s) => Scheme::<D>::set_tolerances(s, options),
-            ExplicitPair::Dop853(s) => Scheme::<D>::set_tolerances(s, options),
-        }
+        // The run's tolerance picks the first explicit partner and the candidates (set before
+        // the first step).
+        self.pair = Self::pair_for(options.rtol);
+        self.loose = options.rtol >= BDF2_AT_OR_ABOVE;
+        Scheme::<D>::set_tolerances(&mut self.dopri5, options);
+        Scheme::<D>::set_tolerances(&mut self.dop853, options);
         Scheme::<D>::set_tolerances(&mut self.rosenbrock, options);
         Scheme::<D>::set_tolerances(&mut self.bdf, options);
+        Scheme::<D>::set_tolerances(&mut self.bdf2, options);
     }
 }

@@ -3,10 +3,10 @@
 
 use std::time::Duration;
 
-use super::work::{Snapshot, Work};
+use super::work::{Snapshot, Window, Work};
 use super::{
-    Auto, AutoMode, Phase, CHECK_EVERY_EXPLICIT, CHECK_EVERY_IMPLICIT, COST_WINDOW, GAIN_IN, GAIN_OUT, LIMITED_CHECKS,
-    LIMITED_H_RHO, MEMORY_RHO_FACTOR, TRIAL_SPACING, TRIAL_STEPS,
+    Auto, AutoMode, Phase, BUDGET_AFTER, CHECK_EVERY_EXPLICIT, CHECK_EVERY_IMPLICIT, COST_WINDOW, GAIN_IN, GAIN_OUT,
+    LIMITED_CHECKS, LIMITED_H_RHO, MEMORY_RHO_FACTOR, PAIR_TRIAL_WINDOWS, TRIAL_SPACING, TRIAL_STEPS,
 };
 use crate::integrator::StepStats;
 use crate::model::Model;
@@ -22,21 +22,35 @@ impl Auto {
             solves: match mode {
                 AutoMode::Explicit => 0,
                 AutoMode::Rosenbrock => self.rosenbrock.tableau().stages,
-                AutoMode::Bdf => after.iterations - before.iterations,
+                AutoMode::Bdf | AutoMode::Bdf2 => after.iterations - before.iterations,
             },
         };
         let u = &mut self.units;
         if let Some(seconds) = seconds {
-            u.evaluation.sample(seconds, work.evaluations);
+            u.evaluation[self.pair.slot()].sample(seconds, work.evaluations);
         }
         let since = |a: Duration, b: Duration| a.saturating_sub(b).as_secs_f64();
         u.assembly.sample(since(after.time_assembly, before.time_assembly), work.assemblies);
         if mode != AutoMode::Explicit {
-            let i = usize::from(mode == AutoMode::Bdf);
+            let i = mode.slot();
             u.factorization[i].sample(since(after.time_factorization, before.time_factorization), work.factorizations);
             u.solve[i].sample(since(after.time_solve, before.time_solve), work.solves);
         }
         work
+    }
+
+    /// Seconds of `work` done in `mode` at the unit costs (explicit work at the running pair's).
+    pub(super) fn cost_of(&self, work: &Work, mode: AutoMode) -> f64 {
+        work.cost(&self.units, mode, self.pair)
+    }
+
+    /// Seconds per simulated second of the window `w` done in `mode` (∞ before any step).
+    pub(super) fn rate_of(&self, w: &Window, mode: AutoMode) -> f64 {
+        if w.covered > 0.0 {
+            self.cost_of(&w.work, mode) / w.covered
+        } else {
+            f64::INFINITY
+        }
     }
 
     /// The explicit pair's stability-limited step at the current ρ: its last measured mean
@@ -61,36 +75,58 @@ impl Auto {
         self.rho = self.stiffness.spectral_radius(model, state, stats);
         let work = self.count(AutoMode::Explicit, &before, &Snapshot::of(stats), None);
         self.window.work.add(work);
+        self.candidate.work.add(work);
         self.since_check = 0;
     }
 
-    /// The measured cost of the cheaper implicit scheme, when it was measured at a ρ close to
+    /// The cheapest measured implicit scheme other than `except`: (cost, mode), ∞ if none.
+    fn cheapest_implicit(&self, except: Option<AutoMode>) -> (f64, AutoMode) {
+        [AutoMode::Rosenbrock, AutoMode::Bdf, AutoMode::Bdf2]
+            .into_iter()
+            .filter(|m| Some(*m) != except)
+            .map(|m| (self.implicit_costs[m.slot()], m))
+            .fold((f64::INFINITY, AutoMode::Rosenbrock), |b, c| if c.0 < b.0 { c } else { b })
+    }
+
+    /// The measured cost of the cheapest implicit scheme, when it was measured at a ρ close to
     /// the current one.
     pub(super) fn remembered_implicit(&self) -> Option<(f64, AutoMode)> {
-        let [ros, bdf] = self.implicit_costs;
-        let valid = self.memory_rho > 0.0
-            && self.rho <= MEMORY_RHO_FACTOR * self.memory_rho
-            && self.memory_rho <= MEMORY_RHO_FACTOR * self.rho;
-        let best = if ros <= bdf { (ros, AutoMode::Rosenbrock) } else { (bdf, AutoMode::Bdf) };
+        let valid = self.memory_rho > 0.0 && same(self.rho, self.memory_rho);
+        let best = self.cheapest_implicit(None);
         (valid && best.0.is_finite()).then_some(best)
     }
 
     /// What a first trial costs at least: `2·TRIAL_STEPS` Rodas5P steps of one assembly and
-    /// 8 evaluations each (its factorizations and solves are not measured yet). Later trials are
-    /// spaced by the measured cost of the earlier ones instead (`trial_wait`).
+    /// 8 evaluations each, no factorization or solve (not measured yet: the trial's budget
+    /// bounds those). Later trials are spaced by the measured cost of the earlier ones instead
+    /// (`trial_wait`).
     pub(super) fn trial_estimate(&self) -> f64 {
         if self.trials > 0 {
             return 0.0;
         }
         let per_step =
             Work { evaluations: self.rosenbrock.tableau().stages, assemblies: 1, factorizations: 0, solves: 0 };
-        (2 * TRIAL_STEPS) as f64 * per_step.cost(&self.units, AutoMode::Rosenbrock)
+        (2 * TRIAL_STEPS) as f64 * self.cost_of(&per_step, AutoMode::Rosenbrock)
     }
 
     /// Closes the window: its cost (s at the unit costs) and cost per simulated second.
     pub(super) fn close_window(&mut self) -> (f64, f64) {
         let w = std::mem::take(&mut self.window);
-        (w.work.cost(&self.units, self.mode), w.cost(&self.units, self.mode))
+        (self.cost_of(&w.work, self.mode), self.rate_of(&w, self.mode))
+    }
+
+    /// Ends a trial candidate's run: on to the next candidate, or the end of the trial.
+    fn next_candidate(&mut self, mode: AutoMode) {
+        let list = self.candidates();
+        let next = list.iter().position(|m| *m == mode).and_then(|i| list.get(i + 1)).copied();
+        // Rodas5P's steps no longer than the explicit pair's: accuracy, not stability, limits
+        // the step there, and the NDF and BDF2 (order ≤ 5, larger error constants) are not
+        // tried.
+        let accuracy_limited = mode == AutoMode::Rosenbrock && self.mean_step <= self.explicit_step;
+        match next {
+            Some(next) if !accuracy_limited => self.switch_to(next),
+            _ => self.finish_trial(),
+        }
     }
 
     /// Ends a trial: keeps the cheapest of the explicit pair and the candidates tried.
@@ -125,16 +161,37 @@ impl Auto {
                 // The pair's cost at this stiffness is the least of its windows since ρ moved
                 // (the first windows after a return from an implicit scheme hold its search for
                 // the stable step again, not its running cost).
-                let same_rho = self.explicit_rho > 0.0
-                    && self.rho <= MEMORY_RHO_FACTOR * self.explicit_rho
-                    && self.explicit_rho <= MEMORY_RHO_FACTOR * self.rho;
+                let same_rho = self.explicit_rho > 0.0 && same(self.rho, self.explicit_rho);
                 if !same_rho || cost < self.explicit_cost {
                     self.explicit_cost = cost;
                     self.explicit_step_cost = spent / steps as f64;
                 }
                 self.trial_wait -= spent;
                 self.spent += spent;
-                if self.mean_step * self.rho < LIMITED_H_RHO {
+                // Each pair's least window cost at this ρ (both forgotten when ρ moves).
+                if !same(self.rho, self.pair_rho) {
+                    self.pair_costs = [f64::INFINITY; 2];
+                    self.pair_rho = self.rho;
+                }
+                let p = self.pair.slot();
+                self.pair_costs[p] = self.pair_costs[p].min(cost);
+                let limited = self.mean_step * self.rho >= LIMITED_H_RHO;
+                if self.pair_trial > 0 {
+                    self.pair_trial -= 1;
+                    if self.pair_trial == 0 {
+                        // The other pair's trial is over: keep the pair of lower counted cost.
+                        let other = self.pair.other();
+                        if self.pair_costs[other.slot()] < self.pair_costs[p] {
+                            self.switch_pair(other);
+                        }
+                        self.explicit_cost = self.pair_costs[self.pair.slot()];
+                    }
+                    if !limited {
+                        self.limited_checks = 0;
+                    }
+                    return;
+                }
+                if !limited {
                     self.limited_checks = 0;
                     return;
                 }
@@ -143,6 +200,14 @@ impl Auto {
                 self.explicit_rho = self.rho;
                 self.explicit_limited_cost = self.explicit_cost;
                 if self.limited_checks < LIMITED_CHECKS {
+                    return;
+                }
+                if self.pair_costs[self.pair.other().slot()].is_infinite() {
+                    // Limited by stability at a new ρ: the other pair is tried (its step is set
+                    // by ρ as this one's is, at another cost per stable interval) before any
+                    // implicit scheme, which is then judged against the cheaper pair.
+                    self.switch_pair(self.pair.other());
+                    self.pair_trial = PAIR_TRIAL_WINDOWS;
                     return;
                 }
                 match self.remembered_implicit() {
@@ -154,17 +219,17 @@ impl Auto {
                     None if self.trial_wait <= 0.0 && self.spent >= TRIAL_SPACING * self.trial_estimate() => {
                         self.phase = Phase::Trial;
                         self.trials += 1;
-                        self.implicit_costs = [f64::INFINITY; 2];
-                        // Rosenbrock first: it starts from the step the explicit pair managed.
-                        self.switch_to(AutoMode::Rosenbrock);
+                        self.implicit_costs = [f64::INFINITY; 3];
+                        self.switch_to(self.candidates()[0]);
                     }
                     None => {}
                 }
             }
             (mode, Phase::Trial) => {
                 // The NDF's trial is twice as long: it starts at order 1 and climbs one order
-                // per q + 1 equal steps.
-                let length = if mode == AutoMode::Bdf { 2 * TRIAL_STEPS } else { TRIAL_STEPS };
+                // per q + 1 equal steps; so is BDF2's, whose step at most doubles per step from
+                // the explicit pair's.
+                let length = if mode == AutoMode::Rosenbrock { TRIAL_STEPS } else { 2 * TRIAL_STEPS };
                 if self.steps_in_mode == length / 2 {
                     // Only the second half is judged: the start is a one-off cost.
                     self.trial_cost += self.close_window().0;
@@ -180,20 +245,21 @@ impl Auto {
                         return;
                     }
                 }
-                if self.steps_in_mode < length {
+                // The budget: a candidate costs at most 1/`TRIAL_SPACING` of the explicit spend
+                // so far, however dear its factorizations turn out. Not before `BUDGET_AFTER` steps: the unit costs of its factorizations and solves
+                // are the least of their samples, and the first holds one-off work (the symbolic
+                // analysis, the buffers), which a few more samples price out.
+                let over_budget = self.steps_in_mode >= BUDGET_AFTER
+                    && self.cost_of(&self.candidate.work, mode) > self.spent / TRIAL_SPACING;
+                if self.steps_in_mode < length && !over_budget {
                     return;
                 }
+                // Stopped early: judged on all its steps, start included (an upper bound).
+                let whole = self.rate_of(&self.candidate, mode);
                 let (spent, cost) = self.close_window();
                 self.trial_cost += spent;
-                self.implicit_costs[usize::from(mode == AutoMode::Bdf)] = cost;
-                // Rodas5P's steps no longer than the explicit pair's: accuracy, not stability,
-                // limits the step there, and the NDF (order ≤ 5, larger error constants) is
-                // not tried.
-                if mode == AutoMode::Rosenbrock && self.mean_step > self.explicit_step {
-                    self.switch_to(AutoMode::Bdf);
-                } else {
-                    self.finish_trial();
-                }
+                self.implicit_costs[mode.slot()] = if self.steps_in_mode < length { whole } else { cost };
+                self.next_candidate(mode);
             }
             (mode, Phase::Running) => {
                 if self.since_check < CHECK_EVERY_IMPLICIT {
@@ -202,7 +268,7 @@ impl Auto {
                 self.check_stiffness(model, state, stats);
                 // Costs over windows of `COST_WINDOW` steps at least (the NDF refactors every
                 // ~20 steps: a shorter window would hold one factorization or none).
-                let i = usize::from(mode == AutoMode::Bdf);
+                let i = mode.slot();
                 if self.window.steps >= COST_WINDOW {
                     self.implicit_costs[i] = self.close_window().1;
                     self.memory_rho = self.rho;
@@ -222,10 +288,7 @@ impl Auto {
                     at_this_step
                 };
                 let settled = self.steps_in_mode >= self.dwell;
-                let (other, other_mode) = match mode {
-                    AutoMode::Bdf => (self.implicit_costs[0], AutoMode::Rosenbrock),
-                    _ => (self.implicit_costs[1], AutoMode::Bdf),
-                };
+                let (other, other_mode) = self.cheapest_implicit(Some(mode));
                 if not_stiff || (settled && explicit * GAIN_OUT < cost.min(other)) {
                     self.dwell *= 2;
                     self.switch_to(AutoMode::Explicit);
@@ -237,4 +300,9 @@ impl Auto {
             }
         }
     }
+}
+
+/// ρ and ρ' within `MEMORY_RHO_FACTOR` of each other (both positive).
+fn same(rho: f64, other: f64) -> bool {
+    rho > 0.0 && other > 0.0 && rho <= MEMORY_RHO_FACTOR * other && other <= MEMORY_RHO_FACTOR * rho
 }

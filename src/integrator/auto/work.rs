@@ -2,7 +2,7 @@
 
 use std::time::Duration;
 
-use super::AutoMode;
+use super::{AutoMode, Pair};
 use crate::integrator::StepStats;
 
 /// Samples behind each unit cost: the least ratio of time to count over this many attempts
@@ -27,10 +27,13 @@ impl Work {
         self.solves += o.solves;
     }
 
-    /// Seconds at the unit costs `u`, factorizations and solves at those of `mode`.
-    pub(super) fn cost(&self, u: &UnitCosts, mode: AutoMode) -> f64 {
-        let i = usize::from(mode == AutoMode::Bdf);
-        self.evaluations as f64 * u.evaluation.seconds()
+    /// Seconds at the unit costs `u`, factorizations and solves at those of `mode`, an explicit
+    /// mode's evaluations at those of `pair`.
+    pub(super) fn cost(&self, u: &UnitCosts, mode: AutoMode, pair: Pair) -> f64 {
+        let i = mode.slot();
+        let evaluation =
+            if mode == AutoMode::Explicit { u.evaluation[pair.slot()].seconds() } else { u.bare_evaluation() };
+        self.evaluations as f64 * evaluation
             + self.assemblies as f64 * u.assembly.seconds()
             + self.factorizations as f64 * u.factorization[i].seconds()
             + self.solves as f64 * u.solve[i].seconds()
@@ -92,15 +95,30 @@ impl Unit {
 
 /// Seconds per force evaluation, assembly, factorization and solve of this scene, measured
 /// once (the first `UNIT_SAMPLES` attempts that do each) and then fixed, so that every decision
-/// after them is a function of counts only. Factorizations and solves are Rodas5P's and the
-/// NDF's apart (`[rosenbrock, bdf]`): the two factor different matrices with different solvers
-/// (the NDF's Newton may keep a Cholesky factor where Rodas5P's A needs another).
+/// after them is a function of counts only. Factorizations and solves are Rodas5P's, the
+/// NDF's and BDF2's apart (`[rosenbrock, bdf, bdf2]`, [`AutoMode::slot`]): they factor
+/// different matrices with different solvers (the Newton of the NDF and BDF2 may keep a
+/// Cholesky factor where Rodas5P's A needs an LU).
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct UnitCosts {
-    pub(super) evaluation: Unit,
+    /// Per evaluation of DOPRI5 and DOP853 ([`Pair::slot`]), each with its own stage
+    /// combinations (DOP853's 12 stages combine O(12²) vectors per step, DOPRI5's 7 O(7²)).
+    pub(super) evaluation: [Unit; 2],
     pub(super) assembly: Unit,
-    pub(super) factorization: [Unit; 2],
-    pub(super) solve: [Unit; 2],
+    pub(super) factorization: [Unit; 3],
+    pub(super) solve: [Unit; 3],
+}
+
+impl UnitCosts {
+    /// Seconds per evaluation outside the explicit pairs: the lesser pair unit measured (the
+    /// nearer to a bare evaluation), 0 before any.
+    pub(super) fn bare_evaluation(&self) -> f64 {
+        match self.evaluation.map(|u| (u.samples > 0).then_some(u.least)) {
+            [Some(a), Some(b)] => a.min(b),
+            [Some(a), None] | [None, Some(a)] => a,
+            [None, None] => 0.0,
+        }
+    }
 }
 
 /// The work of the current mode since its last check, and the simulated time it covered.
@@ -109,15 +127,4 @@ pub(super) struct Window {
     pub(super) work: Work,
     pub(super) covered: f64,
     pub(super) steps: usize,
-}
-
-impl Window {
-    /// Seconds per simulated second at the unit costs of `mode` (∞ before any step).
-    pub(super) fn cost(&self, u: &UnitCosts, mode: AutoMode) -> f64 {
-        if self.covered > 0.0 {
-            self.work.cost(u, mode) / self.covered
-        } else {
-            f64::INFINITY
-        }
-    }
 }
