@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use super::adaptive::{AdaptiveOptions, ErrorNorm};
 use super::explicit::{Dop853, Dopri5};
-use super::implicit::{bdf_stability, Bdf2, BdfFamily, NewtonOptions, Rodas5p, StiffnessEstimate, VariableBdf};
+use super::implicit::{bdf_stability, BdfFamily, NewtonOptions, Rodas5p, StiffnessEstimate, VariableBdf};
 use super::{Implicitness, Scheme, SchemeInfo, SchemeType, StepError, StepStats};
 use crate::model::Model;
 use crate::state::State;
@@ -15,12 +15,6 @@ use work::{Snapshot, UnitCosts, Window};
 /// limits the step, the higher order takes fewer evaluations at tight tolerances); once the
 /// pair runs limited by stability the other pair is tried and the cheaper kept.
 const DOP853_AT_OR_BELOW: f64 = 1e-3;
-
-/// At or above this rtol adaptive BDF2 is an implicit partner, tried after Rodas5P and the NDF:
-/// loose tolerances let order 2 take long steps, each with a kept factorization (the Cholesky
-/// factor of simplified Newton) and 2–3 solves, against Rodas5P's LU and 8 solves per step;
-/// tighter ones shrink its step as rtol^(1/3).
-const BDF2_AT_OR_ABOVE: f64 = 1e-4;
 
 /// Windows of `CHECK_EVERY_EXPLICIT` steps the other explicit pair runs when tried (its cost is
 /// the least of them: the first holds its search for its own stable step).
@@ -84,18 +78,15 @@ pub enum AutoMode {
     Rosenbrock,
     /// The variable-order NDF.
     Bdf,
-    /// Adaptive BDF2 (an implicit partner at rtol ≥ 10⁻⁴ only).
-    Bdf2,
 }
 
 impl AutoMode {
-    /// The slot of an implicit mode in the per-scheme costs (Rodas5P 0, NDF 1, BDF2 2; the
-    /// explicit pair, which neither factors nor solves, shares slot 0).
+    /// The slot of an implicit mode in the per-scheme costs (Rodas5P 0, NDF 1; the explicit
+    /// pair, which neither factors nor solves, shares slot 0).
     fn slot(self) -> usize {
         match self {
             AutoMode::Explicit | AutoMode::Rosenbrock => 0,
             AutoMode::Bdf => 1,
-            AutoMode::Bdf2 => 2,
         }
     }
 }
@@ -128,10 +119,9 @@ enum Phase {
     Trial,
 }
 
-/// The automatic choice between an explicit pair (DOP853 or DOPRI5) and implicit schemes —
-/// Rodas5P (`Rosenbrock`, L-stable, the better on oscillatory stiffness), the variable-order
-/// NDF ([`VariableBdf`], the better on damped stiffness) and, at rtol ≥ 10⁻⁴, adaptive
-/// [`Bdf2`] — switching during the run: LSODA's idea (Petzold, *SIAM J. Sci. Stat. Comput.* 4,
+/// The automatic choice between an explicit pair (DOP853 or DOPRI5) and two implicit schemes —
+/// Rodas5P (`Rosenbrock`, L-stable, the better on oscillatory stiffness) and the variable-order
+/// NDF ([`VariableBdf`], the better on damped stiffness) — switching during the run: LSODA's idea (Petzold, *SIAM J. Sci. Stat. Comput.* 4,
 /// 1983), with costs counted as LSODA does rather than timed.
 ///
 /// - **Cost model.** Every attempt's work is counted from [`StepStats`]: force evaluations
@@ -151,20 +141,24 @@ enum Phase {
 ///   accuracy limits the step, the higher order wins at tight tolerances). When the pair is
 ///   judged limited by stability (`LIMITED_CHECKS` checks) at a new ρ, the other pair runs for
 ///   `PAIR_TRIAL_WINDOWS` windows and the one with the lower counted cost per simulated second
-///   (the least of its windows at that ρ, evaluations at each pair's own unit cost) is kept:
+///   (the least of its windows at that ρ, evaluations at each pair's own unit cost) is kept
+///   when it is `GAIN_IN`× cheaper than the pair rtol chose (the two differ in error too):
 ///   at the stability limit the step is set by ρ, not by rtol, and DOPRI5's 6 evaluations per
 ///   step over a stable interval h·ρ ≈ 3.3 may beat DOP853's 12 over ≈ 6 or not, depending on
 ///   the spectrum and on what a stage's vector work costs beside an evaluation.
-/// - **Trials.** A stiff verdict runs the implicit candidates in turn — Rodas5P, the NDF and,
-///   at rtol ≥ 10⁻⁴, BDF2 — for `TRIAL_STEPS` steps each, costs each on the second half of
-///   its trial (the NDF's and BDF2's trials are twice as long: the NDF climbs from order 1,
-///   BDF2's step at most doubles per step), and switches to the cheapest only when it is
-///   `GAIN_IN`× cheaper than the explicit pair. The others are not tried when Rodas5P's steps
+/// - **Trials.** A stiff verdict runs Rodas5P, then the NDF, for `TRIAL_STEPS` steps each,
+///   costs each on the second half of its trial (the NDF's trial is twice as long: it climbs
+///   from order 1), and switches to the cheaper only when it is `GAIN_IN`× cheaper than the
+///   explicit pair. Adaptive BDF2 is not a candidate: at rtol 10⁻³ its trial alone damped the
+///   undamped stiff scenes' fast modes into a 10⁻²–10⁻¹ m error (oscillator bank 7·10⁻³ m,
+///   chain-100-k1e6 0.19 m; `docs/auto-check.txt`). The NDF is not tried when Rodas5P's steps
 ///   were no longer than the pair's (accuracy, not stability, limits the step there). Unit
 ///   costs of evaluations are the running pair's (each pair's measured apart). Each
 ///   candidate stops as soon as it has cost 1/`TRIAL_SPACING` of what the explicit pair has
 ///   spent so far (its factorizations are not known before it runs; checked from its
-///   `BUDGET_AFTER`-th step), judged then on all its steps, start included; and the trial
+///   `BUDGET_AFTER`-th step), judged then on all its steps, start included, and ends the
+///   trial (the NDF, next, would start at order 1, whose long steps damp undamped fast
+///   modes); and the trial
 ///   ends, back to the pair, when ρ falls by more
 ///   than `MEMORY_RHO_FACTOR`. The first trial waits until the pair has spent `TRIAL_SPACING`×
 ///   the least cost of Rodas5P's trial (its evaluations and assemblies); after a
@@ -212,9 +206,6 @@ pub struct Auto {
     pair: Pair,
     rosenbrock: Rodas5p,
     bdf: VariableBdf,
-    bdf2: Bdf2,
-    /// rtol ≥ `BDF2_AT_OR_ABOVE`: BDF2 is a candidate, the first.
-    loose: bool,
     mode: AutoMode,
     phase: Phase,
     stiffness: StiffnessEstimate,
@@ -236,8 +227,8 @@ pub struct Auto {
     explicit_limited_cost: f64,
     explicit_step: f64,
     explicit_rho: f64,
-    /// Costs per simulated second of Rodas5P, the NDF and BDF2 (∞: not measured).
-    implicit_costs: [f64; 3],
+    /// Costs per simulated second of Rodas5P and the NDF (∞: not measured).
+    implicit_costs: [f64; 2],
     /// Work of the running trial candidate since it started, and the simulated time it covered.
     candidate: Window,
     /// Least window cost per simulated second of DOPRI5 and DOP853 at ρ ≈ `pair_rho`
@@ -278,8 +269,6 @@ impl Auto {
             pair: Self::pair_for(options.rtol),
             rosenbrock: Rodas5p::rodas5p(),
             bdf: VariableBdf::new(BdfFamily::Ndf, newton),
-            bdf2: Bdf2::new(newton),
-            loose: options.rtol >= BDF2_AT_OR_ABOVE,
             mode: AutoMode::Explicit,
             phase: Phase::Running,
             stiffness: StiffnessEstimate::default(),
@@ -295,7 +284,7 @@ impl Auto {
             explicit_limited_cost: f64::INFINITY,
             explicit_step: f64::NAN,
             explicit_rho: f64::NAN,
-            implicit_costs: [f64::INFINITY; 3],
+            implicit_costs: [f64::INFINITY; 2],
             candidate: Window::default(),
             pair_costs: [f64::INFINITY; 2],
             pair_rho: 0.0,
@@ -344,7 +333,6 @@ impl Auto {
             (AutoMode::Explicit, Pair::Dop853) => &mut self.dop853,
             (AutoMode::Rosenbrock, _) => &mut self.rosenbrock,
             (AutoMode::Bdf, _) => &mut self.bdf,
-            (AutoMode::Bdf2, _) => &mut self.bdf2,
         }
     }
 
@@ -354,17 +342,13 @@ impl Auto {
             (AutoMode::Explicit, Pair::Dop853) => &self.dop853,
             (AutoMode::Rosenbrock, _) => &self.rosenbrock,
             (AutoMode::Bdf, _) => &self.bdf,
-            (AutoMode::Bdf2, _) => &self.bdf2,
         }
     }
 
-    /// The implicit candidates of a trial, in the order tried.
+    /// The implicit candidates of a trial, in the order tried (Rosenbrock first: it starts from
+    /// the step the explicit pair managed).
     fn candidates(&self) -> &'static [AutoMode] {
-        if self.loose {
-            &[AutoMode::Rosenbrock, AutoMode::Bdf, AutoMode::Bdf2]
-        } else {
-            &[AutoMode::Rosenbrock, AutoMode::Bdf]
-        }
+        &[AutoMode::Rosenbrock, AutoMode::Bdf]
     }
 
     /// Runs the explicit pair `pair` from the next attempt on (a counted switch).
@@ -514,7 +498,6 @@ impl<const D: usize> Scheme<D> for Auto {
         Scheme::<D>::reset(&mut self.dop853);
         Scheme::<D>::reset(&mut self.rosenbrock);
         Scheme::<D>::reset(&mut self.bdf);
-        Scheme::<D>::reset(&mut self.bdf2);
         self.stiffness.reset();
     }
     fn max_step_ratio(&self) -> f64 {
@@ -524,14 +507,11 @@ impl<const D: usize> Scheme<D> for Auto {
         self.current_ref::<D>().end_derivative()
     }
     fn set_tolerances(&mut self, options: &AdaptiveOptions) {
-        // The run's tolerance picks the first explicit partner and the candidates (set before
-        // the first step).
+        // The run's tolerance picks the first explicit partner (set before the first step).
         self.pair = Self::pair_for(options.rtol);
-        self.loose = options.rtol >= BDF2_AT_OR_ABOVE;
         Scheme::<D>::set_tolerances(&mut self.dopri5, options);
         Scheme::<D>::set_tolerances(&mut self.dop853, options);
         Scheme::<D>::set_tolerances(&mut self.rosenbrock, options);
         Scheme::<D>::set_tolerances(&mut self.bdf, options);
-        Scheme::<D>::set_tolerances(&mut self.bdf2, options);
     }
 }

@@ -22,7 +22,7 @@ impl Auto {
             solves: match mode {
                 AutoMode::Explicit => 0,
                 AutoMode::Rosenbrock => self.rosenbrock.tableau().stages,
-                AutoMode::Bdf | AutoMode::Bdf2 => after.iterations - before.iterations,
+                AutoMode::Bdf => after.iterations - before.iterations,
             },
         };
         let u = &mut self.units;
@@ -81,7 +81,7 @@ impl Auto {
 
     /// The cheapest measured implicit scheme other than `except`: (cost, mode), ∞ if none.
     fn cheapest_implicit(&self, except: Option<AutoMode>) -> (f64, AutoMode) {
-        [AutoMode::Rosenbrock, AutoMode::Bdf, AutoMode::Bdf2]
+        [AutoMode::Rosenbrock, AutoMode::Bdf]
             .into_iter()
             .filter(|m| Some(*m) != except)
             .map(|m| (self.implicit_costs[m.slot()], m))
@@ -116,15 +116,17 @@ impl Auto {
     }
 
     /// Ends a trial candidate's run: on to the next candidate, or the end of the trial.
-    fn next_candidate(&mut self, mode: AutoMode) {
+    fn next_candidate(&mut self, mode: AutoMode, over_budget: bool) {
         let list = self.candidates();
         let next = list.iter().position(|m| *m == mode).and_then(|i| list.get(i + 1)).copied();
         // Rodas5P's steps no longer than the explicit pair's: accuracy, not stability, limits
-        // the step there, and the NDF and BDF2 (order ≤ 5, larger error constants) are not
-        // tried.
+        // the step there, and the NDF (order ≤ 5, larger error constants) is not tried. Nor
+        // after a candidate stopped at its budget: its steps are dear here, and the NDF starts
+        // at order 1, whose long steps damp undamped fast modes (0.18 m on chain-100-k1e6 at
+        // rtol 1e-3 when it was tried after a stopped Rodas5P; 3·10⁻⁵ m when not).
         let accuracy_limited = mode == AutoMode::Rosenbrock && self.mean_step <= self.explicit_step;
         match next {
-            Some(next) if !accuracy_limited => self.switch_to(next),
+            Some(next) if !accuracy_limited && !over_budget => self.switch_to(next),
             _ => self.finish_trial(),
         }
     }
@@ -179,9 +181,11 @@ impl Auto {
                 if self.pair_trial > 0 {
                     self.pair_trial -= 1;
                     if self.pair_trial == 0 {
-                        // The other pair's trial is over: keep the pair of lower counted cost.
+                        // The other pair's trial is over: back to the pair rtol chose unless the
+                        // tried one was `GAIN_IN`× cheaper (the two differ in error as well: a
+                        // lower order must repay its larger error, a higher one its price).
                         let other = self.pair.other();
-                        if self.pair_costs[other.slot()] < self.pair_costs[p] {
+                        if self.pair_costs[p] * GAIN_IN >= self.pair_costs[other.slot()] {
                             self.switch_pair(other);
                         }
                         self.explicit_cost = self.pair_costs[self.pair.slot()];
@@ -219,7 +223,7 @@ impl Auto {
                     None if self.trial_wait <= 0.0 && self.spent >= TRIAL_SPACING * self.trial_estimate() => {
                         self.phase = Phase::Trial;
                         self.trials += 1;
-                        self.implicit_costs = [f64::INFINITY; 3];
+                        self.implicit_costs = [f64::INFINITY; 2];
                         self.switch_to(self.candidates()[0]);
                     }
                     None => {}
@@ -227,9 +231,8 @@ impl Auto {
             }
             (mode, Phase::Trial) => {
                 // The NDF's trial is twice as long: it starts at order 1 and climbs one order
-                // per q + 1 equal steps; so is BDF2's, whose step at most doubles per step from
-                // the explicit pair's.
-                let length = if mode == AutoMode::Rosenbrock { TRIAL_STEPS } else { 2 * TRIAL_STEPS };
+                // per q + 1 equal steps.
+                let length = if mode == AutoMode::Bdf { 2 * TRIAL_STEPS } else { TRIAL_STEPS };
                 if self.steps_in_mode == length / 2 {
                     // Only the second half is judged: the start is a one-off cost.
                     self.trial_cost += self.close_window().0;
@@ -259,7 +262,7 @@ impl Auto {
                 let (spent, cost) = self.close_window();
                 self.trial_cost += spent;
                 self.implicit_costs[mode.slot()] = if self.steps_in_mode < length { whole } else { cost };
-                self.next_candidate(mode);
+                self.next_candidate(mode, over_budget);
             }
             (mode, Phase::Running) => {
                 if self.since_check < CHECK_EVERY_IMPLICIT {

@@ -95,18 +95,18 @@ impl Unit {
 
 /// Seconds per force evaluation, assembly, factorization and solve of this scene, measured
 /// once (the first `UNIT_SAMPLES` attempts that do each) and then fixed, so that every decision
-/// after them is a function of counts only. Factorizations and solves are Rodas5P's, the
-/// NDF's and BDF2's apart (`[rosenbrock, bdf, bdf2]`, [`AutoMode::slot`]): they factor
-/// different matrices with different solvers (the Newton of the NDF and BDF2 may keep a
-/// Cholesky factor where Rodas5P's A needs an LU).
+/// after them is a function of counts only. Factorizations and solves are Rodas5P's and the
+/// NDF's apart (`[rosenbrock, bdf]`, [`AutoMode::slot`]): the two factor different matrices
+/// with different solvers (the NDF's Newton may keep a Cholesky factor where Rodas5P's A
+/// needs an LU).
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct UnitCosts {
     /// Per evaluation of DOPRI5 and DOP853 ([`Pair::slot`]), each with its own stage
     /// combinations (DOP853's 12 stages combine O(12²) vectors per step, DOPRI5's 7 O(7²)).
     pub(super) evaluation: [Unit; 2],
     pub(super) assembly: Unit,
-    pub(super) factorization: [Unit; 3],
-    pub(super) solve: [Unit; 3],
+    pub(super) factorization: [Unit; 2],
+    pub(super) solve: [Unit; 2],
 }
 
 impl UnitCosts {
