@@ -213,15 +213,18 @@ fn a_failed_implicit_trial_stops_at_its_budget() {
 }
 
 #[test]
-fn the_explicit_pair_is_chosen_by_its_cost_at_the_stability_limit() {
-    // The 8×8 cloth at k = 10⁶ N/m, rtol 1e-6: rtol alone picks DOP853, but both pairs run at
-    // their stability limit (ρ ≈ 3·10⁴ 1/s) with the same evaluations per simulated second
-    // (≈ 41 000: 12 per step over h·ρ ≈ 3.4, 6 over ≈ 1.7), and DOPRI5's step carries a
-    // quarter of DOP853's stage combinations, so its measured cost per evaluation is lower:
-    // the pair trial keeps DOPRI5, which ends the run (the failed implicit trial, if any,
-    // returns to it).
+fn the_other_explicit_pair_is_tried_once_at_the_stability_limit() {
+    // The 8×8 cloth at k = 10⁶ N/m, rtol 1e-6: rtol alone picks DOP853, but the pair runs at
+    // its stability limit (ρ ≈ 3·10⁴ 1/s, constant), where the step is set by ρ rather than by
+    // rtol: DOPRI5 runs two windows of 40 steps and is kept only if its counted cost per
+    // simulated second is 1.2× below DOP853's (the choice itself rests on the measured unit
+    // costs, so it is not asserted here; `pair_choice` in src/integrator/auto/review.rs
+    // checks the rule). Counts: the pair trial happens (≥ 2 switches), once (ρ does not move,
+    // so both measurements stand): ≤ 2 for it, ≤ 3 for one failed implicit trial; the run
+    // ends on an explicit pair.
     let (st, last) = run_case_to_end("cloth-8-k1e6", 1e-6);
     eprintln!("cloth-8-k1e6 at 1e-6: {} steps, last {last}; {}", st.accepted, st.work);
-    assert_eq!(last, "dopri5");
-    assert!(st.work.scheme_switches >= 1);
+    assert!(matches!(last, "dopri5" | "dop853"), "ends on {last}");
+    assert!(st.work.scheme_switches >= 2, "{} switches", st.work.scheme_switches);
+    assert!(st.work.scheme_switches <= 5, "{} switches", st.work.scheme_switches);
 }

@@ -185,7 +185,7 @@ impl Auto {
                         // tried one was `GAIN_IN`× cheaper (the two differ in error as well: a
                         // lower order must repay its larger error, a higher one its price).
                         let other = self.pair.other();
-                        if self.pair_costs[p] * GAIN_IN >= self.pair_costs[other.slot()] {
+                        if !keeps_tried_pair(self.pair_costs[p], self.pair_costs[other.slot()]) {
                             self.switch_pair(other);
                         }
                         self.explicit_cost = self.pair_costs[self.pair.slot()];
@@ -308,4 +308,29 @@ impl Auto {
 /// ρ and ρ' within `MEMORY_RHO_FACTOR` of each other (both positive).
 fn same(rho: f64, other: f64) -> bool {
     rho > 0.0 && other > 0.0 && rho <= MEMORY_RHO_FACTOR * other && other <= MEMORY_RHO_FACTOR * rho
+}
+
+/// After the other pair's trial: keep the tried pair (cost `tried` per simulated second) over
+/// the one rtol chose (`chosen`) only when it is `GAIN_IN`× cheaper; an unmeasured (∞) tried
+/// pair is never kept.
+fn keeps_tried_pair(tried: f64, chosen: f64) -> bool {
+    tried * GAIN_IN < chosen
+}
+
+#[cfg(test)]
+mod pair_choice {
+    use super::{keeps_tried_pair, GAIN_IN};
+
+    #[test]
+    fn the_tried_pair_is_kept_only_when_clearly_cheaper() {
+        // Planted costs (s per simulated second): DOPRI5 at 0.18 against DOP853 at 0.23 (the
+        // 8×8 k = 10⁶ cloth's measured run times) is kept; at 0.21 (within the hysteresis) it
+        // is not; nor a pair that never closed a window (∞), nor one dearer.
+        assert!(keeps_tried_pair(0.18, 0.23));
+        assert!(!keeps_tried_pair(0.23 / GAIN_IN, 0.23));
+        assert!(!keeps_tried_pair(0.21, 0.23));
+        assert!(!keeps_tried_pair(f64::INFINITY, 0.23));
+        assert!(!keeps_tried_pair(0.3, 0.23));
+        assert!(keeps_tried_pair(0.1, f64::INFINITY));
+    }
 }
