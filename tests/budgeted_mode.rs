@@ -103,7 +103,7 @@ fn the_guard_refuses_a_budgeted_step_that_creates_energy_and_leaves_the_state_un
         let mut sys = stiff_cloth();
         let mut failure = None;
         let mut be = Watched::new(BackwardEuler::new(options));
-        let mut bdf = Watched::new(Bdf2::new(options));
+        let mut bdf = Watched::bdf2(Bdf2::new(options));
         for s in 0..30 {
             let (x, v, t) = (sys.positions().to_vec(), sys.velocities().to_vec(), sys.time());
             let result = if bdf2 { sys.step(&mut bdf, H) } else { sys.step(&mut be, H) };
@@ -143,7 +143,7 @@ fn no_budgeted_run_ends_with_its_energy_risen_beyond_the_tolerance() {
         for bdf2 in [false, true] {
             let mut sys = build();
             let options = budgeted(10);
-            let (mut be, mut bdf) = (Watched::new(BackwardEuler::new(options)), Watched::new(Bdf2::new(options)));
+            let (mut be, mut bdf) = (Watched::new(BackwardEuler::new(options)), Watched::bdf2(Bdf2::new(options)));
             let mut total = StepStats::default();
             let mut failure = None;
             for _ in 0..(t_end / H).round() as usize {
@@ -185,4 +185,45 @@ fn the_initial_hessian_at_each_solve_start_refactors_every_step() {
     let stats = step_all(&mut sys, &mut be, 3);
     eprintln!("{stats}");
     assert_eq!(stats.factorizations, 3 + stats.step_halvings * 2, "{stats}");
+}
+
+#[test]
+fn the_constant_matrix_is_factorized_through_its_scalar_laplacian() {
+    // Liu's A₀ = M + h²·Σ k·(A_i A_iᵀ ⊗ I) is L ⊗ I₃ over the free DOFs: the solver factorizes
+    // L, one row per free particle, not A₀ (linsolve::KroneckerSolver).
+    let mut sys = cloth(8, 1e4, 0.5);
+    let free = sys.model().dofs().n_coupled();
+    let mut be = BackwardEuler::new(budgeted(5));
+    sys.step(&mut be, H).unwrap();
+    let direct = be.newton().direct_solver();
+    assert_eq!(direct.dim(), free, "A₀ was factorized whole ({} rows)", direct.dim());
+    // Newton's own matrix (stretched springs, anisotropic) is factorized whole.
+    let mut newton = BackwardEuler::new(NewtonOptions::default());
+    sys.step(&mut newton, H).unwrap();
+    assert_eq!(newton.newton().direct_solver().dim(), 3 * free);
+}
+
+#[test]
+fn a_halved_budgeted_step_factorizes_the_half_step_once_and_the_full_step_never_again() {
+    // The 81×81 cloth's k = 1e6 at 24×24: the guard halves some frames of budget 10. The two
+    // latest factorizations are kept (A₀(h) and A₀(h/2)), and the second half step (t_end − t,
+    // h/2 up to the last bit) reuses A₀(h/2): a frame halved once factorizes A₀(h/2) at most
+    // once, and the frame after it reuses A₀(h).
+    let mut sys = Cloth::new(24).stiffness(1e6).bend_stiffness(1e6).build().unwrap();
+    let mut be = BackwardEuler::new(budgeted(10).adaptive_halving(true));
+    let mut checked = 0;
+    let mut previous_halvings = 0;
+    for frame in 0..30 {
+        let s = sys.step(&mut be, H).unwrap();
+        eprintln!("frame {frame}: {s}");
+        if s.step_halvings == 1 {
+            assert!(s.factorizations <= 1, "frame {frame}: {s}");
+        }
+        if previous_halvings == 1 && s.step_halvings == 0 {
+            assert_eq!(s.factorizations, 0, "frame {frame} after a frame halved once refactorized A₀(h): {s}");
+            checked += 1;
+        }
+        previous_halvings = s.step_halvings;
+    }
+    assert!(checked > 0, "no frame halved once was followed by a whole one: the test lost its subject");
 }

@@ -1,4 +1,4 @@
-//! The frozen dashpot (`DampingJacobian::Frozen`, opt-in; issue 10 item 1): the spring dampers'
+//! The frozen dashpot (`DampingJacobian::Frozen`, the default since session 6; issue 10 item 1): the spring dampers'
 //! direction taken at a reference point of the step while a fixed-step implicit scheme solves it.
 //!
 //! Oracles (docs/oracles.md, "Frozen dashpot"): the frozen force is −k(ℓ − L)d̂ − k_d(n̄·u)n̄, so
@@ -17,6 +17,7 @@ mod scenes;
 mod common;
 
 use common::{dense, tight};
+use stiff::assembly::JacobianWriter;
 use stiff::force::{DampingJacobian, EvalContext, Force, Gravity, HookeanSpring, HookeanSprings};
 use stiff::linsolve::LinearSolverKind;
 use stiff::prelude::*;
@@ -113,6 +114,58 @@ fn frozen_force_jacobians_match_finite_differences_and_are_symmetric() {
 }
 
 #[test]
+fn the_reference_jacobian_is_the_derivative_of_the_frozen_force_in_the_reference_point() {
+    // K̄ = ∂f/∂x̄ (`Force::add_damping_reference_jacobian`, what the gradients of a frozen step
+    // need) against central differences of the force frozen at x̄ ± ε·e_c, at fixed x and v;
+    // step and tolerance as for K above (smallest reference distance ≈ 0.3 m).
+    let mut sys = damped_scene(DampingJacobian::Frozen);
+    let x_ref = reference_positions(&sys);
+    let t = sys.time();
+    let (x, v) = (sys.state().positions_flat().to_vec(), sys.state().velocities_flat().to_vec());
+    let pattern = sys.model_mut().pattern().clone();
+    let n = pattern.dim();
+    assert_eq!(n, x.len(), "every particle is free");
+    let mut kbar = vec![0.0; pattern.nnz()];
+    let written = {
+        let mut w = JacobianWriter::new(pattern.force_slots(0), pattern.diagonal_slots(), &mut kbar, None, false);
+        let (xp, vp) = (sys.positions().to_vec(), sys.velocities().to_vec());
+        let ctx = EvalContext { t, x: &xp, v: &vp, masses: sys.model().masses() };
+        let springs = &sys.model().forces()[0];
+        assert!(!springs.add_damping_reference_jacobian(&ctx, &mut w), "not frozen: no reference part");
+        assert!(sys.model_mut().freeze_damping_directions(t, Some(&x_ref)));
+        let ctx = EvalContext { t, x: &xp, v: &vp, masses: sys.model().masses() };
+        sys.model().forces()[0].add_damping_reference_jacobian(&ctx, &mut w)
+    };
+    assert!(written);
+    let mut k = vec![vec![0.0; n]; n];
+    let (cp, ri) = (pattern.col_offsets(), pattern.row_indices());
+    for c in 0..n {
+        for slot in cp[c]..cp[c + 1] {
+            k[ri[slot]][c] = kbar[slot];
+        }
+    }
+    let eps = 1e-5 * 0.3;
+    let mut fd = vec![vec![0.0; n]; n];
+    let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+    for c in 0..n {
+        let (mut rp, mut rm) = (x_ref.clone(), x_ref.clone());
+        rp[c] += eps;
+        rm[c] -= eps;
+        sys.model_mut().freeze_damping_directions(t, Some(&rp));
+        sys.model_mut().eval_forces(t, &x, &v, &mut fp);
+        sys.model_mut().freeze_damping_directions(t, Some(&rm));
+        sys.model_mut().eval_forces(t, &x, &v, &mut fm);
+        for r in 0..n {
+            fd[r][c] = (fp[r] - fm[r]) / (2.0 * eps);
+        }
+    }
+    // Not vacuous: the dampers move (|u| ~ 0.3 m/s, k_d = 3) and turn with x̄.
+    assert!(max_entry(&k) > 0.1, "K̄ is {:e} at most", max_entry(&k));
+    assert!(max_diff(&k, &fd) <= 1e-6 * max_entry(&k), "K̄: {:e} off (largest {:e})", max_diff(&k, &fd), max_entry(&k));
+    sys.model_mut().freeze_damping_directions(t, None);
+}
+
+#[test]
 fn the_frozen_force_dissipation_and_ledger_part_use_one_direction() {
     let springs: Vec<HookeanSpring> = vec![
         HookeanSpring { i: 0, j: 1, stiffness: 10.0, rest_length: 1.0, damping: 2.0 },
@@ -204,13 +257,15 @@ fn quadratic_constant(r: &[f64], local: f64, floor: f64) -> f64 {
 }
 
 #[test]
-fn newton_is_quadratic_with_the_frozen_dashpot_on_a_moving_chain_and_cloth() {
+fn newton_is_quadratic_with_the_default_frozen_dashpot_on_a_moving_chain_and_cloth() {
+    assert_eq!(DampingJacobian::default(), DampingJacobian::Frozen, "the frozen dashpot is the default");
     let options = NewtonOptions::default().residual_rtol(1e-12).residual_atol(1e-13);
     let h = 1.0 / 30.0;
     type Build = fn() -> ParticleSystem<3>;
     let cases: [(&str, Build, usize); 2] = [
-        ("chain", || scenes::damped_chain(Some(DampingJacobian::Frozen)), 5),
-        ("cloth", || scenes::damped_cloth(10, 1e4, Some(DampingJacobian::Frozen)), 4),
+        // The scenes' springs as built: the default treatment.
+        ("chain", || scenes::damped_chain(None), 5),
+        ("cloth", || scenes::damped_cloth(10, 1e4, None), 4),
     ];
     for (name, build, warmup) in cases {
         let mut sys = build();
@@ -327,11 +382,12 @@ fn iterations_per_step(mut sys: ParticleSystem<3>, h: f64) -> f64 {
 
 #[test]
 fn frozen_dashpot_newton_counts_stay_at_the_issue_targets() {
-    // Counts are deterministic; measured by `examples/newton_counts -- all frozen`
+    // Counts are deterministic; measured by `examples/newton_counts -- all default`
     // (docs/newton-counts.txt), each bound about one iteration per step above the measurement
     // (the file's convention in tests/newton_counts.rs): chain 6.40 / 4.67 / 3.19 at
-    // h = 0.1 / 1/30 / 0.01 (issue targets 8 / 6 / 4), 16×16 cloth 5.73 (target 6).
-    let frozen = Some(DampingJacobian::Frozen);
+    // h = 0.1 / 1/30 / 0.01 (issue targets 8 / 6 / 4), 16×16 cloth 5.73 (target 6). The scenes'
+    // springs as built: the default treatment, `Frozen`.
+    let frozen = None;
     for (h, measured, bound) in [(0.1, 6.40, 7.4), (1.0 / 30.0, 4.67, 5.7), (0.01, 3.19, 4.0)] {
         let per_step = iterations_per_step(scenes::damped_chain(frozen), h);
         assert!(per_step <= bound, "chain, h = {h}: {per_step:.2} it/step ({measured} measured)");
