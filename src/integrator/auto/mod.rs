@@ -11,8 +11,14 @@ use crate::model::Model;
 use crate::state::State;
 use work::{Snapshot, UnitCosts, Window};
 
-/// At or below this rtol the explicit partner is DOP853, above it DOPRI5.
+/// At or below this rtol the run starts with DOP853, above it with DOPRI5 (while accuracy
+/// limits the step, the higher order takes fewer evaluations at tight tolerances); once the
+/// pair runs limited by stability the other pair is tried and the cheaper kept.
 const DOP853_AT_OR_BELOW: f64 = 1e-3;
+
+/// Windows of `CHECK_EVERY_EXPLICIT` steps the other explicit pair runs when tried (its cost is
+/// the least of them: the first holds its search for its own stable step).
+const PAIR_TRIAL_WINDOWS: usize = 2;
 
 /// Accepted explicit steps between two stiffness checks.
 const CHECK_EVERY_EXPLICIT: usize = 40;
@@ -45,9 +51,13 @@ const GAIN_OUT: f64 = 1.5;
 const TRIAL_STEPS: usize = 24;
 
 /// After a failed trial the explicit pair runs until it has spent this many times the trials'
-/// cost before the next (doubled after each further failure): trials cost at most about
-/// 1/(1 + this) of the run.
+/// cost before the next (doubled after each further failure), and a trial stops once it has
+/// cost 1/this of what the explicit pair spent so far: trials cost at most about 1/(1 + this)
+/// of the run whatever their factorizations cost (unknown before the first).
 const TRIAL_SPACING: f64 = 8.0;
+
+/// Accepted steps of a trial candidate before its budget is checked (see `TRIAL_SPACING`).
+const BUDGET_AFTER: usize = 4;
 
 /// Weight of the newest step in the running mean of the step size.
 const STEP_AVERAGE: f64 = 0.25;
@@ -70,10 +80,34 @@ pub enum AutoMode {
     Bdf,
 }
 
+impl AutoMode {
+    /// The slot of an implicit mode in the per-scheme costs (Rodas5P 0, NDF 1; the explicit
+    /// pair, which neither factors nor solves, shares slot 0).
+    fn slot(self) -> usize {
+        match self {
+            AutoMode::Explicit | AutoMode::Rosenbrock => 0,
+            AutoMode::Bdf => 1,
+        }
+    }
+}
+
 /// The explicit partner.
-enum ExplicitPair {
-    Dopri5(Dopri5),
-    Dop853(Dop853),
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Pair {
+    Dopri5,
+    Dop853,
+}
+
+impl Pair {
+    fn other(self) -> Pair {
+        match self {
+            Pair::Dopri5 => Pair::Dop853,
+            Pair::Dop853 => Pair::Dopri5,
+        }
+    }
+    fn slot(self) -> usize {
+        usize::from(self == Pair::Dop853)
+    }
 }
 
 /// The phase of the choice.
@@ -85,11 +119,10 @@ enum Phase {
     Trial,
 }
 
-/// The automatic choice between an explicit pair (DOP853 at rtol ≤ 10⁻³, DOPRI5 above) and two
-/// implicit schemes — Rodas5P (`Rosenbrock`, L-stable, the better on oscillatory stiffness)
-/// and the variable-order NDF ([`VariableBdf`], the better on damped stiffness) — switching
-/// during the run: LSODA's idea (Petzold, *SIAM J. Sci. Stat. Comput.* 4, 1983), with costs
-/// counted as LSODA does rather than timed.
+/// The automatic choice between an explicit pair (DOP853 or DOPRI5) and two implicit schemes —
+/// Rodas5P (`Rosenbrock`, L-stable, the better on oscillatory stiffness) and the variable-order
+/// NDF ([`VariableBdf`], the better on damped stiffness) — switching during the run: LSODA's idea (Petzold, *SIAM J. Sci. Stat. Comput.* 4,
+/// 1983), with costs counted as LSODA does rather than timed.
 ///
 /// - **Cost model.** Every attempt's work is counted from [`StepStats`]: force evaluations
 ///   n_f, assemblies n_a, factorizations n_F and linear solves n_s (Newton iterations of the
@@ -104,13 +137,34 @@ enum Phase {
 ///   radius ρ of the Jacobian is estimated ([`StiffnessEstimate`]). When the mean step has
 ///   h·ρ ≥ `LIMITED_H_RHO` at `LIMITED_CHECKS` checks in a row, the pair is limited by
 ///   stability rather than accuracy, and an implicit scheme may take larger steps.
+/// - **Which explicit pair.** The run starts with DOP853 at rtol ≤ 10⁻³, DOPRI5 above (while
+///   accuracy limits the step, the higher order wins at tight tolerances). When the pair is
+///   judged limited by stability (`LIMITED_CHECKS` checks) at a new ρ, the other pair runs for
+///   `PAIR_TRIAL_WINDOWS` windows and the one with the lower counted cost per simulated second
+///   (the least of its windows at that ρ, evaluations at each pair's own unit cost) is kept
+///   when it is `GAIN_IN`× cheaper than the pair rtol chose (the two differ in error too):
+///   at the stability limit the step is set by ρ, not by rtol, and DOPRI5's 6 evaluations per
+///   step over a stable interval h·ρ ≈ 3.3 may beat DOP853's 12 over ≈ 6 or not, depending on
+///   the spectrum and on what a stage's vector work costs beside an evaluation.
 /// - **Trials.** A stiff verdict runs Rodas5P, then the NDF, for `TRIAL_STEPS` steps each,
 ///   costs each on the second half of its trial (the NDF's trial is twice as long: it climbs
 ///   from order 1), and switches to the cheaper only when it is `GAIN_IN`× cheaper than the
-///   explicit pair; the NDF is not tried when Rodas5P's steps were no longer than the pair's,
-///   and a trial ends early, back to the pair, when ρ falls by more than `MEMORY_RHO_FACTOR`. After a failed trial the next waits until the
-///   explicit pair has spent `TRIAL_SPACING`× (then twice that, …) the trials' cost; a stiff
-///   verdict at a ρ within `MEMORY_RHO_FACTOR` of a measured one reuses that measurement.
+///   explicit pair. Adaptive BDF2 is not a candidate: at rtol 10⁻³ its trial alone damped the
+///   undamped stiff scenes' fast modes into a 10⁻²–10⁻¹ m error (oscillator bank 7·10⁻³ m,
+///   chain-100-k1e6 0.19 m; `docs/auto-check.txt`). The NDF is not tried when Rodas5P's steps
+///   were no longer than the pair's (accuracy, not stability, limits the step there). Unit
+///   costs of evaluations are the running pair's (each pair's measured apart). Each
+///   candidate stops as soon as it has cost 1/`TRIAL_SPACING` of what the explicit pair has
+///   spent so far (its factorizations are not known before it runs; checked from its
+///   `BUDGET_AFTER`-th step), judged then on all its steps, start included, and ends the
+///   trial (the NDF, next, would start at order 1, whose long steps damp undamped fast
+///   modes); and the trial
+///   ends, back to the pair, when ρ falls by more
+///   than `MEMORY_RHO_FACTOR`. The first trial waits until the pair has spent `TRIAL_SPACING`×
+///   the least cost of Rodas5P's trial (its evaluations and assemblies); after a
+///   failed trial the next waits until the pair has spent `TRIAL_SPACING`× (then twice that,
+///   …) the trials' cost; a stiff verdict at a ρ within `MEMORY_RHO_FACTOR` of a measured one
+///   reuses that measurement.
 /// - **Back, or to the other implicit scheme.** While implicit, ρ is checked every
 ///   `CHECK_EVERY_IMPLICIT` steps and the cost measured over windows of at least
 ///   `COST_WINDOW` steps. The run returns to the explicit pair at once when the implicit step
@@ -146,7 +200,10 @@ enum Phase {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub struct Auto {
-    explicit: ExplicitPair,
+    dopri5: Dopri5,
+    dop853: Dop853,
+    /// The explicit pair that runs in `AutoMode::Explicit`.
+    pair: Pair,
     rosenbrock: Rodas5p,
     bdf: VariableBdf,
     mode: AutoMode,
@@ -172,6 +229,13 @@ pub struct Auto {
     explicit_rho: f64,
     /// Costs per simulated second of Rodas5P and the NDF (∞: not measured).
     implicit_costs: [f64; 2],
+    /// Work of the running trial candidate since it started, and the simulated time it covered.
+    candidate: Window,
+    /// Least window cost per simulated second of DOPRI5 and DOP853 at ρ ≈ `pair_rho`
+    /// (∞: not run there), and the windows left of the other pair's trial.
+    pair_costs: [f64; 2],
+    pair_rho: f64,
+    pair_trial: usize,
     /// Cost (s at the unit costs) of the trials since the last successful one.
     trial_cost: f64,
     /// Explicit cost still to spend before the next trial, and the spacing factor.
@@ -200,7 +264,9 @@ impl Auto {
     /// `newton` as the base of its Newton options.
     pub fn new(options: &AdaptiveOptions, newton: NewtonOptions) -> Self {
         Self {
-            explicit: Self::pair_for(options.rtol),
+            dopri5: Dopri5::default(),
+            dop853: Dop853::default(),
+            pair: Self::pair_for(options.rtol),
             rosenbrock: Rodas5p::rodas5p(),
             bdf: VariableBdf::new(BdfFamily::Ndf, newton),
             mode: AutoMode::Explicit,
@@ -219,6 +285,10 @@ impl Auto {
             explicit_step: f64::NAN,
             explicit_rho: f64::NAN,
             implicit_costs: [f64::INFINITY; 2],
+            candidate: Window::default(),
+            pair_costs: [f64::INFINITY; 2],
+            pair_rho: 0.0,
+            pair_trial: 0,
             trial_cost: 0.0,
             trial_wait: 0.0,
             spacing: TRIAL_SPACING,
@@ -234,11 +304,11 @@ impl Auto {
         }
     }
 
-    fn pair_for(rtol: f64) -> ExplicitPair {
+    fn pair_for(rtol: f64) -> Pair {
         if rtol <= DOP853_AT_OR_BELOW {
-            ExplicitPair::Dop853(Dop853::default())
+            Pair::Dop853
         } else {
-            ExplicitPair::Dopri5(Dopri5::default())
+            Pair::Dopri5
         }
     }
 
@@ -258,21 +328,41 @@ impl Auto {
     }
 
     fn current<const D: usize>(&mut self) -> &mut dyn Scheme<D> {
-        match (self.mode, &mut self.explicit) {
-            (AutoMode::Explicit, ExplicitPair::Dopri5(s)) => s,
-            (AutoMode::Explicit, ExplicitPair::Dop853(s)) => s,
+        match (self.mode, self.pair) {
+            (AutoMode::Explicit, Pair::Dopri5) => &mut self.dopri5,
+            (AutoMode::Explicit, Pair::Dop853) => &mut self.dop853,
             (AutoMode::Rosenbrock, _) => &mut self.rosenbrock,
             (AutoMode::Bdf, _) => &mut self.bdf,
         }
     }
 
     fn current_ref<const D: usize>(&self) -> &dyn Scheme<D> {
-        match (self.mode, &self.explicit) {
-            (AutoMode::Explicit, ExplicitPair::Dopri5(s)) => s,
-            (AutoMode::Explicit, ExplicitPair::Dop853(s)) => s,
+        match (self.mode, self.pair) {
+            (AutoMode::Explicit, Pair::Dopri5) => &self.dopri5,
+            (AutoMode::Explicit, Pair::Dop853) => &self.dop853,
             (AutoMode::Rosenbrock, _) => &self.rosenbrock,
             (AutoMode::Bdf, _) => &self.bdf,
         }
+    }
+
+    /// The implicit candidates of a trial, in the order tried (Rosenbrock first: it starts from
+    /// the step the explicit pair managed).
+    fn candidates(&self) -> &'static [AutoMode] {
+        &[AutoMode::Rosenbrock, AutoMode::Bdf]
+    }
+
+    /// Runs the explicit pair `pair` from the next attempt on (a counted switch).
+    fn switch_pair(&mut self, pair: Pair) {
+        if pair == self.pair {
+            return;
+        }
+        self.pair = pair;
+        self.switches += 1;
+        self.switch_pending = true;
+        self.since_check = 0;
+        self.steps_in_mode = 0;
+        self.limited_checks = 0;
+        self.window = Window::default();
     }
 
     fn switch_to(&mut self, mode: AutoMode) {
@@ -289,6 +379,7 @@ impl Auto {
         self.steps_in_mode = 0;
         self.limited_checks = 0;
         self.window = Window::default();
+        self.candidate = Window::default();
     }
 }
 
@@ -364,11 +455,13 @@ impl<const D: usize> Scheme<D> for Auto {
         let mode = self.mode;
         let before = Snapshot::of(stats);
         // Explicit attempts are timed only until the evaluation cost is fixed.
-        let timer = (mode == AutoMode::Explicit && !self.units.evaluation.is_fixed()).then(Instant::now);
+        let timer =
+            (mode == AutoMode::Explicit && !self.units.evaluation[self.pair.slot()].is_fixed()).then(Instant::now);
         let result = self.current::<D>().attempt(model, state, h, Some(error), stats);
         let seconds = timer.map(|t| t.elapsed().as_secs_f64());
         let work = self.count(mode, &before, &Snapshot::of(stats), seconds);
         self.window.work.add(work);
+        self.candidate.work.add(work);
         result
     }
     fn error_norm(&self, norm: &ErrorNorm, error: &[f64], y0: &[f64], y1: &[f64]) -> f64 {
@@ -385,6 +478,8 @@ impl<const D: usize> Scheme<D> for Auto {
         if accepted {
             self.window.covered += h;
             self.window.steps += 1;
+            self.candidate.covered += h;
+            self.candidate.steps += 1;
             self.mean_step =
                 if self.steps_in_mode == 0 { h } else { self.mean_step + STEP_AVERAGE * (h - self.mean_step) };
             self.last_step = h;
@@ -399,10 +494,8 @@ impl<const D: usize> Scheme<D> for Auto {
         proposal
     }
     fn reset(&mut self) {
-        match &mut self.explicit {
-            ExplicitPair::Dopri5(s) => Scheme::<D>::reset(s),
-            ExplicitPair::Dop853(s) => Scheme::<D>::reset(s),
-        }
+        Scheme::<D>::reset(&mut self.dopri5);
+        Scheme::<D>::reset(&mut self.dop853);
         Scheme::<D>::reset(&mut self.rosenbrock);
         Scheme::<D>::reset(&mut self.bdf);
         self.stiffness.reset();
@@ -414,15 +507,10 @@ impl<const D: usize> Scheme<D> for Auto {
         self.current_ref::<D>().end_derivative()
     }
     fn set_tolerances(&mut self, options: &AdaptiveOptions) {
-        // The run's tolerance picks the explicit partner (set before the first step).
-        let dop853 = options.rtol <= DOP853_AT_OR_BELOW;
-        if dop853 != matches!(self.explicit, ExplicitPair::Dop853(_)) {
-            self.explicit = Self::pair_for(options.rtol);
-        }
-        match &mut self.explicit {
-            ExplicitPair::Dopri5(s) => Scheme::<D>::set_tolerances(s, options),
-            ExplicitPair::Dop853(s) => Scheme::<D>::set_tolerances(s, options),
-        }
+        // The run's tolerance picks the first explicit partner (set before the first step).
+        self.pair = Self::pair_for(options.rtol);
+        Scheme::<D>::set_tolerances(&mut self.dopri5, options);
+        Scheme::<D>::set_tolerances(&mut self.dop853, options);
         Scheme::<D>::set_tolerances(&mut self.rosenbrock, options);
         Scheme::<D>::set_tolerances(&mut self.bdf, options);
     }
