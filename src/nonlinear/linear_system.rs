@@ -58,6 +58,8 @@ pub(crate) struct LinearSystem {
     precond_values: Vec<f64>,
     /// Slot of entry (j, i) for each slot of (i, j) (the symmetry check of P).
     transpose: Vec<usize>,
+    /// `transpose` and `precond_values` are built for the current layout.
+    transpose_ready: bool,
     gmres: Gmres,
     /// The held factorization is of `precond_values`, and solves run GMRES on `values`.
     krylov: bool,
@@ -186,10 +188,22 @@ impl LinearSystem {
         self.diagonal.extend_from_slice(pattern.diagonal);
         self.values.clear();
         self.values.resize(pattern.row_indices.len(), 0.0);
+        // The transpose map and P's values are built on first use (Krylov mode, symmetry tests):
+        // a symmetric problem's solver never pays for them.
         self.precond_values.clear();
-        self.precond_values.resize(pattern.row_indices.len(), 0.0);
         self.transpose.clear();
-        self.transpose.resize(pattern.row_indices.len(), usize::MAX);
+        self.transpose_ready = false;
+        self.layout = Some(pattern.layout_version);
+    }
+
+    /// Builds the slot of each entry's transpose and sizes P's values, once per layout.
+    fn ensure_transpose(&mut self) {
+        if self.transpose_ready {
+            return;
+        }
+        let nnz = self.row_indices.len();
+        self.precond_values.resize(nnz, 0.0);
+        self.transpose.resize(nnz, usize::MAX);
         // One sweep over the columns: (j, i) is sought in column i at increasing j, so a cursor
         // per column only moves forward — O(nnz), not a binary search per entry.
         let mut cursor = self.col_offsets[..self.dim].to_vec();
@@ -205,11 +219,12 @@ impl LinearSystem {
                 }
             }
         }
-        self.layout = Some(pattern.layout_version);
+        self.transpose_ready = true;
     }
 
     /// Writes P = (A + Aᵀ)/2 from the written A (every entry's transpose must be stored).
     pub(crate) fn symmetric_part_into_precond(&mut self) {
+        self.ensure_transpose();
         for (q, &t) in self.transpose.iter().enumerate() {
             self.precond_values[q] =
                 if t == usize::MAX { self.values[q] } else { 0.5 * (self.values[q] + self.values[t]) };
@@ -224,12 +239,14 @@ impl LinearSystem {
 
     /// True when the written P is symmetric to rounding (every entry's transpose is stored).
     pub(crate) fn precond_is_symmetric(&self) -> bool {
+        debug_assert!(self.transpose_ready, "P is written before it is tested");
         symmetric_to_rounding(&self.precond_values, &self.transpose, &self.diagonal)
     }
 
     /// True when the written A is symmetric to rounding (e.g. the projected matrix of a problem
     /// whose exact matrix is not symmetric): Cholesky then applies.
-    pub(crate) fn values_are_symmetric(&self) -> bool {
+    pub(crate) fn values_are_symmetric(&mut self) -> bool {
+        self.ensure_transpose();
         symmetric_to_rounding(&self.values, &self.transpose, &self.diagonal)
     }
 
