@@ -118,12 +118,6 @@ impl Newton {
         self.rate = None;
     }
 
-    /// Forgets the contraction carried for [`NewtonSettings::predicted_convergence`] (the
-    /// factorization is kept): the next solve measures a rate before it trusts one.
-    pub fn forget_rate(&mut self) {
-        self.rate = None;
-    }
-
     /// The last iterate: the root after a successful [`Newton::solve`].
     pub fn solution(&self) -> &[f64] {
         &self.v

@@ -63,12 +63,6 @@ impl NewtonSolver {
         self.reset();
     }
 
-    /// Forgets the Newton contraction carried across solves
-    /// ([`NewtonOptions::predicted_convergence`]), keeping the factorization.
-    pub fn forget_rate(&mut self) {
-        self.newton.forget_rate();
-    }
-
     /// Drops the held factorizations (the symbolic analysis of the pattern is kept).
     pub fn reset(&mut self) {
         self.newton.reset();

@@ -535,9 +535,6 @@ impl<const D: usize> Scheme<D> for VariableBdf {
     fn reject(&mut self) {
         self.pending = false;
         self.has_end = false;
-        // The rejected result may have stopped on the carried rate with Newton error in it:
-        // the retry measures its own rate before stopping early again.
-        self.newton.forget_rate();
     }
     fn propose_step(&mut self, h: f64, error_norm: f64, accepted: bool, _proposal: f64) -> f64 {
         if accepted {
