@@ -141,49 +141,28 @@ fn check<const D: usize>(
 
 #[test]
 fn chain_gradients_match_finite_differences_for_every_parameter_kind_and_scheme() {
-    for scheme in GradientScheme::ALL {
-        let mut sys = chain();
-        let run = GradientRun::new(scheme, 0.02, 20);
-        let targets = shifted_targets(&mut sys, &run);
-        let list = parse(
-            &sys,
-            &[
-                "springs.stiffness",
-                "springs.damping",
-                "springs.rest_length[]",
-                "drag.coefficient",
-                "gravity.g",
-                "mass[]",
-                "x0",
-                "v0",
-            ],
-        );
-        let worst = check(&mut sys, &list, &run, &targets);
-        println!("chain {scheme}: worst relative error vs finite differences {worst:.2e}");
-    }
-}
-
-#[test]
-fn exact_direction_gradients_match_finite_differences_for_every_parameter_kind_and_scheme() {
-    for scheme in GradientScheme::ALL {
-        let mut sys = chain();
-        let run = GradientRun::new(scheme, 0.02, 20).with_frozen_damping(false);
-        let targets = shifted_targets(&mut sys, &run);
-        let list = parse(
-            &sys,
-            &[
-                "springs.stiffness",
-                "springs.damping",
-                "springs.rest_length[]",
-                "drag.coefficient",
-                "gravity.g",
-                "mass[]",
-                "x0",
-                "v0",
-            ],
-        );
-        let worst = check(&mut sys, &list, &run, &targets);
-        println!("chain {scheme} (exact direction): worst relative error vs finite differences {worst:.2e}");
+    // The default (frozen dampers) and the exact-direction trajectory, each with its own gradient.
+    for frozen in [true, false] {
+        for scheme in GradientScheme::ALL {
+            let mut sys = chain();
+            let run = GradientRun::new(scheme, 0.02, 20).with_frozen_damping(frozen);
+            let targets = shifted_targets(&mut sys, &run);
+            let list = parse(
+                &sys,
+                &[
+                    "springs.stiffness",
+                    "springs.damping",
+                    "springs.rest_length[]",
+                    "drag.coefficient",
+                    "gravity.g",
+                    "mass[]",
+                    "x0",
+                    "v0",
+                ],
+            );
+            let worst = check(&mut sys, &list, &run, &targets);
+            println!("chain {scheme} (frozen {frozen}): worst relative error vs finite differences {worst:.2e}");
+        }
     }
 }
 

@@ -123,22 +123,10 @@ impl BudgetGuard {
         model: &mut Model<D>,
         state: &mut State<D>,
         h: f64,
-        (dofs, x0, v0): (&FreeDofs, &[f64], &[f64]),
+        start: (&FreeDofs, &[f64], &[f64]),
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
-        let Some(mut energy) = self.0 else {
-            return Ok(());
-        };
-        if !model.power_is_zero() {
-            stats.force_evaluations += 1;
-        }
-        let t = state.t;
-        energy.finish(model, h, t + h, state.positions_flat(), state.velocities_flat());
-        let checked = energy.check(t, h);
-        if checked.is_err() {
-            write_end(state, dofs, x0, v0);
-        }
-        checked
+        self.check_rise(model, state, h, None, start, stats)
     }
 
     /// True when the step runs the budgeted mode (the guard will check it).
@@ -154,6 +142,20 @@ impl BudgetGuard {
         state: &mut State<D>,
         h: f64,
         work: f64,
+        start: (&FreeDofs, &[f64], &[f64]),
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        self.check_rise(model, state, h, Some(work), start, stats)
+    }
+
+    /// The check of [`BudgetGuard::check`] (`work` = None: backward Euler's balance) and of
+    /// [`BudgetGuard::check_work`].
+    fn check_rise<const D: usize>(
+        self,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        h: f64,
+        work: Option<f64>,
         (dofs, x0, v0): (&FreeDofs, &[f64], &[f64]),
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
@@ -165,7 +167,10 @@ impl BudgetGuard {
         }
         let t = state.t;
         energy.finish(model, h, t + h, state.positions_flat(), state.velocities_flat());
-        let checked = ResidualWork { energy, work }.check(t, h);
+        let checked = match work {
+            None => energy.check(t, h),
+            Some(work) => ResidualWork { energy, work }.check(t, h),
+        };
         if checked.is_err() {
             write_end(state, dofs, x0, v0);
         }
