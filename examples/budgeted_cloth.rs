@@ -22,14 +22,12 @@
 
 use std::time::{Duration, Instant};
 
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymmetricOrdering};
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par, Side};
+use bare_faer::BareFaer;
 use stiff::integrator::implicit::{InitialHessian, QuasiNewtonSettings};
-use stiff::linsolve::CscRef;
 use stiff::prelude::*;
+
+#[path = "../benches/common/bare_faer.rs"]
+mod bare_faer;
 
 const H: f64 = 1.0 / 30.0;
 
@@ -126,7 +124,12 @@ fn main() {
     let mut total = StepStats::default();
     head.iter().for_each(|f| total.accumulate(&f.stats));
     let per = |d: Duration| d.as_secs_f64() * 1e3 / timed.max(1) as f64;
-    let bare_ms = bare.map_or(f64::NAN, |mut b| b.time(20));
+    let bare_ms = bare.map_or(f64::NAN, |mut b| {
+        const REPEATS: usize = 20;
+        let start = Instant::now();
+        (0..REPEATS).for_each(|_| b.factor_and_solve());
+        start.elapsed().as_secs_f64() * 1e3 / REPEATS as f64
+    });
     println!(
         "budgeted, first {timed} frames: {frame_ms:.1} ms/frame, CPU {frame_cpu_ms:.1} ms/frame (assembly {:.1}, factorization {:.1}, solve {:.1}), \
          {:.1} iterations/frame, {:.2} factorizations/frame, {} halvings, {} solves at their budget; \
@@ -168,74 +171,4 @@ fn main() {
     }
     let ref_ms = converged[..timed].iter().map(|f| f.ms).sum::<f64>() / timed.max(1) as f64;
     println!("{label}, first {timed} frames: {ref_ms:.1} ms/frame");
-}
-
-/// Bare faer: symbolic analysis once, then numeric LLᵀ and one solve (the matrix is A₀,
-/// positive definite), as `benches/implicit.rs` measures it.
-struct BareFaer {
-    dim: usize,
-    col_offsets: Vec<usize>,
-    row_indices: Vec<usize>,
-    values: Vec<f64>,
-    symbolic: faer::sparse::linalg::cholesky::SymbolicCholesky<usize>,
-    l_values: Vec<f64>,
-    mem: MemBuffer,
-    rhs: Vec<f64>,
-}
-
-impl BareFaer {
-    fn new(a: CscRef<'_>) -> Self {
-        let (col_offsets, row_indices, values) =
-            (a.col_offsets().to_vec(), a.row_indices().to_vec(), a.values().to_vec());
-        let pattern = SymbolicSparseColMatRef::new_checked(a.dim(), a.dim(), &col_offsets, None, &row_indices);
-        let symbolic = factorize_symbolic_cholesky(
-            pattern,
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            stiff::linsolve::cholesky_symbolic_params(),
-        )
-        .unwrap();
-        let req = StackReq::any_of(&[
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
-        ]);
-        let l_values = vec![0.0; symbolic.len_val()];
-        Self {
-            dim: a.dim(),
-            col_offsets,
-            row_indices,
-            values,
-            symbolic,
-            l_values,
-            mem: MemBuffer::new(req),
-            rhs: vec![],
-        }
-    }
-
-    /// Mean milliseconds of one numeric factorization + solve over `repeats`.
-    fn time(&mut self, repeats: usize) -> f64 {
-        self.rhs = vec![1.0; self.dim];
-        let start = Instant::now();
-        for _ in 0..repeats {
-            let pattern =
-                SymbolicSparseColMatRef::new_checked(self.dim, self.dim, &self.col_offsets, None, &self.row_indices);
-            let a = SparseColMatRef::new(pattern, &self.values);
-            self.rhs.fill(1.0);
-            let rhs = MatMut::from_column_major_slice_mut(&mut self.rhs, self.dim, 1);
-            let llt = self
-                .symbolic
-                .factorize_numeric_llt::<f64>(
-                    &mut self.l_values,
-                    a,
-                    Side::Lower,
-                    LltRegularization::default(),
-                    Par::Seq,
-                    MemStack::new(&mut self.mem),
-                    Default::default(),
-                )
-                .expect("A₀ is positive definite");
-            llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
-        }
-        start.elapsed().as_secs_f64() * 1e3 / repeats as f64
-    }
 }
