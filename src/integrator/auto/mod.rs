@@ -357,6 +357,11 @@ impl Auto {
             return;
         }
         self.pair = pair;
+        self.count_switch();
+    }
+
+    /// Counts a switch and restarts what is measured per mode (checks, windows).
+    fn count_switch(&mut self) {
         self.switches += 1;
         self.switch_pending = true;
         self.since_check = 0;
@@ -373,12 +378,7 @@ impl Auto {
             self.entry_rho = self.rho;
         }
         self.mode = mode;
-        self.switches += 1;
-        self.switch_pending = true;
-        self.since_check = 0;
-        self.steps_in_mode = 0;
-        self.limited_checks = 0;
-        self.window = Window::default();
+        self.count_switch();
         self.candidate = Window::default();
     }
 }
