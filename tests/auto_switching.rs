@@ -1,6 +1,8 @@
 //! The automatic scheme (`auto`): on a scene that turns stiff mid-run and back it switches to
 //! an implicit method while stiff and returns to the explicit pair afterwards, each switch
 //! counted; the result keeps the tolerance; a scene that never turns stiff never switches.
+//! Every decision is a function of counts: two runs make the same switches at the same steps.
+//! Counts only, never times.
 
 mod common;
 
@@ -227,4 +229,88 @@ fn the_other_explicit_pair_is_tried_once_at_the_stability_limit() {
     assert!(matches!(last, "dopri5" | "dop853"), "ends on {last}");
     assert!(st.work.scheme_switches >= 2, "{} switches", st.work.scheme_switches);
     assert!(st.work.scheme_switches <= 5, "{} switches", st.work.scheme_switches);
+}
+
+/// One accepted step: its start and end time and whether an implicit scheme took it.
+type Steps = Vec<(f64, f64, bool)>;
+
+/// Runs `auto` on the registry case `name` at rtol = atol = `tol` step by step; returns the
+/// steps, the stats and the horizon.
+fn run_case_steps(name: &str, tol: f64) -> (Steps, stiff::integrator::adaptive::AdaptiveStats, f64) {
+    let case = stiff::bench::find_case(name).expect("a registry case");
+    let mut sys = case.scene.build().unwrap();
+    sys.set_energy_tracking(false);
+    let o = AdaptiveOptions::with_tolerances(tol, tol);
+    let mut s = AdaptiveStepper::new(embedded_scheme(IntegratorKind::Auto, &o), o).unwrap();
+    let mut steps = Vec::new();
+    while sys.time() < case.horizon {
+        let h = s.step(&mut sys, case.horizon).unwrap();
+        let implicit = !matches!(s.scheme().active_scheme(), "dopri5" | "dop853");
+        steps.push((sys.time() - h, sys.time(), implicit));
+    }
+    (steps, *s.stats(), case.horizon)
+}
+
+/// Entries into an implicit scheme seen in the steps (explicit step, then implicit).
+fn implicit_entries(steps: &Steps) -> usize {
+    steps.windows(2).filter(|w| !w[0].2 && w[1].2).count()
+}
+
+#[test]
+fn two_runs_of_a_scene_make_the_same_switches_at_the_same_steps() {
+    // Prices come from sizes (n, nnz, the factor's fill), not from timers: the stiff-mid-run
+    // scene (explicit, implicit, explicit) and the 8×8 cloth at k = 10⁴ N/m, rtol 1e-6 (a pair
+    // change and a failed Rodas5P trial) repeat exactly — the same steps, the same counts.
+    for tol in [1e-5, 1e-7] {
+        let (a, sa, _) = run(IntegratorKind::Auto, tol);
+        let (b, sb, _) = run(IntegratorKind::Auto, tol);
+        assert_eq!(a, b, "tol {tol:e}: the steps differ");
+        assert_eq!(sa.work.scheme_switches, sb.work.scheme_switches);
+        assert_eq!((sa.accepted, sa.rejected), (sb.accepted, sb.rejected));
+        assert!(sa.work.scheme_switches >= 2, "tol {tol:e}: it switched");
+    }
+    let (a, sa, _) = run_case_steps("cloth-8-k1e4", 1e-6);
+    let (b, sb, _) = run_case_steps("cloth-8-k1e4", 1e-6);
+    eprintln!("cloth-8-k1e4 at 1e-6: {} steps; {}", sa.accepted, sa.work);
+    assert_eq!(a, b, "the steps differ");
+    assert_eq!(sa.work.scheme_switches, sb.work.scheme_switches);
+    assert_eq!((sa.accepted, sa.rejected), (sb.accepted, sb.rejected));
+    assert_eq!(sa.work.force_evaluations, sb.work.force_evaluations);
+    assert_eq!(sa.work.factorizations, sb.work.factorizations);
+    assert!(sa.work.scheme_switches >= 1, "a pair change or a trial happened");
+}
+
+#[test]
+fn a_stiff_undamped_scene_the_explicit_pair_wins_makes_one_implicit_trial() {
+    // The undamped chain at k = 10⁶ N/m, rtol 1e-3: DOPRI5 runs at its stability limit
+    // (ρ ≈ 2·10⁴ 1/s, h·ρ ≈ 1.2) over ≈ 17 000 steps; Rodas5P's 24-step trial stays near the
+    // explicit step (the excited fast modes' velocities limit its error estimate) at ≈ 6× the
+    // pair's cost per simulated second, the NDF's at 1.5×, so the trial fails; ρ does not
+    // move, the failed costs are remembered: one trial (24 Rodas5P factorizations and the
+    // NDF's few), and the run ends explicit.
+    let (steps, st, _) = run_case_steps("chain-100-k1e6", 1e-3);
+    eprintln!("chain-100-k1e6 at 1e-3: {} steps; {}", st.accepted, st.work);
+    assert!(implicit_entries(&steps) <= 1, "{} implicit entries", implicit_entries(&steps));
+    assert!(st.work.factorizations <= 30, "{} factorizations", st.work.factorizations);
+    assert!(!steps.last().unwrap().2, "ends implicit");
+    // At most: one pair trial (2), one implicit trial (2), and cost-based pair changes whose
+    // dwell doubles each time (≤ log₂ of the run's steps / 80 of them).
+    assert!(st.work.scheme_switches <= 4 + 7, "{} switches", st.work.scheme_switches);
+}
+
+#[test]
+fn the_bank_is_tried_implicit_early_in_the_run() {
+    // The oscillator bank (ρ = 1000 1/s from the start) at rtol 1e-3: the early probe (checks
+    // at steps 10 and 20) finds the pair stability-limited, and the first trial waits only
+    // until the pair has spent 8× what 24 Rodas5P steps cost at the scene's prices (one
+    // Cholesky factorization of the diagonal A and 8 solves each): the first implicit step
+    // comes within the first 15 % of the 10 s run (at t ≈ 1.2 s). The trial fails there
+    // (Rodas5P's step stays at the pair's, limited by the fast modes' velocity error), and
+    // the failed cost is remembered: one entry, or two should a later ρ estimate move.
+    let (steps, st, horizon) = run_case_steps("oscillator-bank", 1e-3);
+    let first = steps.iter().find(|s| s.2).map(|s| s.0);
+    eprintln!("oscillator-bank at 1e-3: {} steps, first implicit at {first:?}; {}", st.accepted, st.work);
+    let first = first.expect("an implicit trial");
+    assert!(first < 0.15 * horizon, "first implicit step at t = {first}");
+    assert!(implicit_entries(&steps) <= 2, "{} implicit entries", implicit_entries(&steps));
 }

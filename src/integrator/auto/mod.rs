@@ -1,15 +1,13 @@
 mod review;
 mod work;
 
-use std::time::Instant;
-
 use super::adaptive::{AdaptiveOptions, ErrorNorm};
 use super::explicit::{Dop853, Dopri5};
 use super::implicit::{bdf_stability, BdfFamily, NewtonOptions, Rodas5p, StiffnessEstimate, VariableBdf};
 use super::{Implicitness, Scheme, SchemeInfo, SchemeType, StepError, StepStats};
 use crate::model::Model;
 use crate::state::State;
-use work::{Snapshot, UnitCosts, Window};
+use work::{Prices, Snapshot, Window, Work};
 
 /// At or below this rtol the run starts with DOP853, above it with DOPRI5 (while accuracy
 /// limits the step, the higher order takes fewer evaluations at tight tolerances); once the
@@ -22,6 +20,12 @@ const PAIR_TRIAL_WINDOWS: usize = 2;
 
 /// Accepted explicit steps between two stiffness checks.
 const CHECK_EVERY_EXPLICIT: usize = 40;
+
+/// Accepted explicit steps between two checks over a mode's first `CHECK_EVERY_EXPLICIT`
+/// steps: an early probe, so that a run limited by stability from its start reaches its first
+/// trial after `LIMITED_CHECKS`·10 steps, not 80 (a check costs one assembly and a few
+/// products with K, ≈ 1–10 % of 10 explicit steps).
+const FIRST_CHECKS_EVERY: usize = 10;
 
 /// Accepted implicit steps between two checks (an implicit step costs far more than a check).
 const CHECK_EVERY_IMPLICIT: usize = 8;
@@ -58,6 +62,14 @@ const TRIAL_SPACING: f64 = 8.0;
 
 /// Accepted steps of a trial candidate before its budget is checked (see `TRIAL_SPACING`).
 const BUDGET_AFTER: usize = 4;
+
+/// A candidate whose accepted step still grows by this factor a step may overrun its budget
+/// (up to `OVERRUN`×): it starts from the explicit pair's step and is judged on the rate it
+/// reaches, and Rodas5P needs ≈ 10× that step to win on the oscillator bank at rtol 10⁻³,
+/// which its controller reaches in a few steps more than the budget allows. A candidate that
+/// stopped growing is judged at once.
+const STILL_GROWING: f64 = 1.5;
+const OVERRUN: f64 = 4.0;
 
 /// Weight of the newest step in the running mean of the step size.
 const STEP_AVERAGE: f64 = 0.25;
@@ -128,43 +140,47 @@ enum Phase {
 ///   n_f, assemblies n_a, factorizations n_F and linear solves n_s (Newton iterations of the
 ///   NDF, 8 stages of Rodas5P). A mode's cost per simulated second is
 ///   (n_f·c_f + n_a·c_a + n_F·c_F + n_s·c_s)/Δt over a window of its steps, rejected ones
-///   included. The unit costs c are this scene's, measured once: the least time per count over
-///   the first `UNIT_SAMPLES` attempts that do that work (c_f from timed explicit attempts, the
-///   others from the timers of [`StepStats`]), then fixed. Past those samples the choice is a
-///   function of counts: two runs of a scene switch at the same steps unless a preemption
-///   beat every sample of a unit.
-/// - **Stiffness test.** Every `CHECK_EVERY_EXPLICIT` accepted explicit steps the spectral
-///   radius ρ of the Jacobian is estimated ([`StiffnessEstimate`]). When the mean step has
+///   included. The prices c are functions of the scene's sizes (free DOFs n, the pattern's
+///   nnz, the factor's storage L once Rodas5P has factored A, LU or Cholesky), fitted once to
+///   measured operation times (`work.rs`): no timer enters a decision, so two runs of a scene
+///   make the same switches at the same steps.
+/// - **Stiffness test.** The spectral radius ρ of the Jacobian is estimated
+///   ([`StiffnessEstimate`]) at accepted explicit steps 10 and 20 of the run (the early probe,
+///   `FIRST_CHECKS_EVERY`), then every `CHECK_EVERY_EXPLICIT`. When the mean step has
 ///   h·ρ ≥ `LIMITED_H_RHO` at `LIMITED_CHECKS` checks in a row, the pair is limited by
 ///   stability rather than accuracy, and an implicit scheme may take larger steps.
-/// - **Which explicit pair.** The run starts with DOP853 at rtol ≤ 10⁻³, DOPRI5 above (while
-///   accuracy limits the step, the higher order wins at tight tolerances). When the pair is
-///   judged limited by stability (`LIMITED_CHECKS` checks) at a new ρ, the other pair runs for
-///   `PAIR_TRIAL_WINDOWS` windows and the one with the lower counted cost per simulated second
-///   (the least of its windows at that ρ, evaluations at each pair's own unit cost) is kept
-///   when it is `GAIN_IN`× cheaper than the pair rtol chose (the two differ in error too):
-///   at the stability limit the step is set by ρ, not by rtol, and DOPRI5's 6 evaluations per
-///   step over a stable interval h·ρ ≈ 3.3 may beat DOP853's 12 over ≈ 6 or not, depending on
-///   the spectrum and on what a stage's vector work costs beside an evaluation.
 /// - **Trials.** A stiff verdict runs Rodas5P, then the NDF, for `TRIAL_STEPS` steps each,
 ///   costs each on the second half of its trial (the NDF's trial is twice as long: it climbs
 ///   from order 1), and switches to the cheaper only when it is `GAIN_IN`× cheaper than the
-///   explicit pair. Adaptive BDF2 is not a candidate: at rtol 10⁻³ its trial alone damped the
-///   undamped stiff scenes' fast modes into a 10⁻²–10⁻¹ m error (oscillator bank 7·10⁻³ m,
-///   chain-100-k1e6 0.19 m; `docs/auto-check.txt`). The NDF is not tried when Rodas5P's steps
-///   were no longer than the pair's (accuracy, not stability, limits the step there). Unit
-///   costs of evaluations are the running pair's (each pair's measured apart). Each
-///   candidate stops as soon as it has cost 1/`TRIAL_SPACING` of what the explicit pair has
-///   spent so far (its factorizations are not known before it runs; checked from its
-///   `BUDGET_AFTER`-th step), judged then on all its steps, start included, and ends the
-///   trial (the NDF, next, would start at order 1, whose long steps damp undamped fast
-///   modes); and the trial
-///   ends, back to the pair, when ρ falls by more
-///   than `MEMORY_RHO_FACTOR`. The first trial waits until the pair has spent `TRIAL_SPACING`×
-///   the least cost of Rodas5P's trial (its evaluations and assemblies); after a
-///   failed trial the next waits until the pair has spent `TRIAL_SPACING`× (then twice that,
-///   …) the trials' cost; a stiff verdict at a ρ within `MEMORY_RHO_FACTOR` of a measured one
-///   reuses that measurement.
+///   explicit pair. The first trial waits until the pair has spent `TRIAL_SPACING`× what
+///   `TRIAL_STEPS` Rodas5P steps cost at the scene's prices (factorizations included), so a
+///   failed trial costs a bounded share of a short run. Each candidate stops once it has cost
+///   1/`TRIAL_SPACING` of what the explicit pair has spent so far (from its `BUDGET_AFTER`-th
+///   step; up to `OVERRUN`× that while its step still grows by `STILL_GROWING`× a step), and
+///   is then judged on the lesser of its whole rate and its last step's rate — a clear verdict
+///   at once — and ends the trial (the NDF, next, would start at order 1). The NDF is not
+///   tried when Rodas5P's steps were no longer than the pair's (accuracy, not stability,
+///   limits the step there). A failed trial's cost is remembered while ρ stays within
+///   `MEMORY_RHO_FACTOR` (no new trial at that stiffness: the back-off), and the next trial at
+///   a new ρ waits until the pair has spent `TRIAL_SPACING`× (then twice that, …) the trials'
+///   cost. The trial ends, back to the pair, when ρ falls by more than `MEMORY_RHO_FACTOR`.
+///   Adaptive BDF2 is not a candidate: at rtol 10⁻³ its trial alone damped the undamped stiff
+///   scenes' fast modes into a 10⁻²–10⁻¹ m error (`docs/auto-check.txt`, session 6).
+///   Undamped fast modes need no guard beyond the error estimate: it covers velocities, and an
+///   excited fast mode's velocity error keeps Rodas5P's step at the explicit pair's (the
+///   oscillator bank at rtol 10⁻³: h = 1.6–1.9 ms, h·ρ ≈ 1.8, ω = 1000 with 0.1 m/s), so it
+///   is damped only where its velocity is below the tolerance.
+/// - **Which explicit pair.** The run starts with DOP853 at rtol ≤ 10⁻³, DOPRI5 above (while
+///   accuracy limits the step, the higher order wins at tight tolerances). When the pair is
+///   judged limited by stability and no implicit trial is due, after it has run
+///   `PAIR_TRIAL_WINDOWS` windows itself, the other pair runs for `PAIR_TRIAL_WINDOWS`
+///   windows and is kept when its counted cost per simulated second (the least of its
+///   windows) is `GAIN_IN`× below the first's. After that, each pair's cost is its latest
+///   window (but a stint's first, which holds the search for the stable step), and the run
+///   changes pair when the running one costs `GAIN_OUT`× what the other cost at that ρ, after a
+///   dwell of `PAIR_TRIAL_WINDOWS`·`CHECK_EVERY_EXPLICIT` steps doubled by each change: a
+///   pair's cost drifts along a run (DOP853 on cloth-8-k1e4 at rtol 10⁻⁶ costs 0.030 s per
+///   simulated second early, twice that later, where DOPRI5 is cheaper).
 /// - **Back, or to the other implicit scheme.** While implicit, ρ is checked every
 ///   `CHECK_EVERY_IMPLICIT` steps and the cost measured over windows of at least
 ///   `COST_WINDOW` steps. The run returns to the explicit pair at once when the implicit step
@@ -209,7 +225,12 @@ pub struct Auto {
     mode: AutoMode,
     phase: Phase,
     stiffness: StiffnessEstimate,
-    units: UnitCosts,
+    /// The sizes that price the counted work, and the topology they were read at.
+    prices: Prices,
+    topology: Option<u64>,
+    /// Work since the last accepted step, and the cost per simulated second of that step.
+    step_work: Work,
+    last_rate: f64,
     /// Work of the current mode since its last check (or the trial's second half).
     window: Window,
     /// Accepted steps in the current mode, and since the last stiffness check.
@@ -218,6 +239,8 @@ pub struct Auto {
     /// Running mean of the accepted step in the current mode, and the last one.
     mean_step: f64,
     last_step: f64,
+    /// The last accepted step was `STILL_GROWING`× the one before in the same mode.
+    growing: bool,
     /// Consecutive explicit checks that found the pair limited by stability.
     limited_checks: usize,
     /// Measured explicit cost: per simulated second, per accepted step; its mean step and ρ
@@ -236,6 +259,11 @@ pub struct Auto {
     pair_costs: [f64; 2],
     pair_rho: f64,
     pair_trial: usize,
+    /// The running pair's windows since its stint began at this ρ, the first
+    /// `CHECK_EVERY_EXPLICIT` steps left out (its cost once the step has settled).
+    stint: Window,
+    /// Explicit steps before a cost-based change of pair (doubled after each).
+    pair_dwell: usize,
     /// Cost (s at the unit costs) of the trials since the last successful one.
     trial_cost: f64,
     /// Explicit cost still to spend before the next trial, and the spacing factor.
@@ -272,12 +300,16 @@ impl Auto {
             mode: AutoMode::Explicit,
             phase: Phase::Running,
             stiffness: StiffnessEstimate::default(),
-            units: UnitCosts::default(),
+            prices: Prices::default(),
+            topology: None,
+            step_work: Work::default(),
+            last_rate: f64::INFINITY,
             window: Window::default(),
             steps_in_mode: 0,
             since_check: 0,
             mean_step: 0.0,
             last_step: 0.0,
+            growing: false,
             limited_checks: 0,
             explicit_cost: f64::INFINITY,
             explicit_step_cost: f64::NAN,
@@ -289,6 +321,8 @@ impl Auto {
             pair_costs: [f64::INFINITY; 2],
             pair_rho: 0.0,
             pair_trial: 0,
+            pair_dwell: PAIR_TRIAL_WINDOWS * CHECK_EVERY_EXPLICIT,
+            stint: Window::default(),
             trial_cost: 0.0,
             trial_wait: 0.0,
             spacing: TRIAL_SPACING,
@@ -302,6 +336,19 @@ impl Auto {
             review_due: false,
             switches: 0,
         }
+    }
+
+    /// Reads the sizes that price the work when the topology moved (n, the pattern's entries;
+    /// the factor's fill waits for the next factorization).
+    fn fit_prices<const D: usize>(&mut self, model: &mut Model<D>) {
+        let topology = model.topology_version();
+        if self.topology == Some(topology) {
+            return;
+        }
+        self.topology = Some(topology);
+        let pattern = model.pattern();
+        let (dofs, entries) = (pattern.dim(), pattern.nnz());
+        self.prices = Prices { dofs, entries, factor: 0, lu: !model.properties().symmetric };
     }
 
     fn pair_for(rtol: f64) -> Pair {
@@ -368,6 +415,7 @@ impl Auto {
         self.steps_in_mode = 0;
         self.limited_checks = 0;
         self.window = Window::default();
+        self.stint = Window::default();
     }
 
     fn switch_to(&mut self, mode: AutoMode) {
@@ -446,6 +494,7 @@ impl<const D: usize> Scheme<D> for Auto {
             // controller's order choice).
             return self.current::<D>().attempt(model, state, h, None, stats);
         };
+        self.fit_prices(model);
         if std::mem::take(&mut self.review_due) {
             self.review(model, state, stats);
         }
@@ -454,14 +503,16 @@ impl<const D: usize> Scheme<D> for Auto {
         }
         let mode = self.mode;
         let before = Snapshot::of(stats);
-        // Explicit attempts are timed only until the evaluation cost is fixed.
-        let timer =
-            (mode == AutoMode::Explicit && !self.units.evaluation[self.pair.slot()].is_fixed()).then(Instant::now);
         let result = self.current::<D>().attempt(model, state, h, Some(error), stats);
-        let seconds = timer.map(|t| t.elapsed().as_secs_f64());
-        let work = self.count(mode, &before, &Snapshot::of(stats), seconds);
+        let work = self.count(mode, &before, &Snapshot::of(stats));
+        if mode == AutoMode::Rosenbrock && work.factorizations > 0 {
+            // The factor's fill and kind, known once Rodas5P has factored A.
+            self.prices.factor = self.rosenbrock.factor_len();
+            self.prices.note_solver(stats.linear_solver);
+        }
         self.window.work.add(work);
         self.candidate.work.add(work);
+        self.step_work.add(work);
         result
     }
     fn error_norm(&self, norm: &ErrorNorm, error: &[f64], y0: &[f64], y1: &[f64]) -> f64 {
@@ -476,12 +527,15 @@ impl<const D: usize> Scheme<D> for Auto {
     fn propose_step(&mut self, h: f64, error_norm: f64, accepted: bool, proposal: f64) -> f64 {
         let proposal = self.current::<D>().propose_step(h, error_norm, accepted, proposal);
         if accepted {
+            let work = std::mem::take(&mut self.step_work);
+            self.last_rate = self.cost_of(&work, self.mode) / h;
             self.window.covered += h;
             self.window.steps += 1;
             self.candidate.covered += h;
             self.candidate.steps += 1;
             self.mean_step =
                 if self.steps_in_mode == 0 { h } else { self.mean_step + STEP_AVERAGE * (h - self.mean_step) };
+            self.growing = self.steps_in_mode > 0 && h >= STILL_GROWING * self.last_step;
             self.last_step = h;
             self.steps_in_mode += 1;
             self.since_check += 1;

@@ -1,21 +1,20 @@
 //! The decisions of [`super::Auto`]: counting attempts, the stiffness checks, the trials and the
 //! switches.
 
-use std::time::Duration;
-
 use super::work::{Snapshot, Window, Work};
 use super::{
-    Auto, AutoMode, Phase, BUDGET_AFTER, CHECK_EVERY_EXPLICIT, CHECK_EVERY_IMPLICIT, COST_WINDOW, GAIN_IN, GAIN_OUT,
-    LIMITED_CHECKS, LIMITED_H_RHO, MEMORY_RHO_FACTOR, PAIR_TRIAL_WINDOWS, TRIAL_SPACING, TRIAL_STEPS,
+    Auto, AutoMode, Phase, BUDGET_AFTER, CHECK_EVERY_EXPLICIT, CHECK_EVERY_IMPLICIT, COST_WINDOW, FIRST_CHECKS_EVERY,
+    GAIN_IN, GAIN_OUT, LIMITED_CHECKS, LIMITED_H_RHO, MEMORY_RHO_FACTOR, OVERRUN, PAIR_TRIAL_WINDOWS, TRIAL_SPACING,
+    TRIAL_STEPS,
 };
 use crate::integrator::StepStats;
 use crate::model::Model;
 use crate::state::State;
 
 impl Auto {
-    /// The work between two snapshots, solves counted for `mode`; samples the unit costs.
-    pub(super) fn count(&mut self, mode: AutoMode, before: &Snapshot, after: &Snapshot, seconds: Option<f64>) -> Work {
-        let work = Work {
+    /// The work between two snapshots, solves counted for `mode`.
+    pub(super) fn count(&self, mode: AutoMode, before: &Snapshot, after: &Snapshot) -> Work {
+        Work {
             evaluations: after.evaluations - before.evaluations,
             assemblies: after.assemblies - before.assemblies,
             factorizations: after.factorizations - before.factorizations,
@@ -24,24 +23,13 @@ impl Auto {
                 AutoMode::Rosenbrock => self.rosenbrock.tableau().stages,
                 AutoMode::Bdf => after.iterations - before.iterations,
             },
-        };
-        let u = &mut self.units;
-        if let Some(seconds) = seconds {
-            u.evaluation[self.pair.slot()].sample(seconds, work.evaluations);
         }
-        let since = |a: Duration, b: Duration| a.saturating_sub(b).as_secs_f64();
-        u.assembly.sample(since(after.time_assembly, before.time_assembly), work.assemblies);
-        if mode != AutoMode::Explicit {
-            let i = mode.slot();
-            u.factorization[i].sample(since(after.time_factorization, before.time_factorization), work.factorizations);
-            u.solve[i].sample(since(after.time_solve, before.time_solve), work.solves);
-        }
-        work
     }
 
-    /// Seconds of `work` done in `mode` at the unit costs (explicit work at the running pair's).
+    /// Seconds of `work` done in `mode` at the scene's prices (explicit work at the running
+    /// pair's).
     pub(super) fn cost_of(&self, work: &Work, mode: AutoMode) -> f64 {
-        work.cost(&self.units, mode, self.pair)
+        work.cost(&self.prices, mode, self.pair)
     }
 
     /// Seconds per simulated second of the window `w` done in `mode` (∞ before any step).
@@ -73,7 +61,7 @@ impl Auto {
     ) {
         let before = Snapshot::of(stats);
         self.rho = self.stiffness.spectral_radius(model, state, stats);
-        let work = self.count(AutoMode::Explicit, &before, &Snapshot::of(stats), None);
+        let work = self.count(AutoMode::Explicit, &before, &Snapshot::of(stats));
         self.window.work.add(work);
         self.candidate.work.add(work);
         self.since_check = 0;
@@ -96,17 +84,19 @@ impl Auto {
         (valid && best.0.is_finite()).then_some(best)
     }
 
-    /// What a first trial costs at least: `2·TRIAL_STEPS` Rodas5P steps of one assembly and
-    /// 8 evaluations each, no factorization or solve (not measured yet: the trial's budget
-    /// bounds those). Later trials are spaced by the measured cost of the earlier ones instead
-    /// (`trial_wait`).
+    /// What a first trial costs: `TRIAL_STEPS` Rodas5P steps of one assembly, one
+    /// factorization and s solves and evaluations each (s stages), at the scene's prices (the
+    /// factor's fill not known yet: the pattern's entries stand for it). Waiting for the pair to
+    /// spend `TRIAL_SPACING`× this bounds a first trial to 1/`TRIAL_SPACING` of the run so far
+    /// and lets it run whole (judged on its second half, past the climb from the explicit
+    /// step). Later trials are spaced by the counted cost of the earlier ones (`trial_wait`).
     pub(super) fn trial_estimate(&self) -> f64 {
         if self.trials > 0 {
             return 0.0;
         }
-        let per_step =
-            Work { evaluations: self.rosenbrock.tableau().stages, assemblies: 1, factorizations: 0, solves: 0 };
-        (2 * TRIAL_STEPS) as f64 * self.cost_of(&per_step, AutoMode::Rosenbrock)
+        let s = self.rosenbrock.tableau().stages;
+        let per_step = Work { evaluations: s, assemblies: 1, factorizations: 1, solves: s };
+        TRIAL_STEPS as f64 * self.cost_of(&per_step, AutoMode::Rosenbrock)
     }
 
     /// Closes the window: its cost (s at the unit costs) and cost per simulated second.
@@ -154,11 +144,16 @@ impl Auto {
     pub(super) fn review<const D: usize>(&mut self, model: &mut Model<D>, state: &State<D>, stats: &mut StepStats) {
         match (self.mode, self.phase) {
             (AutoMode::Explicit, _) => {
-                if self.since_check < CHECK_EVERY_EXPLICIT {
+                // The early probe: at steps `FIRST_CHECKS_EVERY` and 2·`FIRST_CHECKS_EVERY` of
+                // the run (the second warm-started, cheap), every `CHECK_EVERY_EXPLICIT` after.
+                let early = self.switches == 0 && self.steps_in_mode <= 2 * FIRST_CHECKS_EVERY;
+                let every = if early { FIRST_CHECKS_EVERY } else { CHECK_EVERY_EXPLICIT };
+                if self.since_check < every {
                     return;
                 }
                 self.check_stiffness(model, state, stats);
                 let steps = self.window.steps.max(1);
+                let closed = self.window;
                 let (spent, cost) = self.close_window();
                 // The pair's cost at this stiffness is the least of its windows since ρ moved
                 // (the first windows after a return from an implicit scheme hold its search for
@@ -174,17 +169,44 @@ impl Auto {
                 if !same(self.rho, self.pair_rho) {
                     self.pair_costs = [f64::INFINITY; 2];
                     self.pair_rho = self.rho;
+                    self.stint = Window::default();
                 }
                 let p = self.pair.slot();
-                self.pair_costs[p] = self.pair_costs[p].min(cost);
+                // During the other pair's trial the least of its windows; otherwise the mean over
+                // the stint at this ρ but its first `CHECK_EVERY_EXPLICIT` steps (the search for
+                // the stable step): the cost of a pair drifts along a run (DOP853 on
+                // cloth-8-k1e4 at rtol 10⁻⁶: 0.030 s/s early, 0.06 averaged over the run), and
+                // the choice follows it; a mean, not the latest window, which rejections and
+                // checks make jump by 2× (chain-100-k1e6: 0.16–0.32 s/s).
+                let first_window = self.steps_in_mode <= CHECK_EVERY_EXPLICIT;
+                if !first_window {
+                    self.stint.work.add(closed.work);
+                    self.stint.covered += closed.covered;
+                }
+                if self.pair_trial > 0 || self.pair_costs[p].is_infinite() {
+                    self.pair_costs[p] = self.pair_costs[p].min(cost);
+                } else if self.stint.covered > 0.0 {
+                    self.pair_costs[p] = self.rate_of(&self.stint, AutoMode::Explicit);
+                }
                 let limited = self.mean_step * self.rho >= LIMITED_H_RHO;
+                let other = self.pair.other();
+                if self.pair_trial == 0
+                    && self.steps_in_mode >= self.pair_dwell
+                    && self.pair_costs[other.slot()] * GAIN_OUT < self.pair_costs[p]
+                {
+                    // The running pair now costs `GAIN_OUT`× what the other cost at this ρ: back
+                    // to the other (a counted switch), after a dwell doubled by each such switch.
+                    self.pair_dwell *= 2;
+                    self.switch_pair(other);
+                    self.explicit_cost = self.pair_costs[other.slot()];
+                    return;
+                }
                 if self.pair_trial > 0 {
                     self.pair_trial -= 1;
                     if self.pair_trial == 0 {
                         // The other pair's trial is over: back to the pair rtol chose unless the
                         // tried one was `GAIN_IN`× cheaper (the two differ in error as well: a
                         // lower order must repay its larger error, a higher one its price).
-                        let other = self.pair.other();
                         if !keeps_tried_pair(self.pair_costs[p], self.pair_costs[other.slot()]) {
                             self.switch_pair(other);
                         }
@@ -206,27 +228,35 @@ impl Auto {
                 if self.limited_checks < LIMITED_CHECKS {
                     return;
                 }
-                if self.pair_costs[self.pair.other().slot()].is_infinite() {
-                    // Limited by stability at a new ρ: the other pair is tried (its step is set
-                    // by ρ as this one's is, at another cost per stable interval) before any
-                    // implicit scheme, which is then judged against the cheaper pair.
-                    self.switch_pair(self.pair.other());
-                    self.pair_trial = PAIR_TRIAL_WINDOWS;
-                    return;
-                }
-                match self.remembered_implicit() {
+                // Limited by stability: an implicit trial first (the larger gain when it wins),
+                // unless one was measured at this stiffness, the guard ruled the implicit
+                // partners out, or the explicit pair has not yet spent `TRIAL_SPACING`× what it
+                // costs; then, at a new ρ, the other explicit pair (its step is set by ρ as this
+                // one's is, at another cost per stable interval).
+                let remembered = self.remembered_implicit();
+                let trial_due = remembered.is_none()
+                    && self.trial_wait <= 0.0
+                    && self.spent >= TRIAL_SPACING * self.trial_estimate();
+                match remembered {
                     // Measured before at this stiffness: no new trial needed.
                     Some((cost, mode)) if cost * GAIN_IN < self.explicit_cost => {
                         self.switch_to(mode);
                     }
-                    Some(_) => {}
-                    None if self.trial_wait <= 0.0 && self.spent >= TRIAL_SPACING * self.trial_estimate() => {
+                    _ if trial_due => {
                         self.phase = Phase::Trial;
                         self.trials += 1;
                         self.implicit_costs = [f64::INFINITY; 2];
                         self.switch_to(self.candidates()[0]);
                     }
-                    None => {}
+                    // Not before the pair ran `PAIR_TRIAL_WINDOWS` windows itself: the trial's
+                    // windows cost as much, which a short run does not repay.
+                    _ if self.pair_costs[self.pair.other().slot()].is_infinite()
+                        && self.steps_in_mode >= PAIR_TRIAL_WINDOWS * CHECK_EVERY_EXPLICIT =>
+                    {
+                        self.switch_pair(self.pair.other());
+                        self.pair_trial = PAIR_TRIAL_WINDOWS;
+                    }
+                    _ => {}
                 }
             }
             (mode, Phase::Trial) => {
@@ -252,13 +282,16 @@ impl Auto {
                 // so far, however dear its factorizations turn out. Not before `BUDGET_AFTER` steps: the unit costs of its factorizations and solves
                 // are the least of their samples, and the first holds one-off work (the symbolic
                 // analysis, the buffers), which a few more samples price out.
-                let over_budget = self.steps_in_mode >= BUDGET_AFTER
-                    && self.cost_of(&self.candidate.work, mode) > self.spent / TRIAL_SPACING;
+                let budget = self.spent / TRIAL_SPACING * if self.growing { OVERRUN } else { 1.0 };
+                let over_budget =
+                    self.steps_in_mode >= BUDGET_AFTER && self.cost_of(&self.candidate.work, mode) > budget;
                 if self.steps_in_mode < length && !over_budget {
                     return;
                 }
-                // Stopped early: judged on all its steps, start included (an upper bound).
-                let whole = self.rate_of(&self.candidate, mode);
+                // Stopped early: judged on all its steps, start included (an upper bound), or
+                // on its last step when that is cheaper (its step still growing from the
+                // explicit one: the rate it has reached, counted, not a guess).
+                let whole = self.rate_of(&self.candidate, mode).min(self.last_rate);
                 let (spent, cost) = self.close_window();
                 self.trial_cost += spent;
                 self.implicit_costs[mode.slot()] = if self.steps_in_mode < length { whole } else { cost };

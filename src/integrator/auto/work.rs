@@ -1,13 +1,49 @@
-//! The cost model of [`super::Auto`]: counted work, the scene's unit costs, and windows of steps.
-
-use std::time::Duration;
+//! The cost model of [`super::Auto`]: counted work priced from the scene's sizes, and windows of
+//! steps.
+//!
+//! Every price is a function of sizes only — n free DOFs, the pattern's nnz, the factor's
+//! storage L once the first factorization is analysed — so every decision is a function of
+//! counts and two runs of a scene switch at the same steps. The coefficients are least-squares
+//! style fits (by hand, within 0.6–1.8×) to the per-operation times the previous, timed model
+//! measured on the quick suite (release build on the 2-core development machine, load ≈ 2;
+//! `docs/auto-check.txt`, "Cost model"): the oscillator bank (n = 48, nnz = 144, L = 96), the
+//! 100-particle chain (300, 2 682, 1 491), the 8×8 and 16×16 cloths (186, 5 886, 9 945; 762,
+//! 26 910, 66 690) and the 5³ jelly (375, 19 773, 38 385). Only ratios of prices matter to a
+//! decision; a machine where vector work and factorizations cost differently shifts the
+//! break-even points, not the determinism.
 
 use super::{AutoMode, Pair};
 use crate::integrator::StepStats;
+use crate::linsolve::LinearSolverKind;
 
-/// Samples behind each unit cost: the least ratio of time to count over this many attempts
-/// (a preempted attempt only ever looks slower), then the unit is fixed for the run.
-const UNIT_SAMPLES: usize = 32;
+/// Seconds per force evaluation: per free DOF (the particle loop, DOPRI5's stage combinations)
+/// and per pattern entry (the forces' terms: a spring's 4 blocks of D² entries). Fit: bank
+/// 3.4e-7 s, chain 2.8e-6, cloth-8 3.6e-6, jelly 1.0e-5, cloth-16 1.5e-5 per DOPRI5 evaluation.
+const EVALUATION_PER_DOF: f64 = 6e-9;
+const EVALUATION_PER_ENTRY: f64 = 3.9e-10;
+
+/// DOP853's extra vector work per evaluation and DOF (12 stages combine O(12²) vectors a step
+/// against DOPRI5's O(7²)): measured 7.7–8.1e-9 s on every case above.
+const DOP853_PER_DOF: f64 = 7.9e-9;
+
+/// Seconds per assembled pattern entry (K and D): 1.5–3.5e-9 measured.
+const ASSEMBLY_PER_ENTRY: f64 = 2.5e-9;
+
+/// Seconds of a triangular solve per factor entry and per DOF (0.8–3.8 ns per entry measured,
+/// the small scenes dominated by the per-DOF part).
+const SOLVE_PER_FACTOR_ENTRY: f64 = 0.85e-9;
+const SOLVE_PER_DOF: f64 = 9e-9;
+
+/// A sparse Cholesky factorization: per DOF, per factor entry, and per L²/n (the flops of a
+/// factor with L/n entries per column; exact for a band). Measured: bank 1.9e-6 s, chain
+/// 2.6e-5 s.
+const CHOLESKY_PER_DOF: f64 = 5e-8;
+const CHOLESKY_PER_FACTOR_ENTRY: f64 = 5e-9;
+const CHOLESKY_PER_FLOP: f64 = 2e-10;
+
+/// A sparse LU factorization (non-symmetric A: damped cloth and jelly), per DOF: measured
+/// 4.1e-6 (cloth-8), 2.1e-6 (jelly), 2.2e-6 (cloth-16) s per DOF.
+const LU_PER_DOF: f64 = 2.3e-6;
 
 /// The work that costs: force evaluations, Jacobian assemblies, numeric factorizations and
 /// linear solves (Newton iterations of the NDF, stages of Rodas5P).
@@ -27,29 +63,23 @@ impl Work {
         self.solves += o.solves;
     }
 
-    /// Seconds at the unit costs `u`, factorizations and solves at those of `mode`, an explicit
-    /// mode's evaluations at those of `pair`.
-    pub(super) fn cost(&self, u: &UnitCosts, mode: AutoMode, pair: Pair) -> f64 {
-        let i = mode.slot();
-        let evaluation =
-            if mode == AutoMode::Explicit { u.evaluation[pair.slot()].seconds() } else { u.bare_evaluation() };
+    /// Seconds at the prices `p`, an explicit mode's evaluations at those of `pair`.
+    pub(super) fn cost(&self, p: &Prices, mode: AutoMode, pair: Pair) -> f64 {
+        let evaluation = if mode == AutoMode::Explicit { p.evaluation(pair) } else { p.evaluation(Pair::Dopri5) };
         self.evaluations as f64 * evaluation
-            + self.assemblies as f64 * u.assembly.seconds()
-            + self.factorizations as f64 * u.factorization[i].seconds()
-            + self.solves as f64 * u.solve[i].seconds()
+            + self.assemblies as f64 * p.assembly()
+            + self.factorizations as f64 * p.factorization()
+            + self.solves as f64 * p.solve()
     }
 }
 
-/// The counters of [`StepStats`] that [`Work`] and the unit costs are read from.
+/// The counters of [`StepStats`] that [`Work`] is read from.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Snapshot {
     pub(super) evaluations: usize,
     pub(super) assemblies: usize,
     pub(super) factorizations: usize,
     pub(super) iterations: usize,
-    pub(super) time_assembly: Duration,
-    pub(super) time_factorization: Duration,
-    pub(super) time_solve: Duration,
 }
 
 impl Snapshot {
@@ -59,64 +89,63 @@ impl Snapshot {
             assemblies: s.jacobian_assemblies,
             factorizations: s.factorizations,
             iterations: s.newton_iterations,
-            time_assembly: s.time_assembly,
-            time_factorization: s.time_factorization,
-            time_solve: s.time_solve,
         }
     }
 }
 
-/// One unit cost: the least seconds per count seen over up to `UNIT_SAMPLES` samples.
+/// The sizes that price the work of this scene (see the module's fit).
 #[derive(Clone, Copy, Debug, Default)]
-pub(super) struct Unit {
-    pub(super) least: f64,
-    pub(super) samples: usize,
+pub(super) struct Prices {
+    /// Free DOFs n and pattern entries.
+    pub(super) dofs: usize,
+    pub(super) entries: usize,
+    /// Entries of the factor (0 until the first factorization's symbolic analysis: the
+    /// pattern's entries stand for it, a lower bound).
+    pub(super) factor: usize,
+    /// A is factored by LU (non-symmetric K or D), Cholesky otherwise.
+    pub(super) lu: bool,
 }
 
-impl Unit {
-    pub(super) fn sample(&mut self, seconds: f64, count: usize) {
-        if count == 0 || self.samples >= UNIT_SAMPLES || !seconds.is_finite() {
-            return;
+impl Prices {
+    fn n(&self) -> f64 {
+        self.dofs.max(1) as f64
+    }
+
+    fn factor_entries(&self) -> f64 {
+        (if self.factor > 0 { self.factor } else { self.entries }) as f64
+    }
+
+    /// Seconds per force evaluation of the pair `pair` (its stage combinations included).
+    pub(super) fn evaluation(&self, pair: Pair) -> f64 {
+        let n = self.n();
+        let bare = EVALUATION_PER_DOF * n + EVALUATION_PER_ENTRY * self.entries as f64;
+        match pair {
+            Pair::Dopri5 => bare,
+            Pair::Dop853 => bare + DOP853_PER_DOF * n,
         }
-        let s = seconds / count as f64;
-        self.least = if self.samples == 0 { s } else { self.least.min(s) };
-        self.samples += 1;
     }
 
-    pub(super) fn is_fixed(&self) -> bool {
-        self.samples >= UNIT_SAMPLES
+    pub(super) fn assembly(&self) -> f64 {
+        ASSEMBLY_PER_ENTRY * self.entries as f64
     }
 
-    /// Seconds per count (0 before any sample: no such work has been seen).
-    pub(super) fn seconds(&self) -> f64 {
-        self.least
+    pub(super) fn factorization(&self) -> f64 {
+        let (n, l) = (self.n(), self.factor_entries());
+        if self.lu {
+            LU_PER_DOF * n
+        } else {
+            CHOLESKY_PER_DOF * n + CHOLESKY_PER_FACTOR_ENTRY * l + CHOLESKY_PER_FLOP * l * l / n
+        }
     }
-}
 
-/// Seconds per force evaluation, assembly, factorization and solve of this scene, measured
-/// once (the first `UNIT_SAMPLES` attempts that do each) and then fixed, so that every decision
-/// after them is a function of counts only. Factorizations and solves are Rodas5P's and the
-/// NDF's apart (`[rosenbrock, bdf]`, [`AutoMode::slot`]): the two factor different matrices
-/// with different solvers (the NDF's Newton may keep a Cholesky factor where Rodas5P's A
-/// needs an LU).
-#[derive(Clone, Copy, Debug, Default)]
-pub(super) struct UnitCosts {
-    /// Per evaluation of DOPRI5 and DOP853 ([`Pair::slot`]), each with its own stage
-    /// combinations (DOP853's 12 stages combine O(12²) vectors per step, DOPRI5's 7 O(7²)).
-    pub(super) evaluation: [Unit; 2],
-    pub(super) assembly: Unit,
-    pub(super) factorization: [Unit; 2],
-    pub(super) solve: [Unit; 2],
-}
+    pub(super) fn solve(&self) -> f64 {
+        SOLVE_PER_FACTOR_ENTRY * self.factor_entries() + SOLVE_PER_DOF * self.n()
+    }
 
-impl UnitCosts {
-    /// Seconds per evaluation outside the explicit pairs: the lesser pair unit measured (the
-    /// nearer to a bare evaluation), 0 before any.
-    pub(super) fn bare_evaluation(&self) -> f64 {
-        match self.evaluation.map(|u| (u.samples > 0).then_some(u.least)) {
-            [Some(a), Some(b)] => a.min(b),
-            [Some(a), None] | [None, Some(a)] => a,
-            [None, None] => 0.0,
+    /// Takes the factor's kind from the last factorization (`kind`, when one ran).
+    pub(super) fn note_solver(&mut self, kind: Option<LinearSolverKind>) {
+        if let Some(kind) = kind {
+            self.lu = matches!(kind, LinearSolverKind::Lu);
         }
     }
 }
@@ -127,4 +156,39 @@ pub(super) struct Window {
     pub(super) work: Work,
     pub(super) covered: f64,
     pub(super) steps: usize,
+}
+
+#[cfg(test)]
+mod fit {
+    use super::{Pair, Prices};
+
+    /// (n, nnz, L, LU?) and the least times per operation (s) the earlier timed model measured
+    /// on the quick suite — DOPRI5 and DOP853 evaluation (stage work included), assembly,
+    /// factorization, solve (`docs/auto-check.txt`, "Cost model"): the prices must stay within
+    /// 2× of each (the factorization within 2.2×: sparse LU's cost is not a function of size
+    /// alone).
+    const MEASURED: [((usize, usize, usize, bool), [f64; 5]); 5] = [
+        ((48, 144, 96, false), [3.44e-7, 7.2e-7, 2.3e-7, 1.94e-6, 3.66e-7]),
+        ((300, 2682, 1491, false), [2.77e-6, 5.10e-6, 4.07e-6, 2.57e-5, 4.18e-6]),
+        ((186, 5886, 9945, true), [3.6e-6, 5.1e-6, 1.9e-5, 7.6e-4, 1.04e-5]),
+        ((375, 19773, 38385, true), [1.03e-5, 1.33e-5, 6.9e-5, 7.9e-4, 3.1e-5]),
+        ((762, 26910, 66690, true), [1.54e-5, 2.13e-5, 9.4e-5, 1.77e-3, 5.9e-5]),
+    ];
+
+    #[test]
+    fn the_size_prices_follow_the_measured_unit_times() {
+        for ((dofs, entries, factor, lu), measured) in MEASURED {
+            let p = Prices { dofs, entries, factor, lu };
+            let priced =
+                [p.evaluation(Pair::Dopri5), p.evaluation(Pair::Dop853), p.assembly(), p.factorization(), p.solve()];
+            for (k, (&a, &b)) in priced.iter().zip(&measured).enumerate() {
+                let bound = if k == 3 { 2.2 } else { 2.0 };
+                let ratio = a / b;
+                assert!(
+                    ratio < bound && ratio > 1.0 / bound,
+                    "n = {dofs}, operation {k}: priced {a:e}, measured {b:e}"
+                );
+            }
+        }
+    }
 }

@@ -84,6 +84,13 @@ impl AssembledJacobian {
         stats.time_assembly += start.elapsed();
     }
 
+    /// Entries of the held Cholesky factor's storage (0 before the first factorization):
+    /// the fill that prices a factorization and a solve ([`crate::integrator::Auto`]'s cost
+    /// model).
+    pub(crate) fn factor_len(&self) -> usize {
+        self.direct.factor_len()
+    }
+
     /// True when D is not identically zero (it was assembled).
     pub(crate) fn has_damping(&self) -> bool {
         self.has_d

@@ -225,6 +225,11 @@ impl<M> Rosenbrock<M> {
         &self.tableau
     }
 
+    /// Entries of the factor of A the last step factored (0 before the first): its fill.
+    pub(crate) fn factor_len(&self) -> usize {
+        self.jacobian.factor_len()
+    }
+
     /// Free accelerations at the flat state (t, xs, vs) into `acc_free` (one force evaluation).
     fn accelerations<const D: usize>(&mut self, model: &mut Model<D>, t: f64) {
         model.eval_accelerations(t, &self.xs, &self.vs, &mut self.acc);
