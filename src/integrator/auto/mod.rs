@@ -18,6 +18,9 @@ const DOP853_AT_OR_BELOW: f64 = 1e-3;
 /// the least of them: the first holds its search for its own stable step).
 const PAIR_TRIAL_WINDOWS: usize = 2;
 
+/// A pair trial waits until the running pair has taken this many times the trial's steps.
+const PAIR_TRIAL_SPACING: usize = 2;
+
 /// Accepted explicit steps between two stiffness checks.
 const CHECK_EVERY_EXPLICIT: usize = 40;
 
@@ -172,8 +175,8 @@ enum Phase {
 ///   is damped only where its velocity is below the tolerance.
 /// - **Which explicit pair.** The run starts with DOP853 at rtol ≤ 10⁻³, DOPRI5 above (while
 ///   accuracy limits the step, the higher order wins at tight tolerances). When the pair is
-///   judged limited by stability and no implicit trial is due, after it has run
-///   `PAIR_TRIAL_WINDOWS` windows itself, the other pair runs for `PAIR_TRIAL_WINDOWS`
+///   judged limited by stability and no implicit trial is due, once it has run
+///   `PAIR_TRIAL_SPACING`× the trial's steps itself, the other pair runs for `PAIR_TRIAL_WINDOWS`
 ///   windows and is kept when its counted cost per simulated second (the least of its
 ///   windows) is `GAIN_IN`× below the first's. After that, each pair's cost is its latest
 ///   window (but a stint's first, which holds the search for the stable step), and the run

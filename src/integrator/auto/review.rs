@@ -4,8 +4,8 @@
 use super::work::{Snapshot, Window, Work};
 use super::{
     Auto, AutoMode, Phase, BUDGET_AFTER, CHECK_EVERY_EXPLICIT, CHECK_EVERY_IMPLICIT, COST_WINDOW, FIRST_CHECKS_EVERY,
-    GAIN_IN, GAIN_OUT, LIMITED_CHECKS, LIMITED_H_RHO, MEMORY_RHO_FACTOR, OVERRUN, PAIR_TRIAL_WINDOWS, TRIAL_SPACING,
-    TRIAL_STEPS,
+    GAIN_IN, GAIN_OUT, LIMITED_CHECKS, LIMITED_H_RHO, MEMORY_RHO_FACTOR, OVERRUN, PAIR_TRIAL_SPACING,
+    PAIR_TRIAL_WINDOWS, TRIAL_SPACING, TRIAL_STEPS,
 };
 use crate::integrator::StepStats;
 use crate::model::Model;
@@ -248,10 +248,11 @@ impl Auto {
                         self.implicit_costs = [f64::INFINITY; 2];
                         self.switch_to(self.candidates()[0]);
                     }
-                    // Not before the pair ran `PAIR_TRIAL_WINDOWS` windows itself: the trial's
-                    // windows cost as much, which a short run does not repay.
+                    // Not before the pair ran `PAIR_TRIAL_SPACING`× the trial's steps itself: the
+                    // trial then costs at most that share of the run so far (cloth-8-k1e2 at
+                    // rtol 10⁻⁶, 170 steps, ended inside a trial begun at step 100).
                     _ if self.pair_costs[self.pair.other().slot()].is_infinite()
-                        && self.steps_in_mode >= PAIR_TRIAL_WINDOWS * CHECK_EVERY_EXPLICIT =>
+                        && self.steps_in_mode >= PAIR_TRIAL_SPACING * PAIR_TRIAL_WINDOWS * CHECK_EVERY_EXPLICIT =>
                     {
                         self.switch_pair(self.pair.other());
                         self.pair_trial = PAIR_TRIAL_WINDOWS;
