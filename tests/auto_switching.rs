@@ -198,19 +198,19 @@ fn run_case_to_end(name: &str, tol: f64) -> (stiff::integrator::adaptive::Adapti
 }
 
 #[test]
-fn a_failed_implicit_trial_stops_at_its_budget() {
+fn no_implicit_trial_where_the_pair_never_spends_its_price() {
     // The 8×8 cloth at k = 10⁴ N/m, rtol 1e-6: the explicit pair runs at its stability limit
-    // (h·ρ ≈ 1.8, ρ ≈ 3000 1/s) and wins (DOPRI5 0.02 s against Rodas5P's and the NDF's
-    // several times that), so the stiffness test's trial fails. Each candidate stops once it
-    // has cost 1/8 of what the explicit pair spent before it — a few Rodas5P steps, each one
-    // LU factorization — where the earlier rule ran Rodas5P's full 24-step trial (24
-    // factorizations, 4× DOPRI5's run time in all). ρ stays put, so the failed measurement is
-    // remembered and no second trial is made: at most one pair trial (2 switches) and one
-    // implicit trial (to Rodas5P, to the NDF, back: 3). Counts only.
+    // (h·ρ ≈ 1.8, ρ ≈ 3000 1/s) and wins (DOPRI5 0.04 s against Rodas5P's and the NDF's
+    // several times that). Session 6 stopped each failed candidate at 1/8 of what the pair had
+    // spent (6–11 factorizations; session 5 ran Rodas5P's whole 24-step trial). Now the first
+    // trial waits until the pair has spent 8× a whole trial's price — 24 LU factorizations
+    // of the 186-DOF A at 2.3 µs per DOF, ≈ 0.1 s — which this run never does: no trial,
+    // one pair change at most (DOPRI5 kept or left: 2 switches). Counts only.
     let (st, last) = run_case_to_end("cloth-8-k1e4", 1e-6);
     eprintln!("cloth-8-k1e4 at 1e-6: {} steps, last {last}; {}", st.accepted, st.work);
-    assert!(st.work.factorizations < 24, "{} factorizations", st.work.factorizations);
-    assert!(st.work.scheme_switches <= 5, "{} switches", st.work.scheme_switches);
+    assert_eq!(st.work.factorizations, 0);
+    assert_eq!(st.work.newton_iterations, 0);
+    assert!(st.work.scheme_switches <= 2, "{} switches", st.work.scheme_switches);
     assert!(matches!(last, "dopri5" | "dop853"), "ends on {last}");
 }
 
@@ -219,9 +219,9 @@ fn the_other_explicit_pair_is_tried_once_at_the_stability_limit() {
     // The 8×8 cloth at k = 10⁶ N/m, rtol 1e-6: rtol alone picks DOP853, but the pair runs at
     // its stability limit (ρ ≈ 3·10⁴ 1/s, constant), where the step is set by ρ rather than by
     // rtol: DOPRI5 runs two windows of 40 steps and is kept only if its counted cost per
-    // simulated second is 1.2× below DOP853's (the choice itself rests on the measured unit
-    // costs, so it is not asserted here; `pair_choice` in src/integrator/auto/review.rs
-    // checks the rule). Counts: the pair trial happens (≥ 2 switches), once (ρ does not move,
+    // simulated second is 1.2× below DOP853's (the choice rests on the size-derived prices,
+    // so it is not asserted here; `pair_choice` in src/integrator/auto/review.rs checks the
+    // rule). Counts: the pair trial happens (≥ 2 switches), once (ρ does not move,
     // so both measurements stand): ≤ 2 for it, ≤ 3 for one failed implicit trial; the run
     // ends on an explicit pair.
     let (st, last) = run_case_to_end("cloth-8-k1e6", 1e-6);

@@ -267,12 +267,12 @@ pub struct Auto {
     stint: Window,
     /// Explicit steps before a cost-based change of pair (doubled after each).
     pair_dwell: usize,
-    /// Cost (s at the unit costs) of the trials since the last successful one.
+    /// Cost (s at the scene's prices) of the trials since the last successful one.
     trial_cost: f64,
     /// Explicit cost still to spend before the next trial, and the spacing factor.
     trial_wait: f64,
     spacing: f64,
-    /// Cost (s at the unit costs) of the explicit pair's windows so far.
+    /// Cost (s at the scene's prices) of the explicit pair's windows so far.
     spent: f64,
     /// Trials run.
     trials: usize,

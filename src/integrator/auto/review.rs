@@ -99,7 +99,7 @@ impl Auto {
         TRIAL_STEPS as f64 * self.cost_of(&per_step, AutoMode::Rosenbrock)
     }
 
-    /// Closes the window: its cost (s at the unit costs) and cost per simulated second.
+    /// Closes the window: its cost (s at the scene's prices) and cost per simulated second.
     pub(super) fn close_window(&mut self) -> (f64, f64) {
         let w = std::mem::take(&mut self.window);
         (self.cost_of(&w.work, self.mode), self.rate_of(&w, self.mode))
@@ -280,9 +280,8 @@ impl Auto {
                     }
                 }
                 // The budget: a candidate costs at most 1/`TRIAL_SPACING` of the explicit spend
-                // so far, however dear its factorizations turn out. Not before `BUDGET_AFTER` steps: the unit costs of its factorizations and solves
-                // are the least of their samples, and the first holds one-off work (the symbolic
-                // analysis, the buffers), which a few more samples price out.
+                // so far (`OVERRUN`× that while its step still grows). Not before
+                // `BUDGET_AFTER` steps: a verdict on fewer is a verdict on its start.
                 let budget = self.spent / TRIAL_SPACING * if self.growing { OVERRUN } else { 1.0 };
                 let over_budget =
                     self.steps_in_mode >= BUDGET_AFTER && self.cost_of(&self.candidate.work, mode) > budget;
