@@ -210,7 +210,8 @@ fn a_halved_budgeted_step_factorizes_the_half_step_once_and_the_full_step_never_
     // h/2 up to the last bit) reuses A₀(h/2): a frame halved once factorizes A₀(h/2) at most
     // once, and the frame after it reuses A₀(h).
     let mut sys = Cloth::new(24).stiffness(1e6).bend_stiffness(1e6).build().unwrap();
-    let mut be = BackwardEuler::new(budgeted(10).adaptive_halving(true));
+    // Extensions off: the subject is the halving (a refused step continued instead never halves).
+    let mut be = BackwardEuler::new(budgeted(10).adaptive_halving(true).budget_extensions(0));
     let mut checked = 0;
     let mut previous_halvings = 0;
     for frame in 0..30 {
@@ -226,4 +227,36 @@ fn a_halved_budgeted_step_factorizes_the_half_step_once_and_the_full_step_never_
         previous_halvings = s.step_halvings;
     }
     assert!(checked > 0, "no frame halved once was followed by a whole one: the test lost its subject");
+}
+
+#[test]
+fn a_refused_budgeted_step_continues_as_one_solve_with_twice_the_budget() {
+    // The 24×24 k = 1e6 cloth of the test above: with budget 10 the guard refuses some frames.
+    // With one extension (the default) such a frame continues L-BFGS for 10 more iterations
+    // from where it stopped — no halving, no factorization of A₀(h/2) — and its end is the
+    // step of a solver with budget 20 from the same state, bit for bit.
+    let build = || Cloth::new(24).stiffness(1e6).bend_stiffness(1e6).build().unwrap();
+    let mut sys = build();
+    let mut be = BackwardEuler::new(budgeted(10).adaptive_halving(true));
+    let mut extended = None;
+    for frame in 0..30 {
+        let s = sys.step(&mut be, H).unwrap();
+        if s.budget_extensions == 1 {
+            assert_eq!((s.step_halvings, s.factorizations, s.newton_iterations), (0, 0, 20), "frame {frame}: {s}");
+            extended = Some(frame);
+            break;
+        }
+        assert_eq!(s.budget_extensions, 0, "frame {frame}: {s}");
+    }
+    let frame = extended.expect("no frame was refused at budget 10: the test lost its subject");
+    let mut replay = build();
+    let mut be = BackwardEuler::new(budgeted(10).adaptive_halving(true));
+    for _ in 0..frame {
+        replay.step(&mut be, H).unwrap();
+    }
+    let mut twice = BackwardEuler::new(budgeted(20).adaptive_halving(true).budget_extensions(0));
+    let s = replay.step(&mut twice, H).unwrap();
+    assert_eq!((s.budget_extensions, s.step_halvings, s.newton_iterations), (0, 0, 20), "{s}");
+    assert_eq!(replay.positions(), sys.positions(), "frame {frame}");
+    assert_eq!(replay.velocities(), sys.velocities(), "frame {frame}");
 }

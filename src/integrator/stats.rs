@@ -60,6 +60,9 @@ pub struct StepStats {
     /// Newton solves ended after one iteration by the carried contraction, without a residual
     /// at the result ([`crate::integrator::implicit::NewtonOptions::predicted_convergence`]).
     pub predicted_convergences: usize,
+    /// Budgeted steps the energy guard refused and that continued for another budget instead
+    /// of being refused ([`crate::integrator::implicit::NewtonOptions::budget_extensions`]).
+    pub budget_extensions: usize,
 }
 
 impl StepStats {
@@ -92,6 +95,7 @@ impl StepStats {
         }
         self.unconverged_solves += o.unconverged_solves;
         self.predicted_convergences += o.predicted_convergences;
+        self.budget_extensions += o.budget_extensions;
     }
 
     /// True when every solve counted here reached its tolerance (no budget ran out).
@@ -138,6 +142,9 @@ impl std::fmt::Display for StepStats {
         }
         if self.step_halvings > 0 {
             write!(f, ", {} step halvings", self.step_halvings)?;
+        }
+        if self.budget_extensions > 0 {
+            write!(f, ", {} budget extensions", self.budget_extensions)?;
         }
         if self.unconverged_solves > 0 {
             write!(

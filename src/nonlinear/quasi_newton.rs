@@ -143,6 +143,17 @@ pub struct QuasiNewton {
     pairs: usize,
     oldest: usize,
     memory: usize,
+    /// Where the last solve stopped when its budget ran out, for [`QuasiNewton::resume`].
+    stopped: Option<Stopped>,
+}
+
+/// The line search's state at an iterate a solve's budget stopped at: Φ and ‖g‖ there (g itself
+/// and the pairs stay in the solver), and the tolerance of the solve.
+#[derive(Clone, Copy, Debug)]
+struct Stopped {
+    phi: f64,
+    residual: f64,
+    tolerance: f64,
 }
 
 impl QuasiNewton {
@@ -155,6 +166,7 @@ impl QuasiNewton {
     pub fn reset(&mut self) {
         self.system.invalidate();
         self.previous.invalidate();
+        self.stopped = None;
     }
 
     /// The last iterate of the last solve.
@@ -206,7 +218,8 @@ impl QuasiNewton {
         self.v.copy_from_slice(guess);
         self.pairs = 0;
         self.oldest = 0;
-        let mut r = problem.residual(&self.v, &mut self.g);
+        self.stopped = None;
+        let r = problem.residual(&self.v, &mut self.g);
         stats.residual_evaluations += 1;
         stats.residuals.push(r);
         stats.residual = r;
@@ -214,16 +227,48 @@ impl QuasiNewton {
         if !r.is_finite() {
             return Err(non_finite(NonFiniteQuantity::Residual, 0, r, tolerance));
         }
-        let outcome =
-            |iterations, residual, converged| QuasiNewtonOutcome { iterations, residual, tolerance, converged };
         if r <= tolerance || n == 0 {
-            return Ok(outcome(0, r, true));
+            return Ok(QuasiNewtonOutcome { iterations: 0, residual: r, tolerance, converged: true });
         }
         if !problem.has_potential() {
             return Err(NonlinearError::LineSearchFailed { iteration: 0, residual: r });
         }
         self.prepare_initial_hessian(problem, settings, stats)?;
-        let mut phi = problem.potential(&self.v);
+        let phi = problem.potential(&self.v);
+        self.iterate(problem, settings, stats, Stopped { phi, residual: r, tolerance }, true)
+    }
+
+    /// Continues the last solve, whose budget ran out, for another `settings.max_iterations`
+    /// iterations from the iterate it stopped at, with its pairs, A₀ and tolerance: the
+    /// iterates are those of one solve with the budgets added. `problem` must be the problem
+    /// of that solve. `None` (nothing done) when the last solve converged, stalled or failed,
+    /// or after [`QuasiNewton::reset`].
+    pub fn resume<P: NonlinearProblem>(
+        &mut self,
+        problem: &mut P,
+        settings: &QuasiNewtonSettings,
+        stats: &mut SolveStats,
+    ) -> Result<Option<QuasiNewtonOutcome>, NonlinearError> {
+        let Some(at) = self.stopped.take() else {
+            return Ok(None);
+        };
+        self.iterate(problem, settings, stats, at, false).map(Some)
+    }
+
+    /// Up to `settings.max_iterations` L-BFGS iterations from `self.v` (Φ, ‖g‖ and the
+    /// tolerance in `at`); `first` when the first of them starts the solve (a line search
+    /// finding no decrease there is an error, later it ends the solve at the iterate reached).
+    fn iterate<P: NonlinearProblem>(
+        &mut self,
+        problem: &mut P,
+        settings: &QuasiNewtonSettings,
+        stats: &mut SolveStats,
+        at: Stopped,
+        first: bool,
+    ) -> Result<QuasiNewtonOutcome, NonlinearError> {
+        let Stopped { mut phi, residual: mut r, tolerance } = at;
+        let outcome =
+            |iterations, residual, converged| QuasiNewtonOutcome { iterations, residual, tolerance, converged };
         for iteration in 1..=settings.max_iterations {
             self.direction(stats, tolerance)?;
             let mut slope = dot(&self.g, &self.dir);
@@ -259,7 +304,7 @@ impl QuasiNewton {
                 }
             }
             let Some((phi_new, r_new)) = accepted else {
-                if iteration == 1 {
+                if first && iteration == 1 {
                     return Err(NonlinearError::LineSearchFailed { iteration, residual: r });
                 }
                 // Stalled (Φ resolves no further decrease): the iterate reached is the result.
@@ -279,6 +324,7 @@ impl QuasiNewton {
                 return Ok(outcome(iteration, r, true));
             }
         }
+        self.stopped = Some(Stopped { phi, residual: r, tolerance });
         Ok(outcome(settings.max_iterations, r, false))
     }
 
@@ -547,5 +593,36 @@ mod tests {
         // The line search accepts only sufficient decrease of Φ.
         let end = qn.solution().to_vec();
         assert!(p.potential(&end) < p.potential(&guess));
+    }
+
+    #[test]
+    fn a_resumed_solve_continues_as_one_solve_with_the_budgets_added() {
+        let mut p = Chain::new(30);
+        let guess = vec![0.0; 30];
+        let budget = |m| QuasiNewtonSettings {
+            max_iterations: m,
+            residual_rtol: 0.0,
+            residual_atol: 1e-14,
+            ..Default::default()
+        };
+        let mut whole = QuasiNewton::new();
+        let mut s_whole = SolveStats::default();
+        let out_whole = whole.solve(&mut p, &guess, &budget(7), &mut s_whole).unwrap();
+        assert!(!out_whole.converged, "the test needs a budget that runs out");
+        let mut split = QuasiNewton::new();
+        let mut s_split = SolveStats::default();
+        split.solve(&mut p, &guess, &budget(3), &mut s_split).unwrap();
+        let out = split.resume(&mut p, &budget(4), &mut s_split).unwrap().expect("the budget ran out: resumable");
+        // The same iterates (bit for bit), the pairs and A₀ carried over: no second factorization.
+        assert_eq!(split.solution(), whole.solution());
+        assert_eq!((out.iterations, out.residual, out.tolerance), (4, out_whole.residual, out_whole.tolerance));
+        assert_eq!((s_split.iterations, s_split.factorizations), (7, 1));
+        // Nothing to resume after a converged solve or a reset.
+        let mut qn = QuasiNewton::new();
+        let converged = QuasiNewtonSettings { max_iterations: 200, ..budget(0) };
+        assert!(qn.solve(&mut p, &guess, &converged, &mut SolveStats::default()).unwrap().converged);
+        assert!(qn.resume(&mut p, &budget(4), &mut SolveStats::default()).unwrap().is_none());
+        split.reset();
+        assert!(split.resume(&mut p, &budget(4), &mut SolveStats::default()).unwrap().is_none());
     }
 }

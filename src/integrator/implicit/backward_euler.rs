@@ -224,14 +224,29 @@ impl<const D: usize> Scheme<D> for BackwardEuler {
             guess,
             stats,
         )?;
-        let v1 = newton.solution();
-        for k in 0..n {
-            self.x1[k] = self.x0[k] + h * v1[k];
-            self.a1[k] = (v1[k] - self.v0[k]) / h;
+        let mut extensions = 0;
+        loop {
+            let v1 = newton.solution();
+            for k in 0..n {
+                self.x1[k] = self.x0[k] + h * v1[k];
+                self.a1[k] = (v1[k] - self.v0[k]) / h;
+            }
+            let dofs = newton.dofs();
+            write_end(state, dofs, &self.x1, v1);
+            match guard.check(model, state, h, (dofs, &self.x0, &self.v0), stats) {
+                Err(refusal) if guard.may_extend(&refusal, &mut extensions, newton.options()) => {
+                    let (x0, resume) = (&self.x0, NewtonSolver::resume_step);
+                    let freeze = error.is_none();
+                    if !self.reference.solve(resume, freeze, |k| x0[k], newton, model, state, &problem, guess, stats)? {
+                        return Err(refusal);
+                    }
+                    stats.budget_extensions += 1;
+                }
+                checked => break checked?,
+            }
         }
+        let v1 = newton.solution();
         let dofs = newton.dofs();
-        write_end(state, dofs, &self.x1, v1);
-        guard.check(model, state, h, (dofs, &self.x0, &self.v0), stats)?;
         if let Some(error) = error {
             for k in 0..n {
                 self.e_x[k] = 0.5 * h * (v1[k] - self.v0[k]);

@@ -315,36 +315,60 @@ impl<const D: usize> Scheme<D> for Bdf2 {
             &self.guess,
             stats,
         )?;
-        let v1 = newton.solution();
-        for k in 0..n {
-            self.x1[k] = self.x_bar[k] + c * v1[k];
-            self.a1[k] = (v1[k] - self.v_bar[k]) / c;
-        }
-        let dofs = newton.dofs();
-        write_end(state, dofs, &self.x1, v1);
-        // The budget's residual g(v₊) = M(v₊ − v̄) − c·f(x₊, v₊) of the equation solved (the
-        // dampers frozen again at x̄ when the solve froze them), and its work W = (h/c)·v₊ᵀg in
-        // BDF2's balance (`ResidualWork`): one force evaluation.
-        let mut work = 0.0;
-        if guard.is_on() {
-            let full = &mut self.full;
-            full.clear();
-            full.extend_from_slice(state.positions_flat());
-            let frozen = freeze && self.reference.enabled && {
-                for k in 0..n {
-                    full[dofs.full_indices()[k]] = x_ref(k);
-                }
-                model.freeze_damping_directions(t + h, Some(&full[..]))
-            };
-            model.eval_forces(t + h, state.positions_flat(), state.velocities_flat(), full);
-            stats.force_evaluations += 1;
-            if frozen {
-                model.freeze_damping_directions(t + h, None);
+        let mut extensions = 0;
+        loop {
+            let v1 = newton.solution();
+            for k in 0..n {
+                self.x1[k] = self.x_bar[k] + c * v1[k];
+                self.a1[k] = (v1[k] - self.v_bar[k]) / c;
             }
-            let idx = dofs.full_indices();
-            work = ResidualWork::work_of(dofs.masses(), v1, &self.v_bar, |k| full[idx[k]], c, h / c);
+            let dofs = newton.dofs();
+            write_end(state, dofs, &self.x1, v1);
+            // The budget's residual g(v₊) = M(v₊ − v̄) − c·f(x₊, v₊) of the equation solved (the
+            // dampers frozen again at x̄ when the solve froze them), and its work W = (h/c)·v₊ᵀg in
+            // BDF2's balance (`ResidualWork`): one force evaluation.
+            let mut work = 0.0;
+            if guard.is_on() {
+                let full = &mut self.full;
+                full.clear();
+                full.extend_from_slice(state.positions_flat());
+                let frozen = freeze && self.reference.enabled && {
+                    for k in 0..n {
+                        full[dofs.full_indices()[k]] = x_ref(k);
+                    }
+                    model.freeze_damping_directions(t + h, Some(&full[..]))
+                };
+                model.eval_forces(t + h, state.positions_flat(), state.velocities_flat(), full);
+                stats.force_evaluations += 1;
+                if frozen {
+                    model.freeze_damping_directions(t + h, None);
+                }
+                let idx = dofs.full_indices();
+                work = ResidualWork::work_of(dofs.masses(), v1, &self.v_bar, |k| full[idx[k]], c, h / c);
+            }
+            match guard.check_work(model, state, h, work, (dofs, &self.x0, &self.v0), stats) {
+                Err(refusal) if guard.may_extend(&refusal, &mut extensions, newton.options()) => {
+                    let resume = NewtonSolver::resume_step;
+                    if !self.reference.solve(
+                        resume,
+                        freeze,
+                        x_ref,
+                        newton,
+                        model,
+                        state,
+                        &problem,
+                        &self.guess,
+                        stats,
+                    )? {
+                        return Err(refusal);
+                    }
+                    stats.budget_extensions += 1;
+                }
+                checked => break checked?,
+            }
         }
-        guard.check_work(model, state, h, work, (dofs, &self.x0, &self.v0), stats)?;
+        let v1 = newton.solution();
+        let dofs = newton.dofs();
         if let Some(error) = error {
             if with_history {
                 let (w2, factor) = (w * w, (1.0 + w) / (2.0 + 3.0 * w));

@@ -119,7 +119,7 @@ impl BudgetGuard {
     /// `state.t`); on failure writes the free start values `(x0, v0)` back, so that the state
     /// is as before the step, and returns [`StepError::EnergyRise`].
     pub(crate) fn check<const D: usize>(
-        self,
+        &self,
         model: &mut Model<D>,
         state: &mut State<D>,
         h: f64,
@@ -127,6 +127,15 @@ impl BudgetGuard {
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
         self.check_rise(model, state, h, None, start, stats)
+    }
+
+    /// True when `refusal` (a check's error) may be answered by continuing the budgeted solve
+    /// for another budget ([`NewtonOptions::budget_extensions`]), counting it in `extensions`.
+    pub(crate) fn may_extend(&self, refusal: &StepError, extensions: &mut usize, options: &NewtonOptions) -> bool {
+        let extend =
+            self.is_on() && matches!(refusal, StepError::EnergyRise { .. }) && *extensions < options.budget_extensions;
+        *extensions += usize::from(extend);
+        extend
     }
 
     /// True when the step runs the budgeted mode (the guard will check it).
@@ -137,7 +146,7 @@ impl BudgetGuard {
     /// As [`BudgetGuard::check`], but the rise counted is `work`, the residual's work W in
     /// BDF2's balance ([`ResidualWork`]), against the same tolerance.
     pub(crate) fn check_work<const D: usize>(
-        self,
+        &self,
         model: &mut Model<D>,
         state: &mut State<D>,
         h: f64,
@@ -151,7 +160,7 @@ impl BudgetGuard {
     /// The check of [`BudgetGuard::check`] (`work` = None: backward Euler's balance) and of
     /// [`BudgetGuard::check_work`].
     fn check_rise<const D: usize>(
-        self,
+        &self,
         model: &mut Model<D>,
         state: &mut State<D>,
         h: f64,

@@ -13,9 +13,10 @@ use crate::integrator::{StepError, StepStats};
 use crate::model::Model;
 use crate::state::State;
 
-/// A solve of [`NewtonSolver`]: Newton alone, or by the options' solver kind.
-type SolveFn<const D: usize> =
-    fn(&mut NewtonSolver, &mut Model<D>, &NewtonProblem<'_>, &[f64], &mut StepStats) -> Result<(), StepError>;
+/// A solve of [`NewtonSolver`] (Newton alone, by the options' solver kind, or the continuation
+/// of a budgeted solve), returning `T`.
+type SolveFn<const D: usize, T> =
+    fn(&mut NewtonSolver, &mut Model<D>, &NewtonProblem<'_>, &[f64], &mut StepStats) -> Result<T, StepError>;
 
 /// x̄ over all particles and over the free DOFs, sized once, and whether the scheme freezes.
 #[derive(Clone, Debug)]
@@ -37,11 +38,12 @@ impl DampingReference {
     /// where the options' solver kind applies: backward Euler and BDF2) with the dampers frozen
     /// at x̄ (free DOFs: `x_ref(k)`, the others at their position at the problem's evaluation
     /// time), then thaws them, whatever the outcome. With `freeze` false, or freezing disabled,
-    /// this is the plain solve.
+    /// this is the plain solve. (`solve` may also be [`NewtonSolver::resume_step`], which
+    /// continues a budgeted solve under the same frozen dampers.)
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn solve<const D: usize>(
+    pub(crate) fn solve<const D: usize, T>(
         &mut self,
-        solve: SolveFn<D>,
+        solve: SolveFn<D, T>,
         freeze: bool,
         x_ref: impl Fn(usize) -> f64,
         newton: &mut NewtonSolver,
@@ -50,7 +52,7 @@ impl DampingReference {
         problem: &NewtonProblem<'_>,
         guess: &[f64],
         stats: &mut StepStats,
-    ) -> Result<(), StepError> {
+    ) -> Result<T, StepError> {
         let frozen = freeze && self.enabled && self.freeze(model, state, newton.dofs(), problem.t_eval, x_ref);
         let result = solve(newton, model, problem, guess, stats);
         if frozen {

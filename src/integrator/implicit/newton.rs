@@ -148,6 +148,44 @@ impl NewtonSolver {
         Ok(())
     }
 
+    /// Continues the budgeted solve of the last [`NewtonSolver::solve_step`] on the same
+    /// `problem` for another budget ([`QuasiNewton::resume`](crate::nonlinear::QuasiNewton::resume)),
+    /// e.g. when the energy guard refused the iterate its budget stopped at. `Ok(false)`, doing
+    /// nothing, when there is nothing to continue (Newton ran, or the solve converged or
+    /// stalled). `_guess` is unused: it keeps the signature of `solve_step`.
+    pub fn resume_step<const D: usize>(
+        &mut self,
+        model: &mut Model<D>,
+        problem: &NewtonProblem<'_>,
+        _guess: &[f64],
+        stats: &mut StepStats,
+    ) -> Result<bool, StepError> {
+        let NonlinearSolverKind::QuasiNewton(qs) = self.options.solver else {
+            return Ok(false);
+        };
+        if !self.quasi_used || !self.is_budgeted(model) {
+            return Ok(false);
+        }
+        let o = &self.options;
+        let settings = QuasiNewtonSettings { residual_rtol: o.residual_rtol, residual_atol: o.residual_atol, ..qs };
+        let mut adapter =
+            ParticleProblem { model, eval: &mut self.eval, problem, damping_assemblies: 0, variational: true };
+        let mut s = SolveStats::default();
+        let result = self.quasi.resume(&mut adapter, &settings, &mut s);
+        stats.damping_assemblies += adapter.damping_assemblies;
+        add_solve_stats(stats, &s);
+        let Some(outcome) = result.map_err(|e| self.step_error::<D>(e, problem, settings.residual_atol))? else {
+            return Ok(false);
+        };
+        stats.residual = outcome.residual;
+        stats.residual_tolerance = outcome.tolerance;
+        // The solve counted unconverged by `solve_step` is the one continued here.
+        if outcome.converged {
+            stats.unconverged_solves = stats.unconverged_solves.saturating_sub(1);
+        }
+        Ok(true)
+    }
+
     /// Reads the free-DOF layout and masses of `model` and the non-free coordinates of
     /// `state`, sizing every buffer. Schemes call it before building their [`NewtonProblem`].
     pub fn prepare<const D: usize>(&mut self, model: &Model<D>, state: &State<D>) -> &FreeDofs {

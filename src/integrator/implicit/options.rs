@@ -168,6 +168,13 @@ pub struct NewtonOptions {
     /// 31, 2005, §2.1). Saves one force evaluation per converged step; default false (the
     /// variable-order BDF sets it: its error estimate sees what such a step leaves).
     pub predicted_convergence: bool,
+    /// In the budgeted mode, how many more budgets a step the energy guard refuses gets before
+    /// it is refused (default 1): L-BFGS continues from the iterate it stopped at, with its
+    /// pairs and A₀ ([`crate::nonlinear::QuasiNewton::resume`]), and the guard checks again.
+    /// A refusal otherwise costs the budget spent plus two half steps (and a factorization of
+    /// A₀(h/2)); continuing costs one more budget and keeps the step whole. Counted in
+    /// [`crate::integrator::StepStats::budget_extensions`].
+    pub budget_extensions: usize,
 }
 
 chainable_setters!(NewtonOptions {
@@ -191,6 +198,7 @@ chainable_setters!(NewtonOptions {
     trust_region: bool,
     solver: NonlinearSolverKind,
     predicted_convergence: bool,
+    budget_extensions: usize,
 });
 
 impl Default for NewtonOptions {
@@ -216,6 +224,7 @@ impl Default for NewtonOptions {
             trust_region: false,
             solver: NonlinearSolverKind::Newton,
             predicted_convergence: false,
+            budget_extensions: 1,
         }
     }
 }
