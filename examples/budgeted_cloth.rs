@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! cargo run --release --example budgeted_cloth -- [n=81] [frames=30] [budget=10] [timed=10] \
-//!     [initial_hessian=0] [reference=1] [rtol=1e-8] [scheme=0]
+//!     [initial_hessian=0] [reference=1] [rtol=1e-8] [scheme=0] [extensions=1]
 //! ```
 //! `budget`: L-BFGS iterations per frame ([`NonlinearSolverKind::QuasiNewton`], one step per
 //! frame, h = 1/30 s); `timed`: the first frames whose time is averaged (the issue's "first 10
@@ -15,7 +15,8 @@
 //! matrix at the start of every step ([`InitialHessian::SolveStart`]); `reference`: 0 = none, 1 = fully converged
 //! quasi-Newton (the same solver without a budget — 5 000 iterations — to the relative residual
 //! `rtol`), 2 = fully converged Newton (the README's `implicit_cloth`, ≈ 12 s per frame);
-//! `scheme`: 0 = backward Euler, 1 = BDF2. The cloth is
+//! `scheme`: 0 = backward Euler, 1 = BDF2; `extensions`: more budgets a step refused by the energy
+//! guard gets before it is halved ([`NewtonOptions::budget_extensions`]). The cloth is
 //! `Cloth::new(n).stiffness(1e6).bend_stiffness(1e6)` (6 561 particles at n = 81, 1 kg, two
 //! corners pinned, gravity, light drag). Positions are compared after every frame of both runs
 //! (max and mass-weighted RMS over the particles).
@@ -107,13 +108,14 @@ fn main() {
     let reference = arg(5, 1.0) as usize;
     let rtol = arg(6, 1e-8);
     let bdf2 = arg(7, 0.0) != 0.0;
+    let extensions = arg(8, 1.0) as usize;
     let qn = |budget| {
         NonlinearSolverKind::QuasiNewton(QuasiNewtonSettings::default().max_iterations(budget).initial_hessian(initial))
     };
-    let base = NewtonOptions::default().residual_rtol(rtol).adaptive_halving(true);
+    let base = NewtonOptions::default().residual_rtol(rtol).adaptive_halving(true).budget_extensions(extensions);
     println!(
-        "cloth {n}x{n} ({} unknowns), k = 1e6 N/m, h = 1/30 s, {}, budget {budget} iterations per frame, \
-         initial Hessian {initial:?}, relative residual {rtol:e}",
+        "cloth {n}x{n} ({} unknowns), k = 1e6 N/m, h = 1/30 s, {}, budget {budget} iterations per frame \
+         ({extensions} extensions), initial Hessian {initial:?}, relative residual {rtol:e}",
         3 * (n * n - 2),
         if bdf2 { "BDF2" } else { "backward Euler" },
     );

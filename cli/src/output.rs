@@ -65,6 +65,8 @@ pub struct Stats {
     pub time_solve_s: f64,
     /// Nonlinear solves that stopped at their budget (`--solver quasi-newton`).
     pub unconverged_solves: usize,
+    /// Budgeted steps refused by the energy guard that continued for another budget.
+    pub budget_extensions: usize,
     /// The residual the last solve reached and its tolerance (m/s).
     pub last_residual: f64,
     pub last_residual_tolerance: f64,
@@ -92,6 +94,7 @@ impl Stats {
             time_factorization_s: s.time_factorization.as_secs_f64(),
             time_solve_s: s.time_solve.as_secs_f64(),
             unconverged_solves: s.unconverged_solves,
+            budget_extensions: s.budget_extensions,
             last_residual: s.residual,
             last_residual_tolerance: s.residual_tolerance,
         }

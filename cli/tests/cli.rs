@@ -448,8 +448,10 @@ fn run_with_the_budgeted_solver_reports_the_residual_it_reached() {
     let (steps, iterations) = (stats["steps"].as_u64().unwrap(), stats["newton_iterations"].as_u64().unwrap());
     let halvings = stats["step_halvings"].as_u64().unwrap();
     assert_eq!(steps, 4);
-    // At most the budget per (sub-)step: every halving adds two sub-steps for one refused attempt.
-    assert!(iterations <= 2 * (steps + 2 * halvings), "{stats}");
+    // At most the budget per (sub-)step attempt and per extension: every halving adds two
+    // sub-steps for one refused attempt, every extension one more budget.
+    let extensions = stats["budget_extensions"].as_u64().unwrap();
+    assert!(iterations <= 2 * (steps + 2 * halvings + extensions), "{stats}");
     assert!(stats["unconverged_solves"].as_u64().is_some_and(|u| u > 0), "{stats}");
     assert!(stats["last_residual"].as_f64().unwrap() > stats["last_residual_tolerance"].as_f64().unwrap());
     // Newton has no budget; an unknown solver is a usage error.
