@@ -115,7 +115,7 @@ impl FrozenDirections {
     /// R = Σ ½k_d(n̄·u)².
     pub(crate) fn dissipation<const D: usize>(&self, springs: &[HookeanSpring], ctx: &EvalContext<'_, D>) -> f64 {
         let mut r = 0.0;
-        for (e, s) in springs.iter().enumerate() {
+        for (e, s) in springs.iter().enumerate().filter(|(_, s)| s.damping != 0.0) {
             let un = dot(&sub(&ctx.v[s.i], &ctx.v[s.j]), &self.direction::<D>(e));
             r += 0.5 * s.damping * un * un;
         }

@@ -327,7 +327,9 @@ impl<const D: usize> Force<D> for HookeanSprings {
             return Some(self.frozen.dissipation(&self.springs, ctx));
         }
         let mut r = 0.0;
-        for s in &self.springs {
+        // An undamped spring adds exactly 0 (the sum is unchanged bit for bit); skipping it
+        // saves a square root per spring of an undamped cloth in every line-search trial.
+        for s in self.springs.iter().filter(|s| s.damping != 0.0) {
             let d = sub(&ctx.x[s.i], &ctx.x[s.j]);
             let l = norm(&d);
             if l > 0.0 {
