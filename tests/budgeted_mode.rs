@@ -260,3 +260,29 @@ fn a_refused_budgeted_step_continues_as_one_solve_with_twice_the_budget() {
     assert_eq!(replay.positions(), sys.positions(), "frame {frame}");
     assert_eq!(replay.velocities(), sys.velocities(), "frame {frame}");
 }
+
+#[test]
+fn budgeted_bdf2_retries_a_refused_step_as_backward_euler_before_halving() {
+    // The quick suite's damped 8×8 k = 1e6 cloth, budget 10, 30 steps: BDF2's residual does real
+    // work that the guard refuses (177 halvings in 30 steps when refusals were halved). A refused
+    // BDF2 step (after its extension) is retried as backward Euler at the same h — what BDF2
+    // starts with — whose numerical dissipation absorbs that work: the run needs almost no
+    // halvings. The rebuilt-balance check of `Watched` sees each retried step as a backward-Euler
+    // start (x₊ = x_n + h·v₊, asserted there) and its work within the tolerance.
+    let case = stiff::bench::find_case("cloth-8-k1e6").expect("quick-suite case");
+    let mut sys = case.scene.build().unwrap();
+    let mut bdf = Watched::bdf2(Bdf2::new(budgeted(10)));
+    let stats = step_all(&mut sys, &mut bdf, 30);
+    eprintln!("{stats}");
+    assert!(stats.budget_restarts > 0, "no step was retried: the test lost its subject ({stats})");
+    assert!(stats.step_halvings <= 10, "{stats}");
+    // Only the refusals left after the extension and the retry reach the driver, which halves.
+    assert_eq!(bdf.energy_rises, stats.step_halvings, "{stats}");
+    for m in &bdf.accepted {
+        assert!(m.rise() <= m.allowed(), "{:.3e} > {:.3e}", m.rise(), m.allowed());
+    }
+    // Backward Euler is never retried (it is its own start).
+    let mut sys = case.scene.build().unwrap();
+    let be = step_all(&mut sys, &mut BackwardEuler::new(budgeted(10)), 30);
+    assert_eq!(be.budget_restarts, 0, "{be}");
+}

@@ -63,6 +63,9 @@ pub struct StepStats {
     /// Budgeted steps the energy guard refused and that continued for another budget instead
     /// of being refused ([`crate::integrator::implicit::NewtonOptions::budget_extensions`]).
     pub budget_extensions: usize,
+    /// Budgeted BDF2 steps the energy guard refused that were retried as a backward Euler step
+    /// (BDF2's start) before any halving.
+    pub budget_restarts: usize,
 }
 
 impl StepStats {
@@ -96,6 +99,7 @@ impl StepStats {
         self.unconverged_solves += o.unconverged_solves;
         self.predicted_convergences += o.predicted_convergences;
         self.budget_extensions += o.budget_extensions;
+        self.budget_restarts += o.budget_restarts;
     }
 
     /// True when every solve counted here reached its tolerance (no budget ran out).
@@ -145,6 +149,9 @@ impl std::fmt::Display for StepStats {
         }
         if self.budget_extensions > 0 {
             write!(f, ", {} budget extensions", self.budget_extensions)?;
+        }
+        if self.budget_restarts > 0 {
+            write!(f, ", {} BDF2 steps retried as backward Euler", self.budget_restarts)?;
         }
         if self.unconverged_solves > 0 {
             write!(

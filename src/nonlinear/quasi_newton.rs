@@ -113,6 +113,10 @@ pub struct QuasiNewtonOutcome {
 /// held A₀ is reused: rounding, not another step size.
 const SAME_KEY: f64 = 1e-9;
 
+/// Factorizations of A₀ kept at most: the current one and three earlier (h, h/2, and
+/// budgeted BDF2's two coefficients). A factorization of Liu's scalar L is small.
+const HELD_FACTORIZATIONS: usize = 4;
+
 /// Armijo's sufficient-decrease constant c₁ of the line search on Φ.
 const ARMIJO: f64 = 1e-4;
 
@@ -125,9 +129,11 @@ const ENERGY_SLACK: f64 = 1e-12;
 #[derive(Default)]
 pub struct QuasiNewton {
     system: LinearSystem,
-    /// The factorization held before `system`'s, kept so that a step halved by the energy
-    /// guard (h/2, then h again) refactors neither A₀(h/2) twice nor A₀(h) after it.
-    previous: LinearSystem,
+    /// Earlier factorizations, most recent first (up to [`HELD_FACTORIZATIONS`] − 1), kept so
+    /// that steps alternating between a few A₀ — a step halved by the energy guard (h/2, then
+    /// h again), budgeted BDF2 retrying a step as backward Euler (γ = 1 instead of 2/3) —
+    /// refactor none of them.
+    previous: Vec<LinearSystem>,
     v: Vec<f64>,
     g: Vec<f64>,
     g_new: Vec<f64>,
@@ -165,7 +171,7 @@ impl QuasiNewton {
     /// Drops the held factorization of A₀.
     pub fn reset(&mut self) {
         self.system.invalidate();
-        self.previous.invalidate();
+        self.previous.iter_mut().for_each(LinearSystem::invalidate);
         self.stopped = None;
     }
 
@@ -344,10 +350,25 @@ impl QuasiNewton {
             stats.factorization_reuses += 1;
             return Ok(());
         }
-        std::mem::swap(&mut self.system, &mut self.previous);
-        if keep && held(&self.system) {
-            stats.factorization_reuses += 1;
-            return Ok(());
+        if keep {
+            if let Some(k) = self.previous.iter().position(held) {
+                // The held one becomes current; the current one moves to the front of the rest.
+                let found = self.previous.remove(k);
+                self.previous.insert(0, std::mem::replace(&mut self.system, found));
+                stats.factorization_reuses += 1;
+                return Ok(());
+            }
+        }
+        // Factorize into the least recently used slot once all are taken.
+        let spare = if self.previous.len() + 1 < HELD_FACTORIZATIONS {
+            LinearSystem::default()
+        } else {
+            self.previous.pop().unwrap_or_default()
+        };
+        let current = std::mem::replace(&mut self.system, spare);
+        if current.kind().is_some() {
+            self.previous.reserve_exact(HELD_FACTORIZATIONS);
+            self.previous.insert(0, current);
         }
         let start = std::time::Instant::now();
         self.system.fit(problem.pattern());

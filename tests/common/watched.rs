@@ -10,7 +10,8 @@
 //! (`ResidualWork`), not by backward Euler's ΔB, which converged BDF2 does not keep:
 //! [`Watched::bdf2`] measures W = v₊ᵀg(v₊)/γ instead, with g = M(v₊ − v̄) − γh·f(x₊, v₊)
 //! rebuilt here from the accepted states the wrapper saw (y_{n−1}, y_n, h_{n−1}; a backward-Euler
-//! start when the attempt does not continue the last accepted step), the spring dampers frozen
+//! start when the attempt does not continue the last accepted step, or when the scheme says it
+//! retried the step as one, `StepStats::budget_restarts`), the spring dampers frozen
 //! at x̄ = x_n + ω(x_n − x_{n−1}) as a fixed BDF2 step freezes them, and checks that the accepted
 //! positions are BDF2's x₊ = x̄ + γh·v₊ (so that the rebuilt history is the scheme's).
 
@@ -123,11 +124,13 @@ impl<S> Watched<S> {
         t: f64,
         h: f64,
         error_controlled: bool,
+        restarted: bool,
     ) -> f64 {
         let (hist, _) = self.bdf2.as_ref().expect("BDF2 mode");
         let (xn, vn) = (&self.free.0, &self.free.1);
         let n = xn.len();
-        let continues = hist.valid && hist.t == t && hist.x == *xn && hist.v == *vn && hist.x_prev.len() == n;
+        let continues =
+            !restarted && hist.valid && hist.t == t && hist.x == *xn && hist.v == *vn && hist.x_prev.len() == n;
         // x̄, v̄, c, x_ref: BDF2 with ω = h/h₋, or the backward-Euler start.
         let (mut x_bar, mut v_bar, mut x_ref) = (xn.clone(), vn.clone(), xn.clone());
         let mut c = h;
@@ -199,6 +202,7 @@ impl<const D: usize, S: Scheme<D>> Scheme<D> for Watched<S> {
             );
             self.pending_h = h;
         }
+        let restarts = stats.budget_restarts;
         match self.inner.attempt(model, state, h, error, stats) {
             Ok(()) => {
                 let (x, v) = (state.positions_flat(), state.velocities_flat());
@@ -211,7 +215,8 @@ impl<const D: usize, S: Scheme<D>> Scheme<D> for Watched<S> {
                     ..self.start
                 };
                 if self.bdf2.is_some() {
-                    self.pending.work = Some(self.bdf2_work(model, state, t, h, error_controlled));
+                    let restarted = stats.budget_restarts > restarts;
+                    self.pending.work = Some(self.bdf2_work(model, state, t, h, error_controlled, restarted));
                 }
                 Ok(())
             }

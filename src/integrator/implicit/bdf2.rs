@@ -275,98 +275,114 @@ impl<const D: usize> Scheme<D> for Bdf2 {
                 self.start.set(t, &self.x0, &self.v0);
             }
         }
-        let hist = &self.history;
-        let with_history = hist.valid && hist.x_prev.len() == n;
-        // Backward Euler (start) or BDF2 as x = x̄ + c·v, g = M(v − v̄) − c·f.
-        let (c, w) = if with_history {
-            let w = h / hist.h_prev;
-            let (a0c, a1c) = ((1.0 + w) * (1.0 + w) / (1.0 + 2.0 * w), -w * w / (1.0 + 2.0 * w));
-            let w2 = w * w;
-            for k in 0..n {
-                self.x_bar[k] = a0c * self.x0[k] + a1c * hist.x_prev[k];
-                self.v_bar[k] = a0c * self.v0[k] + a1c * hist.v_prev[k];
-                // The predictor's velocities (its positions are formed after the solve).
-                self.guess[k] =
-                    self.v0[k] + h * self.a0[k] + w2 * (hist.v_prev[k] - self.v0[k] + hist.h_prev * self.a0[k]);
+        let mut with_history = self.history.valid && self.history.x_prev.len() == n;
+        let w = loop {
+            let hist = &self.history;
+            // Backward Euler (start) or BDF2 as x = x̄ + c·v, g = M(v − v̄) − c·f.
+            let (c, w) = if with_history {
+                let w = h / hist.h_prev;
+                let (a0c, a1c) = ((1.0 + w) * (1.0 + w) / (1.0 + 2.0 * w), -w * w / (1.0 + 2.0 * w));
+                let w2 = w * w;
+                for k in 0..n {
+                    self.x_bar[k] = a0c * self.x0[k] + a1c * hist.x_prev[k];
+                    self.v_bar[k] = a0c * self.v0[k] + a1c * hist.v_prev[k];
+                    // The predictor's velocities (its positions are formed after the solve).
+                    self.guess[k] =
+                        self.v0[k] + h * self.a0[k] + w2 * (hist.v_prev[k] - self.v0[k] + hist.h_prev * self.a0[k]);
+                }
+                ((1.0 + w) / (1.0 + 2.0 * w) * h, w)
+            } else {
+                self.x_bar.copy_from_slice(&self.x0);
+                self.v_bar.copy_from_slice(&self.v0);
+                self.guess.copy_from_slice(&self.v0);
+                (h, 0.0)
+            };
+            let problem = velocity_stage(t, h, t + h, &self.x_bar, c, &self.v_bar);
+            let guard = BudgetGuard::start(newton, model, state);
+            // Fixed steps freeze the dampers along d̂(x̄), x̄ = x_n + ω(x_n − x_{n−1}) (= 2x_n − x_{n−1}
+            // at constant step; x_n for the backward-Euler start): an O(h²) error in the end point's
+            // direction, which keeps order 2 (`DampingJacobian::Frozen`).
+            let (x0, x_prev) = (&self.x0, &hist.x_prev);
+            let x_ref = |k: usize| if with_history { x0[k] + w * (x0[k] - x_prev[k]) } else { x0[k] };
+            let freeze = error.is_none();
+            self.reference.solve(
+                NewtonSolver::solve_step,
+                freeze,
+                x_ref,
+                newton,
+                model,
+                state,
+                &problem,
+                &self.guess,
+                stats,
+            )?;
+            let mut extensions = 0;
+            let checked = loop {
+                let v1 = newton.solution();
+                for k in 0..n {
+                    self.x1[k] = self.x_bar[k] + c * v1[k];
+                    self.a1[k] = (v1[k] - self.v_bar[k]) / c;
+                }
+                let dofs = newton.dofs();
+                write_end(state, dofs, &self.x1, v1);
+                // The budget's residual g(v₊) = M(v₊ − v̄) − c·f(x₊, v₊) of the equation solved (the
+                // dampers frozen again at x̄ when the solve froze them), and its work W = (h/c)·v₊ᵀg in
+                // BDF2's balance (`ResidualWork`): one force evaluation.
+                let mut work = 0.0;
+                if guard.is_on() {
+                    let full = &mut self.full;
+                    full.clear();
+                    full.extend_from_slice(state.positions_flat());
+                    let frozen = freeze && self.reference.enabled && {
+                        for k in 0..n {
+                            full[dofs.full_indices()[k]] = x_ref(k);
+                        }
+                        model.freeze_damping_directions(t + h, Some(&full[..]))
+                    };
+                    model.eval_forces(t + h, state.positions_flat(), state.velocities_flat(), full);
+                    stats.force_evaluations += 1;
+                    if frozen {
+                        model.freeze_damping_directions(t + h, None);
+                    }
+                    let idx = dofs.full_indices();
+                    work = ResidualWork::work_of(dofs.masses(), v1, &self.v_bar, |k| full[idx[k]], c, h / c);
+                }
+                match guard.check_work(model, state, h, work, (dofs, &self.x0, &self.v0), stats) {
+                    Err(refusal) if guard.may_extend(&refusal, &mut extensions, newton.options()) => {
+                        let resume = NewtonSolver::resume_step;
+                        if !self.reference.solve(
+                            resume,
+                            freeze,
+                            x_ref,
+                            newton,
+                            model,
+                            state,
+                            &problem,
+                            &self.guess,
+                            stats,
+                        )? {
+                            break Err(refusal);
+                        }
+                        stats.budget_extensions += 1;
+                    }
+                    checked => break checked,
+                }
+            };
+            match checked {
+                // A refused BDF2 step is retried as backward Euler (BDF2's own start) before any
+                // halving: its numerical dissipation absorbs what the budget's residual does (README,
+                // the budgeted mode), at the price of first order for that step.
+                Err(StepError::EnergyRise { .. }) if with_history && guard.is_on() => {
+                    with_history = false;
+                    stats.budget_restarts += 1;
+                }
+                checked => {
+                    checked?;
+                    break w;
+                }
             }
-            ((1.0 + w) / (1.0 + 2.0 * w) * h, w)
-        } else {
-            self.x_bar.copy_from_slice(&self.x0);
-            self.v_bar.copy_from_slice(&self.v0);
-            self.guess.copy_from_slice(&self.v0);
-            (h, 0.0)
         };
-        let problem = velocity_stage(t, h, t + h, &self.x_bar, c, &self.v_bar);
-        let guard = BudgetGuard::start(newton, model, state);
-        // Fixed steps freeze the dampers along d̂(x̄), x̄ = x_n + ω(x_n − x_{n−1}) (= 2x_n − x_{n−1}
-        // at constant step; x_n for the backward-Euler start): an O(h²) error in the end point's
-        // direction, which keeps order 2 (`DampingJacobian::Frozen`).
-        let (x0, x_prev) = (&self.x0, &hist.x_prev);
-        let x_ref = |k: usize| if with_history { x0[k] + w * (x0[k] - x_prev[k]) } else { x0[k] };
-        let freeze = error.is_none();
-        self.reference.solve(
-            NewtonSolver::solve_step,
-            freeze,
-            x_ref,
-            newton,
-            model,
-            state,
-            &problem,
-            &self.guess,
-            stats,
-        )?;
-        let mut extensions = 0;
-        loop {
-            let v1 = newton.solution();
-            for k in 0..n {
-                self.x1[k] = self.x_bar[k] + c * v1[k];
-                self.a1[k] = (v1[k] - self.v_bar[k]) / c;
-            }
-            let dofs = newton.dofs();
-            write_end(state, dofs, &self.x1, v1);
-            // The budget's residual g(v₊) = M(v₊ − v̄) − c·f(x₊, v₊) of the equation solved (the
-            // dampers frozen again at x̄ when the solve froze them), and its work W = (h/c)·v₊ᵀg in
-            // BDF2's balance (`ResidualWork`): one force evaluation.
-            let mut work = 0.0;
-            if guard.is_on() {
-                let full = &mut self.full;
-                full.clear();
-                full.extend_from_slice(state.positions_flat());
-                let frozen = freeze && self.reference.enabled && {
-                    for k in 0..n {
-                        full[dofs.full_indices()[k]] = x_ref(k);
-                    }
-                    model.freeze_damping_directions(t + h, Some(&full[..]))
-                };
-                model.eval_forces(t + h, state.positions_flat(), state.velocities_flat(), full);
-                stats.force_evaluations += 1;
-                if frozen {
-                    model.freeze_damping_directions(t + h, None);
-                }
-                let idx = dofs.full_indices();
-                work = ResidualWork::work_of(dofs.masses(), v1, &self.v_bar, |k| full[idx[k]], c, h / c);
-            }
-            match guard.check_work(model, state, h, work, (dofs, &self.x0, &self.v0), stats) {
-                Err(refusal) if guard.may_extend(&refusal, &mut extensions, newton.options()) => {
-                    let resume = NewtonSolver::resume_step;
-                    if !self.reference.solve(
-                        resume,
-                        freeze,
-                        x_ref,
-                        newton,
-                        model,
-                        state,
-                        &problem,
-                        &self.guess,
-                        stats,
-                    )? {
-                        return Err(refusal);
-                    }
-                    stats.budget_extensions += 1;
-                }
-                checked => break checked?,
-            }
-        }
+        let hist = &self.history;
         let v1 = newton.solution();
         let dofs = newton.dofs();
         if let Some(error) = error {
