@@ -67,6 +67,8 @@ pub struct Stats {
     pub unconverged_solves: usize,
     /// Budgeted steps refused by the energy guard that continued for another budget.
     pub budget_extensions: usize,
+    /// Budgeted BDF2 steps refused by the energy guard that were retried as backward Euler.
+    pub budget_restarts: usize,
     /// The residual the last solve reached and its tolerance (m/s).
     pub last_residual: f64,
     pub last_residual_tolerance: f64,
@@ -95,6 +97,7 @@ impl Stats {
             time_solve_s: s.time_solve.as_secs_f64(),
             unconverged_solves: s.unconverged_solves,
             budget_extensions: s.budget_extensions,
+            budget_restarts: s.budget_restarts,
             last_residual: s.residual,
             last_residual_tolerance: s.residual_tolerance,
         }

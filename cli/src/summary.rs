@@ -89,6 +89,13 @@ pub fn print(r: &RunReport, w: &mut impl Write) -> io::Result<()> {
             s.budget_extensions
         )?;
     }
+    if s.budget_restarts > 0 {
+        writeln!(
+            w,
+            "  budget     {} BDF2 steps refused by the energy guard retried as backward Euler",
+            s.budget_restarts
+        )?;
+    }
     writeln!(w, "energy [J]    {:>14}{:>14}{:>14}{:>14}", "kinetic", "potential", "dissipated", "balance")?;
     energy_row(w, "t = 0", &r.energy_start)?;
     energy_row(w, &format!("t = {}", Num(r.t)), &r.energy)?;
