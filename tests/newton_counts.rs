@@ -92,3 +92,37 @@ fn a_crawling_newton_solve_gives_up_early_and_the_step_is_halved() {
     }
     assert_eq!(sys.positions(), &before[..], "the failed step left the state as it was");
 }
+
+/// Newton iterations of each step of backward Euler over `t_end` at step `h`.
+fn iterations_of_each_step(mut sys: ParticleSystem<3>, mut be: BackwardEuler, h: f64, t_end: f64) -> Vec<usize> {
+    let steps = (t_end / h).round() as usize;
+    (0..steps).map(|s| sys.step(&mut be, h).unwrap_or_else(|e| panic!("step {s}: {e}")).newton_iterations).collect()
+}
+
+#[test]
+fn mixed_newton_saves_iterations_on_the_damped_cloth_and_chain() {
+    // NewtonOptions::linearized_tension (mixed Newton: the springs' geometric stiffness takes
+    // the tension linearized along the last update). Measured with `examples/newton_counts --
+    // all default,default-mixed` (docs/newton-counts.txt, session 7): 16×16 cloth 4.57 against
+    // 5.73 primal, chain at h = 0.1 5.20 against 6.40. The bounds sit between the two, so the
+    // test fails when the option stops reaching the springs' Jacobian.
+    let mixed = || BackwardEuler::new(NewtonOptions::default().linearized_tension(true));
+    let cloth = iterations_per_step(scenes::damped_cloth(16, 1e4, None), mixed(), 1.0 / 30.0, 1.0);
+    assert!(cloth <= 5.2, "16×16 cloth: {cloth:.2} Newton iterations per step (4.57 measured, 5.73 primal)");
+    let chain = iterations_per_step(scenes::damped_chain(None), mixed(), 0.1, 1.0);
+    assert!(chain <= 5.8, "chain h = 0.1: {chain:.2} Newton iterations per step (5.20 measured, 6.40 primal)");
+}
+
+#[test]
+fn a_stalled_solve_is_halved_before_its_iteration_limit() {
+    // NewtonOptions::stall_limit: the damped 32×32 cloth's second step at h = 1/30 wanders —
+    // its first attempt runs to max_iterations = 40 before the halving (50 iterations in all,
+    // measured with `NEWTON_TRACE=1 examples/newton_counts -- cloth32 default,default-stall`);
+    // with a stall limit of 12 the attempt gives up early (42 in all).
+    let h = 1.0 / 30.0;
+    let off = iterations_of_each_step(scenes::damped_cloth(32, 1e4, None), BackwardEuler::default(), h, 2.0 * h);
+    let stall = BackwardEuler::new(NewtonOptions::default().stall_limit(12));
+    let on = iterations_of_each_step(scenes::damped_cloth(32, 1e4, None), stall, h, 2.0 * h);
+    assert!(off[1] > NewtonOptions::default().max_iterations, "step 1 no longer wanders: {off:?}");
+    assert!(on[1] < off[1], "stall limit: {on:?}, none: {off:?}");
+}

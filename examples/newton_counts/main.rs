@@ -101,7 +101,22 @@ fn main() {
         return;
     }
     let modes = args.get(1).map(String::as_str).unwrap_or("default,gmres");
-    for mode in modes.split(',') {
+    for name in modes.split(',') {
+        // Suffixes: `-mixed` turns NewtonOptions::linearized_tension (mixed Newton) on,
+        // `-primal` off (the default), `-stall` sets NewtonOptions::stall_limit to 12 (default 0: off).
+        let defaults = NewtonOptions::default();
+        let (mut mode, mut mixed, mut stall) = (name, defaults.linearized_tension, defaults.stall_limit);
+        loop {
+            if let Some(base) = mode.strip_suffix("-primal") {
+                (mode, mixed) = (base, false);
+            } else if let Some(base) = mode.strip_suffix("-mixed") {
+                (mode, mixed) = (base, true);
+            } else if let Some(base) = mode.strip_suffix("-stall") {
+                (mode, stall) = (base, 12);
+            } else {
+                break;
+            }
+        }
         let default = NewtonOptions::default().projected_newton;
         let (jacobian, solver, predictor, projected, trust) = match mode {
             "default" => (None, LinearSolverChoice::Direct, Predictor::Start, default, false),
@@ -132,10 +147,15 @@ fn main() {
                 std::process::exit(2);
             }
         };
-        let options = NewtonOptions::default().linear_solver(solver).projected_newton(projected).trust_region(trust);
+        let options = NewtonOptions::default()
+            .linear_solver(solver)
+            .projected_newton(projected)
+            .trust_region(trust)
+            .linearized_tension(mixed)
+            .stall_limit(stall);
         if which == "all" || which == "chain" {
             for h in [0.1, 1.0 / 30.0, 0.01] {
-                run(&format!("chain {mode}"), scenes::damped_chain(jacobian), h, 1.0, options, predictor);
+                run(&format!("chain {name}"), scenes::damped_chain(jacobian), h, 1.0, options, predictor);
             }
         }
         for n in [16, 32] {
@@ -144,7 +164,7 @@ fn main() {
                     Some(damping_time) => scenes::cloth(n, 1e4, damping_time, jacobian),
                     None => scenes::damped_cloth(n, 1e4, jacobian),
                 };
-                run(&format!("cloth {n}x{n} {mode}"), sys, 1.0 / 30.0, 1.0, options, predictor);
+                run(&format!("cloth {n}x{n} {name}"), sys, 1.0 / 30.0, 1.0, options, predictor);
             }
         }
     }

@@ -3,6 +3,7 @@ use std::sync::{Mutex, MutexGuard, PoisonError};
 use super::frozen_dashpot::FrozenDirections;
 use super::math::{dot, identity_plus_outer, norm, sub};
 use super::spring_kernel::{PackedSprings, PARALLEL_MIN_SPRINGS};
+use super::tension_reference::TensionReference;
 use super::{
     spring_parameters, EvalContext, Force, ForceError, ForceParameter, ForceProperties, Parallelism,
     ParameterDerivatives,
@@ -115,6 +116,8 @@ pub struct HookeanSprings {
     packed: Mutex<Option<PackedSprings>>,
     /// The damper's directions while a step freezes them ([`DampingJacobian::Frozen`]).
     frozen: FrozenDirections,
+    /// The geometric stiffness's reference directions while a solve linearizes the tension.
+    tension: TensionReference,
 }
 
 impl Default for HookeanSprings {
@@ -126,6 +129,7 @@ impl Default for HookeanSprings {
             parallel_min_springs: PARALLEL_MIN_SPRINGS,
             packed: Mutex::default(),
             frozen: FrozenDirections::default(),
+            tension: TensionReference::default(),
         }
     }
 }
@@ -139,6 +143,7 @@ impl Clone for HookeanSprings {
             parallel_min_springs: self.parallel_min_springs,
             packed: Mutex::default(),
             frozen: self.frozen.clone(),
+            tension: self.tension.clone(),
         }
     }
 }
@@ -166,6 +171,7 @@ impl HookeanSprings {
     /// Adds a spring; returns its index.
     pub fn add(&mut self, spring: HookeanSpring) -> usize {
         *self.packed.get_mut().unwrap_or_else(PoisonError::into_inner) = None;
+        self.tension.clear();
         self.springs.push(spring);
         self.springs.len() - 1
     }
@@ -238,6 +244,7 @@ impl HookeanSprings {
     pub fn springs_mut(&mut self) -> &mut [HookeanSpring] {
         *self.packed.get_mut().unwrap_or_else(PoisonError::into_inner) = None;
         self.frozen.thaw();
+        self.tension.clear();
         &mut self.springs
     }
 
@@ -345,13 +352,13 @@ impl<const D: usize> Force<D> for HookeanSprings {
     }
 
     fn add_jacobian(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) {
-        self.write_jacobian(ctx, jac, self.damping_jacobian != DampingJacobian::Symmetric);
+        self.write_jacobian(ctx, jac, self.damping_jacobian != DampingJacobian::Symmetric, false);
     }
 
     /// The damper's dependence on d̂ included, whatever [`DampingJacobian`] says (none while
     /// the directions are frozen: the frozen force does not have it).
     fn add_exact_jacobian(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) {
-        self.write_jacobian(ctx, jac, true);
+        self.write_jacobian(ctx, jac, true, true);
     }
 
     fn parameters(&self) -> Vec<ForceParameter> {
@@ -393,6 +400,7 @@ impl<const D: usize> Force<D> for HookeanSprings {
     fn remap_particles(&mut self, new_index: &[Option<usize>]) {
         *self.packed.get_mut().unwrap_or_else(PoisonError::into_inner) = None;
         self.frozen.thaw();
+        self.tension.clear();
         self.springs.retain_mut(|s| match (new_index[s.i], new_index[s.j]) {
             (Some(i), Some(j)) => {
                 s.i = i;
@@ -423,6 +431,16 @@ impl<const D: usize> Force<D> for HookeanSprings {
         }
     }
 
+    /// The geometric term of [`Force::add_jacobian`] takes the tension linearized from `x_ref`,
+    /// k(n̄·d − L) with n̄ the direction there (`tension_reference.rs`), or the current one.
+    fn set_tension_reference(&mut self, x_ref: Option<&[[f64; D]]>) -> bool {
+        match x_ref {
+            Some(x) => self.tension.set(&self.springs, x),
+            None => self.tension.clear(),
+        }
+        true
+    }
+
     /// ∂f/∂x̄ of the frozen dampers, −(k_d/ℓ̄)[(u·n̄)(I − n̄n̄ᵀ) + n̄uᵀ(I − n̄n̄ᵀ)] per spring;
     /// nothing when not frozen.
     fn add_damping_reference_jacobian(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) -> bool {
@@ -435,12 +453,14 @@ impl<const D: usize> Force<D> for HookeanSprings {
 }
 
 impl HookeanSprings {
-    /// K (and D) into `jac`; `full_damping` includes the damper's non-symmetric ∂f/∂x.
+    /// K (and D) into `jac`; `full_damping` includes the damper's non-symmetric ∂f/∂x;
+    /// `exact_tension` ignores a held tension reference.
     fn write_jacobian<const D: usize>(
         &self,
         ctx: &EvalContext<'_, D>,
         jac: &mut JacobianWriter<'_, D>,
         full_damping: bool,
+        exact_tension: bool,
     ) {
         let project = jac.project_definite();
         let want_d = jac.wants_damping();
@@ -458,7 +478,8 @@ impl HookeanSprings {
             }
             let inv_l = 1.0 / l;
             let n: [f64; D] = std::array::from_fn(|r| d[r] * inv_l);
-            let mut cross = 1.0 - s.rest_length * inv_l;
+            let mut cross =
+                if exact_tension { 1.0 - s.rest_length * inv_l } else { self.tension.cross(e, s, &d, inv_l) };
             if project && cross < 0.0 {
                 cross = 0.0;
             }

@@ -19,6 +19,7 @@ mod parameter;
 pub(crate) mod serde_array;
 mod spring_kernel;
 mod spring_parameters;
+mod tension_reference;
 mod user;
 mod wind;
 mod zero_length_spring;
@@ -240,6 +241,21 @@ pub trait Force<const D: usize>: Send + Sync {
     /// along n̄).
     fn add_damping_reference_jacobian(&self, ctx: &EvalContext<'_, D>, jac: &mut JacobianWriter<'_, D>) -> bool {
         let _ = (ctx, jac);
+        false
+    }
+
+    /// Takes the tension of the force's geometric stiffness — the term of K that a stretched
+    /// spring's tension τ contributes across its direction, (τ/ℓ)(I − n̂n̂ᵀ) — linearized from
+    /// the reference positions `x_ref` of all particles (the previous Newton iterate), or back
+    /// at the current point (`None`); returns true when the force honors it. The default does
+    /// nothing and returns false. Only [`Force::add_jacobian`] changes (the force, energy and
+    /// [`Force::add_exact_jacobian`] do not): Newton with it is the mixed (primal–dual) Newton
+    /// of nearly inextensible springs, whose tension is not inflated by the second-order stretch
+    /// a transverse move causes (see [`crate::integrator::implicit::NewtonOptions::linearized_tension`]).
+    /// The fixed-step implicit schemes set it between Newton iterations and clear it after the
+    /// solve.
+    fn set_tension_reference(&mut self, x_ref: Option<&[[f64; D]]>) -> bool {
+        let _ = x_ref;
         false
     }
 }

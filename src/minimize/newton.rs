@@ -177,6 +177,7 @@ pub(crate) fn minimize<const D: usize>(
         dense_fraction: DEFAULT_DENSE_FRACTION,
         reuse_linear_factorization: false,
         predicted_convergence: false,
+        stall_limit: 0,
     };
     let mut problem = EnergyProblem { energy, prox, ones: &ws.ones, terms: &mut ws.terms, failed: None };
     let mut stats = SolveStats::default();

@@ -340,6 +340,29 @@ impl<const D: usize> Model<D> {
         changed
     }
 
+    /// Makes the forces' geometric stiffness take its tension linearized from the reference
+    /// positions `x_ref` (flat, `D·n`; kinematic particles are put on their path at `t`), or
+    /// the tension at the current point again (`None`), through
+    /// [`Force::set_tension_reference`]. Only the Jacobians written for the system matrix
+    /// change; O(springs), no allocation once sized. Returns true when some force honors it.
+    pub fn set_tension_reference(&mut self, t: f64, x_ref: Option<&[f64]>) -> bool {
+        let mut honored = false;
+        match x_ref {
+            Some(x) => {
+                let ctx = ctx!(self, t, x, x);
+                for force in &mut self.forces {
+                    honored |= force.set_tension_reference(Some(ctx.x));
+                }
+            }
+            None => {
+                for force in &mut self.forces {
+                    honored |= force.set_tension_reference(None);
+                }
+            }
+        }
+        honored
+    }
+
     /// Recomputes the scene properties (O(number of forces)) and sizes the work buffers.
     fn update_properties(&mut self) {
         self.properties = self.scene_properties();

@@ -19,6 +19,12 @@ pub const CRAWL_LIMIT: usize = 5;
 /// Newton after a full definite step that contracted the residual at least this much.
 const PROJECTED_EXIT_CONTRACTION: f64 = 0.5;
 
+/// Residual, relative to the solve's first, below which Newton asks the problem for its exact
+/// model ([`NonlinearProblem::iterate_moved`] with the iterate as its own previous one): a
+/// problem that linearizes its matrix along the path (springs' mixed tension) converges with
+/// the exact Jacobian, quadratically, once this close to the root.
+const EXACT_MODEL_RESIDUAL: f64 = 1e-4;
+
 /// Contraction ‖g_{k+1}‖/‖g_k‖ above which a residual-searched iteration counts as a crawl.
 const CRAWL_CONTRACTION: f64 = 0.9;
 
@@ -209,6 +215,8 @@ impl Newton {
         let r_first = r;
         let max_iterations = if s.single_iteration { 1 } else { s.max_iterations };
         let mut crawls = 0;
+        let (mut best, mut best_iteration) = (r, 0);
+        let stall_limit = if s.globalization == Globalization::Descent { 0 } else { s.stall_limit };
         let mut failed_update = None;
         // Projected globalization: the global phase takes definite directions on Φ.
         let projecting = s.globalization == Globalization::Projected
@@ -273,6 +281,10 @@ impl Newton {
             if !r_new.is_finite() {
                 return Err(non_finite(NonFiniteQuantity::Residual, iteration, r_new));
             }
+            // Every globalization leaves the previous iterate in `trial`. In the local phase the
+            // model is linearized at the iterate itself: the exact Jacobian, quadratic Newton.
+            let previous = if r_new <= EXACT_MODEL_RESIDUAL * r_first { &self.v } else { &self.trial };
+            problem.iterate_moved(previous, &self.v);
             let contraction = r_new / r;
             self.rate = Some(contraction);
             if projecting {
@@ -302,6 +314,12 @@ impl Newton {
                 return Ok(());
             }
             if crawls >= CRAWL_LIMIT {
+                return Err(self.not_converged(iteration, r, tolerance, failed_update));
+            }
+            if r < best {
+                best = r;
+                best_iteration = iteration;
+            } else if stall_limit > 0 && iteration - best_iteration >= stall_limit {
                 return Err(self.not_converged(iteration, r, tolerance, failed_update));
             }
         }

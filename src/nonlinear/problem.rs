@@ -122,6 +122,17 @@ pub trait NonlinearProblem {
         self.write_matrix(v, true, values);
     }
 
+    /// Newton moved its iterate from `previous` to `current` (after the globalization
+    /// accepted it, before the next matrix is written). A problem whose system matrix is a
+    /// model linearized along the path — e.g. springs whose geometric stiffness takes the
+    /// tension linearized from the previous iterate, the mixed (primal–dual) Newton of nearly
+    /// inextensible springs — updates it here; `previous == current` (Newton passes it once
+    /// the residual is within 1 % of its first value) asks for the exact matrix at `current`.
+    /// The default does nothing.
+    fn iterate_moved(&mut self, previous: &[f64], current: &[f64]) {
+        let _ = (previous, current);
+    }
+
     /// The level below which ‖g‖ at `v` cannot be resolved in floating point (a tolerance
     /// below it passes), estimated with the last assembled matrix; 0 by default.
     fn roundoff_floor(&mut self, v: &[f64], g: &[f64], matrix: AssembledMatrix<'_>) -> f64 {

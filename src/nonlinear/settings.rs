@@ -138,4 +138,9 @@ pub struct NewtonSettings {
     /// when the contraction θ observed earlier with the held factorization gives
     /// θ/(1 − θ)·‖Δv‖ ≤ `update_atol` + `update_rtol`·‖v‖ (CVODE's carried rate).
     pub predicted_convergence: bool,
+    /// Root finding (not [`Globalization::Descent`]): give up (`NotConverged`) once the residual
+    /// has not fallen below its lowest value of the solve for this many iterations, instead of
+    /// running on to `max_iterations` (0: never) — the caller's step halving then starts
+    /// sooner ([`super::Newton`]).
+    pub stall_limit: usize,
 }

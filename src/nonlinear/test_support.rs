@@ -40,5 +40,6 @@ pub(crate) fn newton_settings(globalization: Globalization) -> NewtonSettings {
         dense_fraction: 2.0,
         reuse_linear_factorization: true,
         predicted_convergence: false,
+        stall_limit: 0,
     }
 }

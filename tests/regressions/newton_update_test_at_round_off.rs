@@ -87,6 +87,7 @@ fn settings(update_atol: f64) -> NewtonSettings {
         dense_fraction: 2.0,
         reuse_linear_factorization: false,
         predicted_convergence: false,
+        stall_limit: 0,
     }
 }
 

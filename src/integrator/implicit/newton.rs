@@ -135,7 +135,14 @@ impl NewtonSolver {
         let o = &self.options;
         let settings = QuasiNewtonSettings { residual_rtol: o.residual_rtol, residual_atol: o.residual_atol, ..qs };
         let variational = true;
-        let mut adapter = ParticleProblem { model, eval: &mut self.eval, problem, damping_assemblies: 0, variational };
+        let mut adapter = ParticleProblem {
+            model,
+            eval: &mut self.eval,
+            problem,
+            damping_assemblies: 0,
+            variational,
+            linearized_tension: false,
+        };
         let mut s = SolveStats::default();
         let result = self.quasi.solve(&mut adapter, guess, &settings, &mut s);
         stats.damping_assemblies += adapter.damping_assemblies;
@@ -183,6 +190,7 @@ impl NewtonSolver {
             dense_fraction: o.dense_fraction,
             reuse_linear_factorization: o.reuse_linear_factorization,
             predicted_convergence: o.predicted_convergence,
+            stall_limit: o.stall_limit,
         }
     }
 
@@ -201,9 +209,28 @@ impl NewtonSolver {
         }
         let settings = self.settings(problem);
         let variational = ParticleProblem::merit_potential(model);
-        let mut adapter = ParticleProblem { model, eval: &mut self.eval, problem, damping_assemblies: 0, variational };
+        let linearized_tension = self.options.linearized_tension && !problem.single_iteration;
+        if linearized_tension {
+            // The first matrix takes the tension linearized from x(0) = x̂ (x_n for backward
+            // Euler): the step's first move is a Newton move like the later ones.
+            self.eval.set_base_point(problem);
+            model.set_tension_reference(problem.t_eval, Some(&self.eval.x));
+        }
+        let mut adapter = ParticleProblem {
+            model,
+            eval: &mut self.eval,
+            problem,
+            damping_assemblies: 0,
+            variational,
+            linearized_tension,
+        };
         let mut s = SolveStats::default();
         let result = self.newton.solve(&mut adapter, guess, &settings, &mut s);
+        if linearized_tension {
+            // Every Jacobian outside this solve (gradients, the next solve's first matrix) is
+            // the exact one.
+            adapter.model.set_tension_reference(problem.t_eval, None);
+        }
         stats.damping_assemblies += adapter.damping_assemblies;
         add_solve_stats(stats, &s);
         self.quasi_used = false;

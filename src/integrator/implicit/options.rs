@@ -168,6 +168,25 @@ pub struct NewtonOptions {
     /// 31, 2005, §2.1). Saves one force evaluation per converged step; default false (the
     /// variable-order BDF sets it: its error estimate sees what such a step leaves).
     pub predicted_convergence: bool,
+    /// Mixed (primal–dual) Newton for stiff springs (default false): between Newton
+    /// iterations, the geometric stiffness of each spring — the (τ/ℓ)(I − n̂n̂ᵀ) term of K —
+    /// takes the tension linearized along the last update, τ = k(n̄·d − L) with n̄ the spring's
+    /// direction at the previous iterate, instead of k(ℓ − L) at the current one, which a
+    /// transverse move inflates by its second-order stretch (see
+    /// [`crate::force::Force::set_tension_reference`]). The residual, the potential and the
+    /// tolerances are unchanged; the first matrix of a solve takes the tension linearized from
+    /// x(0) = x̂ (x_n for backward Euler). Near the root the two tensions agree to O(k·|Δx|²),
+    /// so the local convergence stays quadratic. Fixed-step solves of more than one iteration
+    /// only (linearized schemes take the exact matrix).
+    pub linearized_tension: bool,
+    /// Give up a Newton solve once its residual has not fallen below the lowest value it
+    /// reached for this many iterations (default 0: never), instead of running on to
+    /// `max_iterations` — with `adaptive_halving` the halved step starts sooner. On the damped
+    /// 32×32 cloth at h = 1/30 a second step's solve wandered 40 iterations before its
+    /// halving (12: 9.23 Newton iterations per step over 1 s against 9.50), but on the 12×12
+    /// one at h = 0.1 a solve that would have converged in 22 was halved (93 iterations over
+    /// 1 s against 77): opt-in.
+    pub stall_limit: usize,
 }
 
 chainable_setters!(NewtonOptions {
@@ -191,6 +210,8 @@ chainable_setters!(NewtonOptions {
     trust_region: bool,
     solver: NonlinearSolverKind,
     predicted_convergence: bool,
+    linearized_tension: bool,
+    stall_limit: usize,
 });
 
 impl Default for NewtonOptions {
@@ -216,6 +237,8 @@ impl Default for NewtonOptions {
             trust_region: false,
             solver: NonlinearSolverKind::Newton,
             predicted_convergence: false,
+            linearized_tension: false,
+            stall_limit: 0,
         }
     }
 }

@@ -84,6 +84,13 @@ impl Evaluator {
         }
     }
 
+    /// Puts x(0) = x̂ into the flat position buffer (velocities untouched).
+    pub(crate) fn set_base_point(&mut self, p: &NewtonProblem<'_>) {
+        for (k, &i) in self.dofs.full_indices().iter().enumerate() {
+            self.x[i] = p.x_hat[k];
+        }
+    }
+
     /// g(v) into `g`; returns ‖g‖ (see [`super::NewtonOptions`] for the norm).
     pub(crate) fn residual<const D: usize>(
         &mut self,
@@ -133,6 +140,9 @@ pub(crate) struct ParticleProblem<'a, 'p, const D: usize> {
     /// The incremental potential is the line search's merit function (see
     /// [`ParticleProblem::merit_potential`]).
     pub(crate) variational: bool,
+    /// The springs' geometric stiffness takes the tension linearized from the previous
+    /// iterate ([`super::NewtonOptions::linearized_tension`]).
+    pub(crate) linearized_tension: bool,
 }
 
 impl<const D: usize> ParticleProblem<'_, '_, D> {
@@ -243,6 +253,19 @@ impl<const D: usize> NonlinearProblem for ParticleProblem<'_, '_, D> {
     /// cancel (the x term is dropped when c_x = 0, the u term when c_v = 0 or nothing depends on
     /// v), at the last evaluated x, u. A tolerance below it could never be met (e.g. an
     /// absolute tolerance of 0 on a scene at rest).
+    /// With [`super::NewtonOptions::linearized_tension`], the reference of the springs'
+    /// geometric stiffness becomes x(`previous`) (then x is put back at `current`, where the
+    /// round-off floor reads it).
+    fn iterate_moved(&mut self, previous: &[f64], current: &[f64]) {
+        if !self.linearized_tension {
+            return;
+        }
+        let p = self.problem;
+        self.eval.set_point(p, previous);
+        self.model.set_tension_reference(p.t_eval, Some(&self.eval.x));
+        self.eval.set_point(p, current);
+    }
+
     fn roundoff_floor(&mut self, v: &[f64], g: &[f64], a: AssembledMatrix<'_>) -> f64 {
         let p = self.problem;
         let dofs = &self.eval.dofs;
