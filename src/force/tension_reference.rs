@@ -68,3 +68,50 @@ impl TensionReference {
         current
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spring(rest_length: f64) -> HookeanSpring {
+        HookeanSpring { i: 0, j: 1, stiffness: 1e6, rest_length, damping: 0.0 }
+    }
+
+    #[test]
+    fn the_reference_gives_the_linearized_tension_and_the_current_one_at_itself() {
+        let s = spring(1.0);
+        let mut t = TensionReference::default();
+        // Without a reference: the current coefficient 1 − L/ℓ.
+        let d = [0.0, 1.1, 0.0];
+        assert_eq!(t.cross(0, &s, &d, 1.0 / 1.1), 1.0 - 1.0 / 1.1);
+        // Reference along y with length 1.05; the spring then moves transversally by 0.3.
+        t.set(&[s], &[[0.0, 1.05, 0.0], [0.0; 3]]);
+        let moved = [0.3, 1.05, 0.0];
+        let l: f64 = (0.3f64 * 0.3 + 1.05 * 1.05).sqrt();
+        // Linearized tension: n̄·d − L = 0.05 (the second-order stretch ℓ − 1.05 ≈ 0.042 left out).
+        let c = t.cross(0, &s, &moved, 1.0 / l);
+        assert!((c - 0.05 / l).abs() < 1e-15, "{c}");
+        assert!(c < 1.0 - 1.0 / l);
+        // A reference at the current point is the current coefficient.
+        t.set(&[s], &[moved, [0.0; 3]]);
+        let exact = 1.0 - 1.0 / l;
+        assert!((t.cross(0, &s, &moved, 1.0 / l) - exact).abs() < 1e-15);
+        // Cleared: the current coefficient again.
+        t.clear();
+        assert_eq!(t.cross(0, &s, &moved, 1.0 / l), exact);
+    }
+
+    #[test]
+    fn a_stretched_spring_is_never_made_compressed_and_a_compressed_one_is_unchanged() {
+        let s = spring(1.0);
+        let mut t = TensionReference::default();
+        // Stretched to 1.01 but turned by 90° from its reference: n̄·d − L = −1, clamped to 0.
+        t.set(&[s], &[[1.0, 0.0, 0.0], [0.0; 3]]);
+        assert_eq!(t.cross(0, &s, &[0.0, 1.01, 0.0], 1.0 / 1.01), 0.0);
+        // Compressed (ℓ = 0.9 < L): the current, negative coefficient, whatever the reference.
+        assert_eq!(t.cross(0, &s, &[0.9, 0.0, 0.0], 1.0 / 0.9), 1.0 - 1.0 / 0.9);
+        // Coincident reference endpoints carry no direction: the current coefficient.
+        t.set(&[s], &[[0.0; 3], [0.0; 3]]);
+        assert_eq!(t.cross(0, &s, &[0.0, 1.01, 0.0], 1.0 / 1.01), 1.0 - 1.0 / 1.01);
+    }
+}

@@ -723,6 +723,141 @@ mod tests {
         }
     }
 
+    /// [`Cubic`] recording the solver's [`NonlinearProblem::iterate_moved`] calls.
+    struct Recording {
+        cubic: Cubic,
+        moves: Vec<(Vec<f64>, Vec<f64>, f64)>,
+    }
+
+    impl NonlinearProblem for Recording {
+        fn len(&self) -> usize {
+            self.cubic.len()
+        }
+        fn weights(&self) -> &[f64] {
+            self.cubic.weights()
+        }
+        fn residual(&mut self, v: &[f64], g: &mut [f64]) -> f64 {
+            self.cubic.residual(v, g)
+        }
+        fn is_linear(&self) -> bool {
+            false
+        }
+        fn is_symmetric(&self) -> bool {
+            true
+        }
+        fn has_potential(&self) -> bool {
+            true
+        }
+        fn potential(&mut self, v: &[f64]) -> f64 {
+            self.cubic.potential(v)
+        }
+        fn pattern(&mut self) -> MatrixPattern<'_> {
+            self.cubic.pattern()
+        }
+        fn matrix_key(&self) -> MatrixKey {
+            self.cubic.matrix_key()
+        }
+        fn write_matrix(&mut self, v: &[f64], project: bool, values: &mut [f64]) {
+            self.cubic.write_matrix(v, project, values)
+        }
+        fn iterate_moved(&mut self, previous: &[f64], current: &[f64]) {
+            let mut g = vec![0.0; current.len()];
+            let r = self.cubic.residual(current, &mut g);
+            self.moves.push((previous.to_vec(), current.to_vec(), r));
+        }
+    }
+
+    #[test]
+    fn each_update_is_reported_and_the_local_phase_asks_for_the_exact_model() {
+        let mut p = Recording { cubic: Cubic::new(8, 4.0), moves: Vec::new() };
+        let mut newton = Newton::new();
+        let mut stats = SolveStats::default();
+        newton.solve(&mut p, &[0.0; 8], &settings(Globalization::Merit), &mut stats).unwrap();
+        // One report per iteration, each from the iterate the last one reached.
+        assert_eq!(p.moves.len(), stats.iterations, "{stats:?}");
+        let r0 = stats.residuals.as_slice()[0];
+        let mut last = vec![0.0; 8];
+        for (previous, current, r) in &p.moves {
+            let local = *r <= EXACT_MODEL_RESIDUAL * r0;
+            // Far from the root the previous iterate; in the local phase the iterate itself.
+            assert_eq!(previous, if local { current } else { &last }, "r = {r:e}, r0 = {r0:e}");
+            last.clone_from(current);
+        }
+        assert_eq!(&last[..], newton.solution());
+        assert!(p.moves.first().is_some_and(|m| m.2 > EXACT_MODEL_RESIDUAL * r0), "no global phase: {stats:?}");
+        assert!(p.moves.last().is_some_and(|m| m.0 == m.1), "no local phase: {stats:?}");
+    }
+
+    /// g(v) = v² + 1 in one unknown: no root, so Newton's residual never stays down.
+    struct NoRoot {
+        weights: Vec<f64>,
+        pattern: (Vec<usize>, Vec<usize>, Vec<usize>),
+    }
+
+    impl NonlinearProblem for NoRoot {
+        fn len(&self) -> usize {
+            1
+        }
+        fn weights(&self) -> &[f64] {
+            &self.weights
+        }
+        fn residual(&mut self, v: &[f64], g: &mut [f64]) -> f64 {
+            g[0] = v[0] * v[0] + 1.0;
+            g[0].abs()
+        }
+        fn is_linear(&self) -> bool {
+            false
+        }
+        fn is_symmetric(&self) -> bool {
+            true
+        }
+        fn pattern(&mut self) -> MatrixPattern<'_> {
+            let (c, r, d) = &self.pattern;
+            MatrixPattern {
+                layout_version: 1,
+                symbolic_version: 1,
+                dim: 1,
+                coupled_dim: 1,
+                coupled_nnz: 1,
+                block: 1,
+                col_offsets: c,
+                row_indices: r,
+                diagonal: d,
+            }
+        }
+        fn matrix_key(&self) -> MatrixKey {
+            MatrixKey { structure: 1, parameters: [1.0, 1.0] }
+        }
+        fn write_matrix(&mut self, v: &[f64], _project: bool, values: &mut [f64]) {
+            values[0] = 2.0 * v[0];
+        }
+    }
+
+    #[test]
+    fn a_stalled_solve_gives_up_after_the_stall_limit() {
+        for limit in [0, 3, 6] {
+            let mut p = NoRoot { weights: vec![1.0], pattern: tridiagonal_pattern(1) };
+            let s = NewtonSettings { stall_limit: limit, ..settings(Globalization::None) };
+            let mut stats = SolveStats::default();
+            let err = Newton::new().solve(&mut p, &[0.7], &s, &mut stats).unwrap_err();
+            let NonlinearError::NotConverged { iterations, .. } = err else { panic!("{err:?}") };
+            let r = stats.residuals.as_slice();
+            if limit == 0 {
+                assert_eq!(iterations, s.max_iterations, "{r:?}");
+                continue;
+            }
+            // It stopped the first time `limit` iterations in a row left the lowest residual
+            // (the history's minimum over the earlier ones) unbeaten.
+            assert!(iterations < s.max_iterations, "{r:?}");
+            let best = r[..=iterations - limit].iter().copied().fold(f64::INFINITY, f64::min);
+            assert!(r[iterations - limit + 1..=iterations].iter().all(|&x| x >= best), "limit {limit}: {r:?}");
+            for k in limit..iterations {
+                let best = r[..=k - limit].iter().copied().fold(f64::INFINITY, f64::min);
+                assert!(r[k - limit + 1..=k].iter().any(|&x| x < best), "limit {limit} stopped late at {k}: {r:?}");
+            }
+        }
+    }
+
     #[test]
     fn a_linear_problem_reuses_its_factorization() {
         let mut p = Cubic::new(6, 0.0);
