@@ -4,14 +4,15 @@
 //! ```text
 //! cargo run --release --example implicit_cloth -- [n=81] [frames=30] [rtol=1e-8] [max_iterations=40] \
 //!     [project_definite=0] [line_search=1] [projected_newton=default] [trust_region=default] \
-//!     [predictor=0] [budget=0]
+//!     [predictor=0] [budget=0] [linearized_tension=default] [stall_limit=default]
 //! ```
 //! (`project_definite`, `line_search`, `projected_newton` and `trust_region` are the
 //! [`NewtonOptions`] fields of those names, 0 or 1; `projected_newton` and `trust_region` are
 //! left at their defaults unless given; `predictor` 0 starts Newton from v₀, 1 from
 //! `Predictor::LINEAR`; `budget` > 0 runs the budgeted quasi-Newton mode instead of Newton,
 //! [`NonlinearSolverKind::QuasiNewton`] with that many iterations per frame;
-//! `examples/budgeted_cloth.rs` measures it in full.) The last line also times one
+//! `examples/budgeted_cloth.rs` measures it in full; `linearized_tension` (0 or 1) and
+//! `stall_limit` are the [`NewtonOptions`] fields.) The last line also times one
 //! factorization + solve of the run's last Newton matrix by the library's direct solver (faer's
 //! Cholesky, or LDLᵀ when indefinite; best of 3) and prints the frame time as a multiple of it.
 //! The cloth is the one of the tests and the README's implicit figures,
@@ -39,6 +40,9 @@ fn main() {
     let trust_region = arg(7, f64::from(u8::from(NewtonOptions::default().trust_region))) != 0.0;
     let predictor = if arg(8, 0.0) != 0.0 { Predictor::LINEAR } else { Predictor::Start };
     let budget = arg(9, 0.0) as usize;
+    let defaults = NewtonOptions::default();
+    let linearized_tension = arg(10, f64::from(u8::from(defaults.linearized_tension))) != 0.0;
+    let stall_limit = arg(11, defaults.stall_limit as f64) as usize;
     let solver = if budget > 0 { NonlinearSolverKind::quasi_newton(budget) } else { NonlinearSolverKind::Newton };
     let h = 1.0 / 30.0;
 
@@ -58,11 +62,14 @@ fn main() {
         .projected_newton(projected_newton)
         .trust_region(trust_region)
         .adaptive_halving(true)
-        .solver(solver);
+        .solver(solver)
+        .linearized_tension(linearized_tension)
+        .stall_limit(stall_limit);
     let mut be = BackwardEuler::new(options).with_predictor(predictor);
     println!(
         "cloth {n}x{n} ({} particles, {} unknowns), k = 1e6 N/m, h = 1/30 s, relative residual {rtol:e}, \
-         projected Newton {projected_newton}, trust region {trust_region}, predictor {predictor:?}, solver {solver:?}",
+         projected Newton {projected_newton}, trust region {trust_region}, predictor {predictor:?}, solver {solver:?}, \
+         linearized tension {linearized_tension}, stall limit {stall_limit}",
         sys.len(),
         3 * (sys.len() - 2)
     );

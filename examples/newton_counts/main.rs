@@ -103,14 +103,18 @@ fn main() {
     let modes = args.get(1).map(String::as_str).unwrap_or("default,gmres");
     for name in modes.split(',') {
         // Suffixes: `-mixed` turns NewtonOptions::linearized_tension (mixed Newton) on,
-        // `-primal` off (the default), `-stall` sets NewtonOptions::stall_limit to 12 (default 0: off).
+        // `-primal` off (the default), `-stall` sets NewtonOptions::stall_limit to 12 (default 0: off), `-full` turns
+        // NewtonOptions::line_search off (full Newton steps).
         let defaults = NewtonOptions::default();
         let (mut mode, mut mixed, mut stall) = (name, defaults.linearized_tension, defaults.stall_limit);
+        let mut line_search = defaults.line_search;
         loop {
             if let Some(base) = mode.strip_suffix("-primal") {
                 (mode, mixed) = (base, false);
             } else if let Some(base) = mode.strip_suffix("-mixed") {
                 (mode, mixed) = (base, true);
+            } else if let Some(base) = mode.strip_suffix("-full") {
+                (mode, line_search) = (base, false);
             } else if let Some(base) = mode.strip_suffix("-stall") {
                 (mode, stall) = (base, 12);
             } else {
@@ -152,7 +156,8 @@ fn main() {
             .projected_newton(projected)
             .trust_region(trust)
             .linearized_tension(mixed)
-            .stall_limit(stall);
+            .stall_limit(stall)
+            .line_search(line_search);
         if which == "all" || which == "chain" {
             for h in [0.1, 1.0 / 30.0, 0.01] {
                 run(&format!("chain {name}"), scenes::damped_chain(jacobian), h, 1.0, options, predictor);

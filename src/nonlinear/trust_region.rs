@@ -31,7 +31,7 @@
 
 use std::time::Instant;
 
-use super::newton::{Newton, SHIFTS};
+use super::newton::{Newton, EXACT_MODEL_RESIDUAL, SHIFTS};
 use super::{
     Globalization, LinearSolverChoice, NewtonSettings, NonFiniteQuantity, NonlinearError, NonlinearProblem, SolveStats,
 };
@@ -204,6 +204,10 @@ impl Newton {
                     tolerance,
                 });
             }
+            // As in the line-search driver: the model from the previous iterate (left in
+            // `trial`), the exact one in the local phase.
+            let previous = if r_new <= EXACT_MODEL_RESIDUAL * r_first { &self.v } else { &self.trial };
+            problem.iterate_moved(previous, &self.v);
             let contraction = r_new / r;
             r = r_new;
             let residual_passes = r <= tolerance;

@@ -207,14 +207,24 @@ impl NewtonSolver {
         if self.eval.dofs.is_empty() {
             return Ok(());
         }
-        let settings = self.settings(problem);
+        let mut settings = self.settings(problem);
         let variational = ParticleProblem::merit_potential(model);
-        let linearized_tension = self.options.linearized_tension && !problem.single_iteration;
+        // Symmetric problems only: with exact-direction dampers (non-symmetric, GMRES) the mixed
+        // model took 13.1 Newton iterations per step on the damped chain at h = 0.1 against 9.7.
+        let symmetric = model.properties().symmetric;
+        let mut linearized_tension = self.options.linearized_tension && !problem.single_iteration && symmetric;
         if linearized_tension {
             // The first matrix takes the tension linearized from x(0) = x̂ (x_n for backward
             // Euler): the step's first move is a Newton move like the later ones.
             self.eval.set_base_point(problem);
-            model.set_tension_reference(problem.t_eval, Some(&self.eval.x));
+            linearized_tension = model.set_tension_reference(problem.t_eval, Some(&self.eval.x));
+            if linearized_tension && settings.globalization == Globalization::Merit {
+                // Mixed Newton takes full steps: a search on the primal Φ or ‖g‖ refuses the
+                // transverse moves whose stretch the mixed model rightly ignores (damped 32×32
+                // cloth, h = 1/30: 6.67 Newton iterations per step with full steps, 8.7–12.9
+                // with the merit search, `examples/newton_counts`).
+                settings.globalization = Globalization::None;
+            }
         }
         let mut adapter = ParticleProblem {
             model,

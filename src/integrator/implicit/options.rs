@@ -168,7 +168,7 @@ pub struct NewtonOptions {
     /// 31, 2005, §2.1). Saves one force evaluation per converged step; default false (the
     /// variable-order BDF sets it: its error estimate sees what such a step leaves).
     pub predicted_convergence: bool,
-    /// Mixed (primal–dual) Newton for stiff springs (default false): between Newton
+    /// Mixed (primal–dual) Newton for stiff springs (default true): between Newton
     /// iterations, the geometric stiffness of each spring — the (τ/ℓ)(I − n̂n̂ᵀ) term of K —
     /// takes the tension linearized along the last update, τ = k(n̄·d − L) with n̄ the spring's
     /// direction at the previous iterate, instead of k(ℓ − L) at the current one, which a
@@ -177,7 +177,16 @@ pub struct NewtonOptions {
     /// tolerances are unchanged; the first matrix of a solve takes the tension linearized from
     /// x(0) = x̂ (x_n for backward Euler). Near the root the two tensions agree to O(k·|Δx|²),
     /// so the local convergence stays quadratic. Fixed-step solves of more than one iteration
-    /// only (linearized schemes take the exact matrix).
+    /// only (linearized schemes take the exact matrix), on scenes whose system matrix is
+    /// symmetric (with exact-direction dampers, `DampingJacobian::Full`, the damped chain at
+    /// h = 0.1 took 13.1 iterations per step against 9.7 primal). On a scene with springs and the
+    /// default `line_search` (without `trust_region` or `projected_newton`), mixed Newton
+    /// takes **full steps**: a search on the primal merit (Φ or ‖g‖) refuses the transverse
+    /// moves whose second-order stretch the mixed model ignores, and a solve that does not
+    /// converge is halved like any other. Measured over 1 s of backward Euler
+    /// (`cargo run --release --example newton_counts -- all default,default-primal`, docs/newton-counts.txt):
+    /// damped chain 5.00 / 4.07 / 3.04 Newton iterations per step at h = 0.1 / 1/30 / 0.01
+    /// (6.40 / 4.67 / 3.19 primal), damped 16×16 cloth 4.60 (5.73), 32×32 cloth 6.67 (9.50).
     pub linearized_tension: bool,
     /// Give up a Newton solve once its residual has not fallen below the lowest value it
     /// reached for this many iterations (default 0: never), instead of running on to
@@ -237,7 +246,7 @@ impl Default for NewtonOptions {
             trust_region: false,
             solver: NonlinearSolverKind::Newton,
             predicted_convergence: false,
-            linearized_tension: false,
+            linearized_tension: true,
             stall_limit: 0,
         }
     }

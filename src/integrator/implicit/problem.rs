@@ -261,6 +261,11 @@ impl<const D: usize> NonlinearProblem for ParticleProblem<'_, '_, D> {
             return;
         }
         let p = self.problem;
+        if previous == current {
+            // The exact model.
+            self.model.set_tension_reference(p.t_eval, None);
+            return;
+        }
         self.eval.set_point(p, previous);
         self.model.set_tension_reference(p.t_eval, Some(&self.eval.x));
         self.eval.set_point(p, current);
