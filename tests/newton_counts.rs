@@ -31,12 +31,12 @@ fn iterations_per_step(mut sys: ParticleSystem<3>, mut be: BackwardEuler, h: f64
 #[test]
 fn damped_cloth_at_animation_steps_needs_few_newton_iterations() {
     // 16×16 damped cloth, h = 1/30, 1 s, default options and springs (the frozen dashpot since
-    // session 6; mixed Newton since session 7): 4.60 measured, 5.73 primal (issue target 6);
-    // with exact-direction dampers 8.10 (8.70 with
+    // session 6): 5.73 measured (issue target 6; 4.77 with mixed Newton); with exact-direction
+    // dampers 8.10 (8.70 with
     // the projected preconditioner, 11.4 before the globalization fix).
     let sys = scenes::damped_cloth(16, 1e4, None);
     let per_step = iterations_per_step(sys, BackwardEuler::default(), 1.0 / 30.0, 1.0);
-    assert!(per_step <= 6.7, "{per_step:.2} Newton iterations per step (4.60 measured)");
+    assert!(per_step <= 6.7, "{per_step:.2} Newton iterations per step (5.73 measured)");
     let full = scenes::damped_cloth(16, 1e4, Some(stiff::force::DampingJacobian::Full));
     let per_step = iterations_per_step(full, BackwardEuler::default(), 1.0 / 30.0, 1.0);
     assert!(per_step <= 9.1, "exact-direction dampers: {per_step:.2} Newton iterations per step (8.10 measured)");
@@ -57,10 +57,10 @@ fn extrapolating_predictor_on_the_damped_cloth_stays_bounded() {
 #[test]
 fn damped_chain_counts_stay_at_their_targets() {
     // The damped chain (k = 1e5, k_d = 100, 0.01 kg), default springs (frozen dashpot):
-    // 5.00 / 4.07 / 3.04 at h = 0.1 / 1/30 / 0.01 measured with mixed Newton (6.40 / 4.67 / 3.19
-    // primal; issue targets 8 / 6 / 4; 9.70 /
+    // 6.40 / 4.67 / 3.19 at h = 0.1 / 1/30 / 0.01 measured (5.20 / 4.20 / 3.05 with mixed Newton;
+    // issue targets 8 / 6 / 4; 9.70 /
     // 5.53 / 3.60 with exact-direction dampers, 121 / 43 / 12 with the symmetric Jacobian).
-    for (h, measured, bound) in [(0.1, 5.00, 7.4), (1.0 / 30.0, 4.07, 5.7), (0.01, 3.04, 4.0)] {
+    for (h, measured, bound) in [(0.1, 6.40, 7.4), (1.0 / 30.0, 4.67, 5.7), (0.01, 3.19, 4.0)] {
         let per_step = iterations_per_step(scenes::damped_chain(None), BackwardEuler::default(), h, 1.0);
         assert!(per_step <= bound, "h = {h}: {per_step:.2} Newton iterations per step ({measured} measured)");
     }
@@ -103,25 +103,27 @@ fn iterations_of_each_step(mut sys: ParticleSystem<3>, mut be: BackwardEuler, h:
 
 #[test]
 fn mixed_newton_meets_the_large_cloth_near_its_target() {
-    // The damped 32×32 cloth, h = 1/30, 1 s, default options (mixed Newton with full steps since
-    // session 7): 6.67 Newton iterations per step measured, no halving (issue target 6); primal
-    // Newton with the line search took 9.50 (one halving), and its steps 0–4 alone 126.
-    let per_step = iterations_per_step(scenes::damped_cloth(32, 1e4, None), BackwardEuler::default(), 1.0 / 30.0, 1.0);
-    assert!(per_step <= 7.7, "{per_step:.2} Newton iterations per step (6.67 measured, 9.50 primal)");
+    // The damped 32×32 cloth, h = 1/30, 1 s, with NewtonOptions::linearized_tension (mixed
+    // Newton, full steps): 7.00 Newton iterations per step measured, no halving (issue target
+    // 6); primal Newton with the line search (the default) takes 9.50 (one halving), its steps
+    // 0–4 alone 126.
+    let mixed = BackwardEuler::new(NewtonOptions::default().linearized_tension(true));
+    let per_step = iterations_per_step(scenes::damped_cloth(32, 1e4, None), mixed, 1.0 / 30.0, 1.0);
+    assert!(per_step <= 7.7, "{per_step:.2} Newton iterations per step (7.00 measured, 9.50 primal)");
 }
 
 #[test]
 fn mixed_newton_saves_iterations_on_the_damped_cloth_and_chain() {
-    // NewtonOptions::linearized_tension (mixed Newton, the default since session 7: the springs'
-    // geometric stiffness takes the tension linearized along the last update, full steps).
+    // NewtonOptions::linearized_tension (mixed Newton, opt-in: the springs' geometric stiffness
+    // takes the tension linearized along the last update, full steps).
     // Measured with `examples/newton_counts -- all default,default-primal` (docs/newton-counts.txt,
-    // session 7): 16×16 cloth 4.60 against 5.73 primal, chain at h = 0.1 5.00 against 6.40. The
+    // session 7): 16×16 cloth 4.77 against 5.73 primal, chain at h = 0.1 5.20 against 6.40. The
     // bounds sit between the two, so the test fails when the option stops reaching the springs.
     let mixed = || BackwardEuler::new(NewtonOptions::default().linearized_tension(true));
     let cloth = iterations_per_step(scenes::damped_cloth(16, 1e4, None), mixed(), 1.0 / 30.0, 1.0);
-    assert!(cloth <= 5.2, "16×16 cloth: {cloth:.2} Newton iterations per step (4.60 measured, 5.73 primal)");
+    assert!(cloth <= 5.2, "16×16 cloth: {cloth:.2} Newton iterations per step (4.77 measured, 5.73 primal)");
     let chain = iterations_per_step(scenes::damped_chain(None), mixed(), 0.1, 1.0);
-    assert!(chain <= 5.8, "chain h = 0.1: {chain:.2} Newton iterations per step (5.00 measured, 6.40 primal)");
+    assert!(chain <= 5.8, "chain h = 0.1: {chain:.2} Newton iterations per step (5.20 measured, 6.40 primal)");
 }
 
 #[test]
@@ -130,8 +132,8 @@ fn a_stalled_solve_is_halved_before_its_iteration_limit() {
     // its first attempt runs to max_iterations = 40 before the halving (50 iterations in all,
     // measured with `NEWTON_TRACE=1 examples/newton_counts -- cloth32 default,default-stall`);
     // with a stall limit of 12 the attempt gives up early (42 in all).
-    // Primal Newton with the line search (mixed Newton's full steps do not wander there).
-    let primal = NewtonOptions::default().linearized_tension(false);
+    // Primal Newton with the line search, the default (mixed Newton's full steps do not wander here).
+    let primal = NewtonOptions::default();
     let h = 1.0 / 30.0;
     let off = iterations_of_each_step(scenes::damped_cloth(32, 1e4, None), BackwardEuler::new(primal), h, 2.0 * h);
     let stall = BackwardEuler::new(primal.stall_limit(12));

@@ -23,7 +23,7 @@ const PROJECTED_EXIT_CONTRACTION: f64 = 0.5;
 /// model ([`NonlinearProblem::iterate_moved`] with the iterate as its own previous one): a
 /// problem that linearizes its matrix along the path (springs' mixed tension) converges with
 /// the exact Jacobian, quadratically, once this close to the root.
-pub(super) const EXACT_MODEL_RESIDUAL: f64 = 1e-4;
+pub(super) const EXACT_MODEL_RESIDUAL: f64 = 1e-2;
 
 /// Contraction ‖g_{k+1}‖/‖g_k‖ above which a residual-searched iteration counts as a crawl.
 const CRAWL_CONTRACTION: f64 = 0.9;

@@ -221,7 +221,7 @@ impl NewtonSolver {
             if linearized_tension && settings.globalization == Globalization::Merit {
                 // Mixed Newton takes full steps: a search on the primal Φ or ‖g‖ refuses the
                 // transverse moves whose stretch the mixed model rightly ignores (damped 32×32
-                // cloth, h = 1/30: 6.67 Newton iterations per step with full steps, 8.7–12.9
+                // cloth, h = 1/30: 7.00 Newton iterations per step with full steps, 8.7–12.9
                 // with the merit search, `examples/newton_counts`).
                 settings.globalization = Globalization::None;
             }

@@ -168,7 +168,7 @@ pub struct NewtonOptions {
     /// 31, 2005, §2.1). Saves one force evaluation per converged step; default false (the
     /// variable-order BDF sets it: its error estimate sees what such a step leaves).
     pub predicted_convergence: bool,
-    /// Mixed (primal–dual) Newton for stiff springs (default true): between Newton
+    /// Mixed (primal–dual) Newton for stiff springs (default false): between Newton
     /// iterations, the geometric stiffness of each spring — the (τ/ℓ)(I − n̂n̂ᵀ) term of K —
     /// takes the tension linearized along the last update, τ = k(n̄·d − L) with n̄ the spring's
     /// direction at the previous iterate, instead of k(ℓ − L) at the current one, which a
@@ -184,9 +184,14 @@ pub struct NewtonOptions {
     /// takes **full steps**: a search on the primal merit (Φ or ‖g‖) refuses the transverse
     /// moves whose second-order stretch the mixed model ignores, and a solve that does not
     /// converge is halved like any other. Measured over 1 s of backward Euler
-    /// (`cargo run --release --example newton_counts -- all default,default-primal`, docs/newton-counts.txt):
-    /// damped chain 5.00 / 4.07 / 3.04 Newton iterations per step at h = 0.1 / 1/30 / 0.01
-    /// (6.40 / 4.67 / 3.19 primal), damped 16×16 cloth 4.60 (5.73), 32×32 cloth 6.67 (9.50).
+    /// (`cargo run --release --example newton_counts -- all default,default-mixed`, docs/newton-counts.txt):
+    /// damped chain 5.20 / 4.20 / 3.05 Newton iterations per step at h = 0.1 / 1/30 / 0.01
+    /// (6.40 / 4.67 / 3.19 primal), damped 16×16 cloth 4.77 (5.73), 32×32 cloth 7.00 (9.50).
+    /// Not the default: without a merit test the full steps can end on another root of the
+    /// step's equations than the globalized solvers' — on the undamped 16×16 cloth at h = 1/30
+    /// (tests/trust_region.rs's scene) the second step's root is 2 cm/s from the one the line
+    /// search and the trust region both reach (a saddle of the incremental potential, not its
+    /// minimizer, when the sheet buckles).
     pub linearized_tension: bool,
     /// Give up a Newton solve once its residual has not fallen below the lowest value it
     /// reached for this many iterations (default 0: never), instead of running on to
@@ -246,7 +251,7 @@ impl Default for NewtonOptions {
             trust_region: false,
             solver: NonlinearSolverKind::Newton,
             predicted_convergence: false,
-            linearized_tension: true,
+            linearized_tension: false,
             stall_limit: 0,
         }
     }
