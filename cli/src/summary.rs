@@ -82,6 +82,20 @@ pub fn print(r: &RunReport, w: &mut impl Write) -> io::Result<()> {
             s.unconverged_solves, s.last_residual, s.last_residual_tolerance
         )?;
     }
+    if s.budget_extensions > 0 {
+        writeln!(
+            w,
+            "  budget     {} steps refused by the energy guard continued for another budget",
+            s.budget_extensions
+        )?;
+    }
+    if s.budget_restarts > 0 {
+        writeln!(
+            w,
+            "  budget     {} BDF2 steps refused by the energy guard retried as backward Euler",
+            s.budget_restarts
+        )?;
+    }
     writeln!(w, "energy [J]    {:>14}{:>14}{:>14}{:>14}", "kinetic", "potential", "dissipated", "balance")?;
     energy_row(w, "t = 0", &r.energy_start)?;
     energy_row(w, &format!("t = {}", Num(r.t)), &r.energy)?;
