@@ -175,8 +175,14 @@ impl NewtonSolver {
         }
         let o = &self.options;
         let settings = QuasiNewtonSettings { residual_rtol: o.residual_rtol, residual_atol: o.residual_atol, ..qs };
-        let mut adapter =
-            ParticleProblem { model, eval: &mut self.eval, problem, damping_assemblies: 0, variational: true };
+        let mut adapter = ParticleProblem {
+            model,
+            eval: &mut self.eval,
+            problem,
+            damping_assemblies: 0,
+            variational: true,
+            linearized_tension: false,
+        };
         let mut s = SolveStats::default();
         let result = self.quasi.resume(&mut adapter, &settings, &mut s);
         stats.damping_assemblies += adapter.damping_assemblies;
