@@ -135,7 +135,14 @@ impl NewtonSolver {
         let o = &self.options;
         let settings = QuasiNewtonSettings { residual_rtol: o.residual_rtol, residual_atol: o.residual_atol, ..qs };
         let variational = true;
-        let mut adapter = ParticleProblem { model, eval: &mut self.eval, problem, damping_assemblies: 0, variational };
+        let mut adapter = ParticleProblem {
+            model,
+            eval: &mut self.eval,
+            problem,
+            damping_assemblies: 0,
+            variational,
+            linearized_tension: false,
+        };
         let mut s = SolveStats::default();
         let result = self.quasi.solve(&mut adapter, guess, &settings, &mut s);
         stats.damping_assemblies += adapter.damping_assemblies;
@@ -168,8 +175,14 @@ impl NewtonSolver {
         }
         let o = &self.options;
         let settings = QuasiNewtonSettings { residual_rtol: o.residual_rtol, residual_atol: o.residual_atol, ..qs };
-        let mut adapter =
-            ParticleProblem { model, eval: &mut self.eval, problem, damping_assemblies: 0, variational: true };
+        let mut adapter = ParticleProblem {
+            model,
+            eval: &mut self.eval,
+            problem,
+            damping_assemblies: 0,
+            variational: true,
+            linearized_tension: false,
+        };
         let mut s = SolveStats::default();
         let result = self.quasi.resume(&mut adapter, &settings, &mut s);
         stats.damping_assemblies += adapter.damping_assemblies;
@@ -221,6 +234,7 @@ impl NewtonSolver {
             dense_fraction: o.dense_fraction,
             reuse_linear_factorization: o.reuse_linear_factorization,
             predicted_convergence: o.predicted_convergence,
+            stall_limit: o.stall_limit,
         }
     }
 
@@ -237,11 +251,40 @@ impl NewtonSolver {
         if self.eval.dofs.is_empty() {
             return Ok(());
         }
-        let settings = self.settings(problem);
+        let mut settings = self.settings(problem);
         let variational = ParticleProblem::merit_potential(model);
-        let mut adapter = ParticleProblem { model, eval: &mut self.eval, problem, damping_assemblies: 0, variational };
+        // Symmetric problems only: with exact-direction dampers (non-symmetric, GMRES) the mixed
+        // model took 13.1 Newton iterations per step on the damped chain at h = 0.1 against 9.7.
+        let symmetric = model.properties().symmetric;
+        let mut linearized_tension = self.options.linearized_tension && !problem.single_iteration && symmetric;
+        if linearized_tension {
+            // The first matrix takes the tension linearized from x(0) = x̂ (x_n for backward
+            // Euler): the step's first move is a Newton move like the later ones.
+            self.eval.set_base_point(problem);
+            linearized_tension = model.set_tension_reference(problem.t_eval, Some(&self.eval.x));
+            if linearized_tension && settings.globalization == Globalization::Merit {
+                // Mixed Newton takes full steps: a search on the primal Φ or ‖g‖ refuses the
+                // transverse moves whose stretch the mixed model rightly ignores (damped 32×32
+                // cloth, h = 1/30: 7.00 Newton iterations per step with full steps, 8.7–12.9
+                // with the merit search, `examples/newton_counts`).
+                settings.globalization = Globalization::None;
+            }
+        }
+        let mut adapter = ParticleProblem {
+            model,
+            eval: &mut self.eval,
+            problem,
+            damping_assemblies: 0,
+            variational,
+            linearized_tension,
+        };
         let mut s = SolveStats::default();
         let result = self.newton.solve(&mut adapter, guess, &settings, &mut s);
+        if linearized_tension {
+            // Every Jacobian outside this solve (gradients, the next solve's first matrix) is
+            // the exact one.
+            adapter.model.set_tension_reference(problem.t_eval, None);
+        }
         stats.damping_assemblies += adapter.damping_assemblies;
         add_solve_stats(stats, &s);
         self.quasi_used = false;
