@@ -19,6 +19,12 @@ pub const CRAWL_LIMIT: usize = 5;
 /// Newton after a full definite step that contracted the residual at least this much.
 const PROJECTED_EXIT_CONTRACTION: f64 = 0.5;
 
+/// Residual, relative to the solve's first, below which Newton asks the problem for its exact
+/// model ([`NonlinearProblem::iterate_moved`] with the iterate as its own previous one): a
+/// problem that linearizes its matrix along the path (springs' mixed tension) converges with
+/// the exact Jacobian, quadratically, once this close to the root.
+pub(super) const EXACT_MODEL_RESIDUAL: f64 = 1e-2;
+
 /// Contraction ‖g_{k+1}‖/‖g_k‖ above which a residual-searched iteration counts as a crawl.
 const CRAWL_CONTRACTION: f64 = 0.9;
 
@@ -209,6 +215,8 @@ impl Newton {
         let r_first = r;
         let max_iterations = if s.single_iteration { 1 } else { s.max_iterations };
         let mut crawls = 0;
+        let (mut best, mut best_iteration) = (r, 0);
+        let stall_limit = if s.globalization == Globalization::Descent { 0 } else { s.stall_limit };
         let mut failed_update = None;
         // Projected globalization: the global phase takes definite directions on Φ.
         let projecting = s.globalization == Globalization::Projected
@@ -273,6 +281,10 @@ impl Newton {
             if !r_new.is_finite() {
                 return Err(non_finite(NonFiniteQuantity::Residual, iteration, r_new));
             }
+            // Every globalization leaves the previous iterate in `trial`. In the local phase the
+            // model is linearized at the iterate itself: the exact Jacobian, quadratic Newton.
+            let previous = if r_new <= EXACT_MODEL_RESIDUAL * r_first { &self.v } else { &self.trial };
+            problem.iterate_moved(previous, &self.v);
             let contraction = r_new / r;
             self.rate = Some(contraction);
             if projecting {
@@ -302,6 +314,12 @@ impl Newton {
                 return Ok(());
             }
             if crawls >= CRAWL_LIMIT {
+                return Err(self.not_converged(iteration, r, tolerance, failed_update));
+            }
+            if r < best {
+                best = r;
+                best_iteration = iteration;
+            } else if stall_limit > 0 && iteration - best_iteration >= stall_limit {
                 return Err(self.not_converged(iteration, r, tolerance, failed_update));
             }
         }
@@ -600,126 +618,5 @@ impl Newton {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::nonlinear::test_support::{newton_settings as settings, tridiagonal_pattern};
-    use crate::nonlinear::{AssembledMatrix, MatrixKey, MatrixPattern};
-
-    /// The discrete 1-D problem g(v) = L·v + c·v³ − b (L = tridiag(−1, 2, −1)), the gradient of
-    /// Φ(v) = ½vᵀLv + (c/4)Σv_k⁴ − bᵀv, with Hessian L + 3c·diag(v²): no particles, no time.
-    struct Cubic {
-        n: usize,
-        c: f64,
-        b: Vec<f64>,
-        weights: Vec<f64>,
-        col_offsets: Vec<usize>,
-        row_indices: Vec<usize>,
-        diagonal: Vec<usize>,
-    }
-
-    impl Cubic {
-        fn new(n: usize, c: f64) -> Self {
-            let (col_offsets, row_indices, diagonal) = tridiagonal_pattern(n);
-            let b = (0..n).map(|k| 3.0 + (k as f64).sin()).collect();
-            Self { n, c, b, weights: vec![1.0; n], col_offsets, row_indices, diagonal }
-        }
-    }
-
-    impl NonlinearProblem for Cubic {
-        fn len(&self) -> usize {
-            self.n
-        }
-        fn weights(&self) -> &[f64] {
-            &self.weights
-        }
-        fn residual(&mut self, v: &[f64], g: &mut [f64]) -> f64 {
-            for k in 0..self.n {
-                let left = if k > 0 { v[k - 1] } else { 0.0 };
-                let right = if k + 1 < self.n { v[k + 1] } else { 0.0 };
-                g[k] = 2.0 * v[k] - left - right + self.c * v[k].powi(3) - self.b[k];
-            }
-            (g.iter().map(|x| x * x).sum::<f64>() / self.n as f64).sqrt()
-        }
-        fn is_linear(&self) -> bool {
-            self.c == 0.0
-        }
-        fn is_symmetric(&self) -> bool {
-            true
-        }
-        fn has_potential(&self) -> bool {
-            true
-        }
-        fn potential(&mut self, v: &[f64]) -> f64 {
-            let mut phi = 0.0;
-            for k in 0..self.n {
-                let right = if k + 1 < self.n { v[k + 1] } else { 0.0 };
-                phi += v[k] * v[k] - v[k] * right + 0.25 * self.c * v[k].powi(4) - self.b[k] * v[k];
-            }
-            phi
-        }
-        fn pattern(&mut self) -> MatrixPattern<'_> {
-            MatrixPattern {
-                layout_version: 1,
-                symbolic_version: 1,
-                dim: self.n,
-                coupled_dim: self.n,
-                coupled_nnz: self.row_indices.len(),
-                block: 1,
-                col_offsets: &self.col_offsets,
-                row_indices: &self.row_indices,
-                diagonal: &self.diagonal,
-            }
-        }
-        fn matrix_key(&self) -> MatrixKey {
-            MatrixKey { structure: 1, parameters: [1.0, 1.0] }
-        }
-        fn write_matrix(&mut self, v: &[f64], _project: bool, values: &mut [f64]) {
-            for (j, (cols, vj)) in self.col_offsets.windows(2).zip(v).enumerate() {
-                for (value, &i) in values[cols[0]..cols[1]].iter_mut().zip(&self.row_indices[cols[0]..cols[1]]) {
-                    *value = if i == j { 2.0 + 3.0 * self.c * vj * vj } else { -1.0 };
-                }
-            }
-        }
-        fn roundoff_floor(&mut self, _v: &[f64], _g: &[f64], _m: AssembledMatrix<'_>) -> f64 {
-            0.0
-        }
-    }
-
-    #[test]
-    fn converges_quadratically_without_knowing_the_problem() {
-        for globalization in [Globalization::Merit, Globalization::Descent, Globalization::None] {
-            let mut p = Cubic::new(8, 1.0);
-            let mut newton = Newton::new();
-            let mut stats = SolveStats::default();
-            newton.solve(&mut p, &[0.0; 8], &settings(globalization), &mut stats).unwrap();
-            let mut g = [0.0; 8];
-            let v = newton.solution().to_vec();
-            assert!(p.residual(&v, &mut g) <= 1e-12, "{globalization:?}: {stats:?}");
-            // Quadratic local convergence: r_{k+1} ≤ C·r_k² once r_k < 0.1. The ratio tends to
-            // about ‖J⁻¹‖·‖J''‖/2 at the root; measured 0.18–0.22 on every path, so C = 1.
-            let r = stats.residuals.as_slice();
-            for w in r.windows(2).filter(|w| w[0] < 1e-1 && w[1] > 1e-14) {
-                assert!(w[1] <= w[0] * w[0], "{globalization:?}: residuals {r:?}");
-            }
-            assert_eq!(stats.iterations, stats.factorizations, "{globalization:?}");
-        }
-    }
-
-    #[test]
-    fn a_linear_problem_reuses_its_factorization() {
-        let mut p = Cubic::new(6, 0.0);
-        let mut newton = Newton::new();
-        let s = settings(Globalization::Merit);
-        let mut first = SolveStats::default();
-        newton.solve(&mut p, &[1.0; 6], &s, &mut first).unwrap();
-        assert_eq!((first.iterations, first.factorizations), (1, 1), "{first:?}");
-        let mut second = SolveStats::default();
-        newton.solve(&mut p, &[0.5; 6], &s, &mut second).unwrap();
-        // Verified by the first solve: one residual, one solve with the held factor.
-        assert_eq!((second.iterations, second.factorizations, second.factorization_reuses), (1, 0, 1));
-        let mut g = [0.0; 6];
-        let v = newton.solution().to_vec();
-        // One exact step of a well-conditioned 6×6 system: rounding only.
-        assert!(p.residual(&v, &mut g) <= 1e-14);
-    }
-}
+#[path = "newton_tests.rs"]
+mod tests;

@@ -175,6 +175,39 @@ pub struct NewtonOptions {
     /// A₀(h/2)); continuing costs one more budget and keeps the step whole. Counted in
     /// [`crate::integrator::StepStats::budget_extensions`].
     pub budget_extensions: usize,
+    /// Mixed (primal–dual) Newton for stiff springs (default false): between Newton
+    /// iterations, the geometric stiffness of each spring — the (τ/ℓ)(I − n̂n̂ᵀ) term of K —
+    /// takes the tension linearized along the last update, τ = k(n̄·d − L) with n̄ the spring's
+    /// direction at the previous iterate, instead of k(ℓ − L) at the current one, which a
+    /// transverse move inflates by its second-order stretch (see
+    /// [`crate::force::Force::set_tension_reference`]). The residual, the potential and the
+    /// tolerances are unchanged; the first matrix of a solve takes the tension linearized from
+    /// x(0) = x̂ (x_n for backward Euler). Near the root the two tensions agree to O(k·|Δx|²),
+    /// so the local convergence stays quadratic. Fixed-step solves of more than one iteration
+    /// only (linearized schemes take the exact matrix), on scenes whose system matrix is
+    /// symmetric (with exact-direction dampers, `DampingJacobian::Full`, the damped chain at
+    /// h = 0.1 took 13.1 iterations per step against 9.7 primal). On a scene with springs and the
+    /// default `line_search` (without `trust_region` or `projected_newton`), mixed Newton
+    /// takes **full steps**: a search on the primal merit (Φ or ‖g‖) refuses the transverse
+    /// moves whose second-order stretch the mixed model ignores, and a solve that does not
+    /// converge is halved like any other. Measured over 1 s of backward Euler
+    /// (`cargo run --release --example newton_counts -- all default,default-mixed`, docs/newton-counts.txt):
+    /// damped chain 5.20 / 4.20 / 3.05 Newton iterations per step at h = 0.1 / 1/30 / 0.01
+    /// (6.40 / 4.67 / 3.19 primal), damped 16×16 cloth 4.77 (5.73), 32×32 cloth 7.00 (9.50).
+    /// Not the default: without a merit test the full steps can end on another root of the
+    /// step's equations than the globalized solvers' — on the undamped 16×16 cloth at h = 1/30
+    /// (tests/trust_region.rs's scene) the second step's root is 2 cm/s from the one the line
+    /// search and the trust region both reach (a saddle of the incremental potential, not its
+    /// minimizer, when the sheet buckles).
+    pub linearized_tension: bool,
+    /// Give up a Newton solve once its residual has not fallen below the lowest value it
+    /// reached for this many iterations (default 0: never), instead of running on to
+    /// `max_iterations` — with `adaptive_halving` the halved step starts sooner. On the damped
+    /// 32×32 cloth at h = 1/30 a second step's solve wandered 40 iterations before its
+    /// halving (12: 9.23 Newton iterations per step over 1 s against 9.50), but on the 12×12
+    /// one at h = 0.1 a solve that would have converged in 22 was halved (93 iterations over
+    /// 1 s against 77): opt-in.
+    pub stall_limit: usize,
 }
 
 chainable_setters!(NewtonOptions {
@@ -199,6 +232,8 @@ chainable_setters!(NewtonOptions {
     solver: NonlinearSolverKind,
     predicted_convergence: bool,
     budget_extensions: usize,
+    linearized_tension: bool,
+    stall_limit: usize,
 });
 
 impl Default for NewtonOptions {
@@ -225,6 +260,8 @@ impl Default for NewtonOptions {
             solver: NonlinearSolverKind::Newton,
             predicted_convergence: false,
             budget_extensions: 1,
+            linearized_tension: false,
+            stall_limit: 0,
         }
     }
 }
