@@ -132,23 +132,10 @@ impl NewtonSolver {
         if !self.is_budgeted(model) {
             return self.solve(model, problem, guess, stats);
         }
-        let o = &self.options;
-        let settings = QuasiNewtonSettings { residual_rtol: o.residual_rtol, residual_atol: o.residual_atol, ..qs };
-        let variational = true;
-        let mut adapter = ParticleProblem {
-            model,
-            eval: &mut self.eval,
-            problem,
-            damping_assemblies: 0,
-            variational,
-            linearized_tension: false,
-        };
-        let mut s = SolveStats::default();
-        let result = self.quasi.solve(&mut adapter, guess, &settings, &mut s);
-        stats.damping_assemblies += adapter.damping_assemblies;
-        add_solve_stats(stats, &s);
         self.quasi_used = true;
-        let outcome = result.map_err(|e| self.step_error::<D>(e, problem, settings.residual_atol))?;
+        let outcome = self.run_budgeted(model, problem, qs, stats, |quasi, adapter, settings, s| {
+            quasi.solve(adapter, guess, settings, s)
+        })?;
         stats.residual = outcome.residual;
         stats.residual_tolerance = outcome.tolerance;
         stats.unconverged_solves += usize::from(!outcome.converged);
@@ -173,6 +160,37 @@ impl NewtonSolver {
         if !self.quasi_used || !self.is_budgeted(model) {
             return Ok(false);
         }
+        let resumed = self.run_budgeted(model, problem, qs, stats, |quasi, adapter, settings, s| {
+            quasi.resume(adapter, settings, s)
+        })?;
+        let Some(outcome) = resumed else {
+            return Ok(false);
+        };
+        stats.residual = outcome.residual;
+        stats.residual_tolerance = outcome.tolerance;
+        // The solve counted unconverged by `solve_step` is the one continued here.
+        if outcome.converged {
+            stats.unconverged_solves = stats.unconverged_solves.saturating_sub(1);
+        }
+        Ok(true)
+    }
+
+    /// Runs `solve` (a solve or a continuation of [`QuasiNewton`]) on `problem` as the budgeted
+    /// mode sees it — the options' tolerances in `qs`, the incremental potential as merit — and
+    /// adds its counts to `stats`.
+    fn run_budgeted<const D: usize, T>(
+        &mut self,
+        model: &mut Model<D>,
+        problem: &NewtonProblem<'_>,
+        qs: QuasiNewtonSettings,
+        stats: &mut StepStats,
+        solve: impl FnOnce(
+            &mut QuasiNewton,
+            &mut ParticleProblem<'_, '_, D>,
+            &QuasiNewtonSettings,
+            &mut SolveStats,
+        ) -> Result<T, NonlinearError>,
+    ) -> Result<T, StepError> {
         let o = &self.options;
         let settings = QuasiNewtonSettings { residual_rtol: o.residual_rtol, residual_atol: o.residual_atol, ..qs };
         let mut adapter = ParticleProblem {
@@ -184,19 +202,10 @@ impl NewtonSolver {
             linearized_tension: false,
         };
         let mut s = SolveStats::default();
-        let result = self.quasi.resume(&mut adapter, &settings, &mut s);
+        let result = solve(&mut self.quasi, &mut adapter, &settings, &mut s);
         stats.damping_assemblies += adapter.damping_assemblies;
         add_solve_stats(stats, &s);
-        let Some(outcome) = result.map_err(|e| self.step_error::<D>(e, problem, settings.residual_atol))? else {
-            return Ok(false);
-        };
-        stats.residual = outcome.residual;
-        stats.residual_tolerance = outcome.tolerance;
-        // The solve counted unconverged by `solve_step` is the one continued here.
-        if outcome.converged {
-            stats.unconverged_solves = stats.unconverged_solves.saturating_sub(1);
-        }
-        Ok(true)
+        result.map_err(|e| self.step_error::<D>(e, problem, settings.residual_atol))
     }
 
     /// Reads the free-DOF layout and masses of `model` and the non-free coordinates of
