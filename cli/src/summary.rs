@@ -75,6 +75,13 @@ pub fn print(r: &RunReport, w: &mut impl Write) -> io::Result<()> {
         "newton       {} iterations ({:.2} per step), {} factorizations, {} factorization reuses",
         s.newton_iterations, s.newton_iterations_per_step, s.factorizations, s.factorization_reuses
     )?;
+    if s.step_halvings > 0 {
+        writeln!(
+            w,
+            "  halvings   {} step halvings (a step Newton, the step check or the energy guard refused, retried in halves)",
+            s.step_halvings
+        )?;
+    }
     if s.unconverged_solves > 0 {
         writeln!(
             w,
