@@ -212,39 +212,19 @@ impl<const D: usize> Scheme<D> for BackwardEuler {
         let guard = BudgetGuard::start(newton, model, state);
         // Fixed steps freeze the dampers along d̂(x_n) (`DampingJacobian::Frozen`): an O(h)
         // direction error, which keeps order 1; error-controlled ones see the true force.
-        let x0 = &self.x0;
-        self.reference.solve(
-            NewtonSolver::solve_step,
-            error.is_none(),
-            |k| x0[k],
-            newton,
-            model,
-            state,
-            &problem,
-            guess,
-            stats,
-        )?;
-        let mut extensions = 0;
-        loop {
+        let (x0, v0, x1, a1) = (&self.x0, &self.v0, &mut self.x1, &mut self.a1);
+        let frozen_at = (error.is_none(), |k: usize| x0[k]);
+        let end = |newton: &NewtonSolver, model: &mut Model<D>, state: &mut State<D>, stats: &mut StepStats| {
             let v1 = newton.solution();
             for k in 0..n {
-                self.x1[k] = self.x0[k] + h * v1[k];
-                self.a1[k] = (v1[k] - self.v0[k]) / h;
+                x1[k] = x0[k] + h * v1[k];
+                a1[k] = (v1[k] - v0[k]) / h;
             }
             let dofs = newton.dofs();
-            write_end(state, dofs, &self.x1, v1);
-            match guard.check(model, state, h, (dofs, &self.x0, &self.v0), stats) {
-                Err(refusal) if guard.may_extend(&refusal, &mut extensions, newton.options()) => {
-                    let (x0, resume) = (&self.x0, NewtonSolver::resume_step);
-                    let freeze = error.is_none();
-                    if !self.reference.solve(resume, freeze, |k| x0[k], newton, model, state, &problem, guess, stats)? {
-                        return Err(refusal);
-                    }
-                    stats.budget_extensions += 1;
-                }
-                checked => break checked?,
-            }
-        }
+            write_end(state, dofs, x1, v1);
+            guard.check(model, state, h, (dofs, x0, v0), stats)
+        };
+        guard.solve_checked(&mut self.reference, frozen_at, newton, model, state, &problem, guess, stats, end)??;
         let v1 = newton.solution();
         let dofs = newton.dofs();
         if let Some(error) = error {

@@ -305,35 +305,25 @@ impl<const D: usize> Scheme<D> for Bdf2 {
             let (x0, x_prev) = (&self.x0, &hist.x_prev);
             let x_ref = |k: usize| if with_history { x0[k] + w * (x0[k] - x_prev[k]) } else { x0[k] };
             let freeze = error.is_none();
-            self.reference.solve(
-                NewtonSolver::solve_step,
-                freeze,
-                x_ref,
-                newton,
-                model,
-                state,
-                &problem,
-                &self.guess,
-                stats,
-            )?;
-            let mut extensions = 0;
-            let checked = loop {
+            let enabled = self.reference.enabled;
+            let (v0, x_bar, v_bar) = (&self.v0, &self.x_bar, &self.v_bar);
+            let (x1, a1, full) = (&mut self.x1, &mut self.a1, &mut self.full);
+            let end = |newton: &NewtonSolver, model: &mut Model<D>, state: &mut State<D>, stats: &mut StepStats| {
                 let v1 = newton.solution();
                 for k in 0..n {
-                    self.x1[k] = self.x_bar[k] + c * v1[k];
-                    self.a1[k] = (v1[k] - self.v_bar[k]) / c;
+                    x1[k] = x_bar[k] + c * v1[k];
+                    a1[k] = (v1[k] - v_bar[k]) / c;
                 }
                 let dofs = newton.dofs();
-                write_end(state, dofs, &self.x1, v1);
+                write_end(state, dofs, x1, v1);
                 // The budget's residual g(v₊) = M(v₊ − v̄) − c·f(x₊, v₊) of the equation solved (the
                 // dampers frozen again at x̄ when the solve froze them), and its work W = (h/c)·v₊ᵀg in
                 // BDF2's balance (`ResidualWork`): one force evaluation.
                 let mut work = 0.0;
                 if guard.is_on() {
-                    let full = &mut self.full;
                     full.clear();
                     full.extend_from_slice(state.positions_flat());
-                    let frozen = freeze && self.reference.enabled && {
+                    let frozen = freeze && enabled && {
                         for k in 0..n {
                             full[dofs.full_indices()[k]] = x_ref(k);
                         }
@@ -345,29 +335,23 @@ impl<const D: usize> Scheme<D> for Bdf2 {
                         model.freeze_damping_directions(t + h, None);
                     }
                     let idx = dofs.full_indices();
-                    work = ResidualWork::work_of(dofs.masses(), v1, &self.v_bar, |k| full[idx[k]], c, h / c);
+                    work = ResidualWork::work_of(dofs.masses(), v1, v_bar, |k| full[idx[k]], c, h / c);
                 }
-                match guard.check_work(model, state, h, work, (dofs, &self.x0, &self.v0), stats) {
-                    Err(refusal) if guard.may_extend(&refusal, &mut extensions, newton.options()) => {
-                        let resume = NewtonSolver::resume_step;
-                        if !self.reference.solve(
-                            resume,
-                            freeze,
-                            x_ref,
-                            newton,
-                            model,
-                            state,
-                            &problem,
-                            &self.guess,
-                            stats,
-                        )? {
-                            break Err(refusal);
-                        }
-                        stats.budget_extensions += 1;
-                    }
-                    checked => break checked,
-                }
+                guard.check_work(model, state, h, work, (dofs, x0, v0), stats)
             };
+            let frozen_at = (freeze, x_ref);
+            let guess = &self.guess;
+            let checked = guard.solve_checked(
+                &mut self.reference,
+                frozen_at,
+                newton,
+                model,
+                state,
+                &problem,
+                guess,
+                stats,
+                end,
+            )?;
             match checked {
                 // A refused BDF2 step is retried as backward Euler (BDF2's own start) before any
                 // halving: its numerical dissipation absorbs what the budget's residual does (README,

@@ -1,6 +1,7 @@
 //! What the implicit schemes share: their Newton solver with its options, the velocity-stage
 //! Newton problem, and the bookkeeping of free-DOF values between steps.
 
+use super::damping_reference::DampingReference;
 use super::energy_guard::{ResidualWork, StepEnergy};
 use super::{FreeDofs, NewtonOptions, NewtonProblem, NewtonSolver};
 use crate::integrator::adaptive::AdaptiveOptions;
@@ -127,6 +128,40 @@ impl BudgetGuard {
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
         self.check_rise(model, state, h, None, start, stats)
+    }
+
+    /// Solves `problem` from `guess` ([`NewtonSolver::solve_step`], the dampers frozen at x̄
+    /// by `reference` when `freeze`), then `check`s the result — `check` writes the end into
+    /// `state` and returns this guard's verdict. A refusal the guard may answer
+    /// ([`BudgetGuard::may_extend`]) continues the budgeted solve for another budget
+    /// ([`NewtonSolver::resume_step`]) and checks again. A failed solve is the outer error;
+    /// the last verdict is the inner result (the state as before the step when it is an error).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn solve_checked<const D: usize>(
+        &self,
+        reference: &mut DampingReference,
+        (freeze, x_ref): (bool, impl Fn(usize) -> f64 + Copy),
+        newton: &mut NewtonSolver,
+        model: &mut Model<D>,
+        state: &mut State<D>,
+        problem: &NewtonProblem<'_>,
+        guess: &[f64],
+        stats: &mut StepStats,
+        mut check: impl FnMut(&NewtonSolver, &mut Model<D>, &mut State<D>, &mut StepStats) -> Result<(), StepError>,
+    ) -> Result<Result<(), StepError>, StepError> {
+        reference.solve(NewtonSolver::solve_step, freeze, x_ref, newton, model, state, problem, guess, stats)?;
+        let mut extensions = 0;
+        loop {
+            let refusal = match check(newton, model, state, stats) {
+                Err(refusal) if self.may_extend(&refusal, &mut extensions, newton.options()) => refusal,
+                checked => return Ok(checked),
+            };
+            let resume = NewtonSolver::resume_step;
+            if !reference.solve(resume, freeze, x_ref, newton, model, state, problem, guess, stats)? {
+                return Ok(Err(refusal));
+            }
+            stats.budget_extensions += 1;
+        }
     }
 
     /// True when `refusal` (a check's error) may be answered by continuing the budgeted solve
