@@ -346,19 +346,11 @@ impl<const D: usize> Model<D> {
     /// [`Force::set_tension_reference`]. Only the Jacobians written for the system matrix
     /// change; O(springs), no allocation once sized. Returns true when some force honors it.
     pub fn set_tension_reference(&mut self, t: f64, x_ref: Option<&[f64]>) -> bool {
+        let ctx = x_ref.map(|x| ctx!(self, t, x, x));
+        let x = ctx.as_ref().map(|c| c.x);
         let mut honored = false;
-        match x_ref {
-            Some(x) => {
-                let ctx = ctx!(self, t, x, x);
-                for force in &mut self.forces {
-                    honored |= force.set_tension_reference(Some(ctx.x));
-                }
-            }
-            None => {
-                for force in &mut self.forces {
-                    honored |= force.set_tension_reference(None);
-                }
-            }
+        for force in &mut self.forces {
+            honored |= force.set_tension_reference(x);
         }
         honored
     }

@@ -246,13 +246,6 @@ impl<const D: usize> NonlinearProblem for ParticleProblem<'_, '_, D> {
         self.damping_assemblies += usize::from(with_d);
     }
 
-    /// ROUNDOFF_FACTOR·ε times the norm of m_k(|v_k| + |v_b,k|) + |g_k| + h_f·(Σ_j |K_kj|·|x_j| +
-    /// Σ_j |D_kj|·|u_j|), the terms g is summed from. The force terms are estimated from the
-    /// assembled A = M − c_K·K − c_D·D (c_K = h_f·c_x, c_D = h_f·c_v) as
-    /// Σ_j |(A − M)_kj|·(|x_j|/|c_x| + |u_j|/|c_v|), which equals them where K and D do not
-    /// cancel (the x term is dropped when c_x = 0, the u term when c_v = 0 or nothing depends on
-    /// v), at the last evaluated x, u. A tolerance below it could never be met (e.g. an
-    /// absolute tolerance of 0 on a scene at rest).
     /// With [`super::NewtonOptions::linearized_tension`], the reference of the springs'
     /// geometric stiffness becomes x(`previous`) (then x is put back at `current`, where the
     /// round-off floor reads it).
@@ -271,6 +264,13 @@ impl<const D: usize> NonlinearProblem for ParticleProblem<'_, '_, D> {
         self.eval.set_point(p, current);
     }
 
+    /// ROUNDOFF_FACTOR·ε times the norm of m_k(|v_k| + |v_b,k|) + |g_k| + h_f·(Σ_j |K_kj|·|x_j| +
+    /// Σ_j |D_kj|·|u_j|), the terms g is summed from. The force terms are estimated from the
+    /// assembled A = M − c_K·K − c_D·D (c_K = h_f·c_x, c_D = h_f·c_v) as
+    /// Σ_j |(A − M)_kj|·(|x_j|/|c_x| + |u_j|/|c_v|), which equals them where K and D do not
+    /// cancel (the x term is dropped when c_x = 0, the u term when c_v = 0 or nothing depends on
+    /// v), at the last evaluated x, u. A tolerance below it could never be met (e.g. an
+    /// absolute tolerance of 0 on a scene at rest).
     fn roundoff_floor(&mut self, v: &[f64], g: &[f64], a: AssembledMatrix<'_>) -> f64 {
         let p = self.problem;
         let dofs = &self.eval.dofs;
