@@ -162,14 +162,14 @@ pub(super) struct Window {
 mod fit {
     use super::{Pair, Prices};
 
+    /// (n, nnz, L, LU?) of one case.
+    type Sizes = (usize, usize, usize, bool);
+
     /// (n, nnz, L, LU?) and the least times per operation (s) the earlier timed model measured
     /// on the quick suite — DOPRI5 and DOP853 evaluation (stage work included), assembly,
     /// factorization, solve (`docs/auto-check.txt`, "Cost model"): the prices must stay within
     /// 2× of each (the factorization within 2.2×: sparse LU's cost is not a function of size
     /// alone).
-    /// (n, nnz, L, LU?) of one case.
-    type Sizes = (usize, usize, usize, bool);
-
     const MEASURED: [(Sizes, [f64; 5]); 5] = [
         ((48, 144, 96, false), [3.44e-7, 7.2e-7, 2.3e-7, 1.94e-6, 3.66e-7]),
         ((300, 2682, 1491, false), [2.77e-6, 5.10e-6, 4.07e-6, 2.57e-5, 4.18e-6]),
