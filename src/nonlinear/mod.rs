@@ -14,6 +14,7 @@ mod error;
 mod line_search;
 mod linear_system;
 mod newton;
+mod newton_factorization;
 mod newton_line_search;
 mod problem;
 mod quasi_newton;
