@@ -244,3 +244,45 @@ fn error_controlled_runs_meet_the_tolerance_with_one_factorization_per_attempt()
         }
     }
 }
+
+/// x(t) of x'' = −ω²x − c·x' from x = 1 at rest (underdamped).
+fn damped_exact(omega: f64, c: f64, t: f64) -> f64 {
+    let decay = 0.5 * c;
+    let wd = (omega * omega - decay * decay).sqrt();
+    (-decay * t).exp() * ((wd * t).cos() + decay / wd * (wd * t).sin())
+}
+
+#[test]
+fn on_a_linear_scene_error_controlled_steps_keep_the_factorization_while_h_holds() {
+    let (omega, c, t_end) = (20.0, 0.5, 2.0);
+    for kind in [IntegratorKind::Rodas5p, IntegratorKind::Ros34pw2] {
+        for tol in [1e-4, 1e-7] {
+            let mut sys = damped(omega, c, 1.0, 0.0);
+            let o = AdaptiveOptions::with_tolerances(tol, tol);
+            let mut s = AdaptiveStepper::new(embedded_scheme(kind, &o), o).unwrap();
+            s.run_until(&mut sys, t_end, |_, _| {}).unwrap();
+            let st = *s.stats();
+            let e = (sys.positions()[0][0] - damped_exact(omega, c, t_end)).abs();
+            eprintln!(
+                "{kind} tol {tol:.0e}: error {e:.2e}, {} accepted, {} rejected, {} factorizations, {} assemblies",
+                st.accepted,
+                st.rejected,
+                st.factorizations(),
+                st.work.jacobian_assemblies
+            );
+            assert!(e <= 10.0 * tol, "{kind} tol {tol:e}: error {e:e}");
+            // K and D are constant: assembled once for the run.
+            assert_eq!(st.work.jacobian_assemblies, 1, "{kind}: one assembly");
+            // h is held while the controller's accumulated growth stays within 1.2, and the held
+            // factorization serves the next attempt: measured 44 of 68 … 2 264 of 4 227
+            // attempts refactor (before the rule every one did, with 67 … 4 223 steps for the
+            // same errors to 10 %).
+            assert!(
+                10 * st.factorizations() <= 7 * st.attempts(),
+                "{kind} tol {tol:e}: {} factorizations for {} attempts",
+                st.factorizations(),
+                st.attempts()
+            );
+        }
+    }
+}

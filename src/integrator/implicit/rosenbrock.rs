@@ -23,7 +23,10 @@ use crate::state::State;
 /// A and D only in one product per stage (none when nothing depends on v). ∂a/∂t is a forward
 /// difference with δ = √(ε·max(10⁻⁵, |t₀|)) (Hairer & Wanner's RODAS), taken only when the
 /// scene is time dependent. y₁ = y₀ + Σ m_i u_i, the estimate e = Σ (m_i − m̂_i)·u_i. A rejected
-/// attempt keeps K and D (the start is the same) and refactors for the new h only.
+/// attempt keeps K and D (the start is the same) and refactors for the new h only. On a linear
+/// scene K and D are assembled once, and under error control h is held while the controller's
+/// accumulated growth stays within [`LINEAR_KEEP_RATIO`], so that the factorization is kept
+/// ([`Scheme::propose_step`] below).
 ///
 /// The methods ([`RODAS5P`], [`ROS34PW2`]) are L-stable; the stability function is that of the
 /// tableau for any linear scene, whatever h (tested against the closed form). A W-method keeps
@@ -39,6 +42,11 @@ pub struct Rosenbrock<M = RuntimeTableau> {
     jacobian: AssembledJacobian,
     /// Where K and D were assembled (a retry from the same start reuses them).
     assembled_at: StartPoint,
+    /// The topology version K and D were assembled at on a linear scene: they are constant
+    /// then, and kept until it moves.
+    linear_assembly: Option<u64>,
+    /// The controller's growth not taken since the last change of h (linear scenes).
+    held_growth: f64,
     x0: Vec<f64>,
     v0: Vec<f64>,
     a_t: Vec<f64>,
@@ -199,6 +207,8 @@ impl<M> Rosenbrock<M> {
             dofs: FreeDofs::default(),
             jacobian: AssembledJacobian::default(),
             assembled_at: StartPoint::default(),
+            linear_assembly: None,
+            held_growth: 1.0,
             x0: Vec::new(),
             v0: Vec::new(),
             a_t: Vec::new(),
@@ -281,10 +291,16 @@ impl<M> Rosenbrock<M> {
         self.vs.extend_from_slice(state.velocities_flat());
         self.dofs.gather(&self.xs, &mut self.x0);
         self.dofs.gather(&self.vs, &mut self.v0);
-        if !self.assembled_at.holds(t, &self.x0, &self.v0) {
+        let topology = model.topology_version();
+        let linear = model.properties().linear;
+        let constant = linear && self.linear_assembly == Some(topology);
+        if !constant && !self.assembled_at.holds(t, &self.x0, &self.v0) {
             self.assembled_at.clear();
             self.jacobian.assemble(model, t, (&self.xs, &self.vs), stats);
             self.assembled_at.set(t, &self.x0, &self.v0);
+            self.linear_assembly = linear.then_some(topology);
+        } else if !linear {
+            self.linear_assembly = None;
         }
         let gh = tab.gamma * h;
         self.jacobian.factor(model, &self.dofs, (gh, gh * gh), stats)?;
@@ -389,11 +405,38 @@ impl<const D: usize, M> Scheme<D> for Rosenbrock<M> {
             }
         }
     }
+    /// On a linear scene A depends on h alone, and the held factorization serves every step of
+    /// the same size: after accepted steps, the controller's growth is accumulated and taken
+    /// only once it exceeds [`LINEAR_KEEP_RATIO`] (RADAU5 keeps h for ratios in [1, 1.2] to
+    /// save its LU decompositions, Hairer & Wanner, *Solving ODEs II*, §IV.8). Accumulating
+    /// matters: at a held h and a steady error the PI controller keeps proposing the same
+    /// small growth, and a rule that only compared each proposal with 1.2 held the steps far
+    /// below their optimum (3× the steps on the oscillator bank at rtol 0.1). A held step is
+    /// smaller than the controller's, so the error test holds.
+    fn propose_step(&mut self, h: f64, _error_norm: f64, accepted: bool, proposal: f64) -> f64 {
+        if self.linear_assembly.is_none() || !accepted || proposal < h {
+            self.held_growth = 1.0;
+            return proposal;
+        }
+        self.held_growth *= proposal / h;
+        if self.held_growth <= LINEAR_KEEP_RATIO {
+            return h;
+        }
+        let next = h * self.held_growth;
+        self.held_growth = 1.0;
+        next
+    }
     fn reset(&mut self) {
         self.assembled_at.clear();
+        self.linear_assembly = None;
+        self.held_growth = 1.0;
         self.jacobian.invalidate();
     }
 }
+
+/// Largest growth of an accepted step that a Rosenbrock run on a linear scene forgoes to keep
+/// its factorization ([`Scheme::propose_step`]).
+pub const LINEAR_KEEP_RATIO: f64 = 1.2;
 
 /// y += a·x (skipped for a = 0: most tableau entries of late stages are).
 #[inline]
