@@ -286,3 +286,34 @@ fn on_a_linear_scene_error_controlled_steps_keep_the_factorization_while_h_holds
         }
     }
 }
+
+/// x(t) of x'' = −ω²x − c·x' from (x₀, v₀) (underdamped).
+fn damped_from(omega: f64, c: f64, (x0, v0): (f64, f64), t: f64) -> f64 {
+    let a = 0.5 * c;
+    let wd = (omega * omega - a * a).sqrt();
+    (-a * t).exp() * (x0 * (wd * t).cos() + (v0 + a * x0) / wd * (wd * t).sin())
+}
+
+#[test]
+fn a_linear_scene_whose_damping_changes_mid_run_is_reassembled() {
+    let (omega, c, c_new) = (20.0, 0.5, 8.0);
+    for kind in [IntegratorKind::Rodas5p, IntegratorKind::Ros34pw2] {
+        let mut sys = damped(omega, c, 1.0, 0.0);
+        let o = AdaptiveOptions::with_tolerances(1e-8, 1e-8);
+        let mut s = AdaptiveStepper::new(embedded_scheme(kind, &o), o).unwrap();
+        s.run_until(&mut sys, 1.0, |_, _| {}).unwrap();
+        let start = (sys.positions()[0][0], sys.velocities()[0][0]);
+        // The drag is force 1; `forces_mut` moves the topology version the kept K and D hang on.
+        sys.forces_mut()[1].set_parameter(0, 0, c_new).unwrap();
+        s.run_until(&mut sys, 2.0, |_, _| {}).unwrap();
+        let exact = damped_from(omega, c_new, start, 1.0);
+        let stale = damped_from(omega, c, start, 1.0);
+        let e = (sys.positions()[0][0] - exact).abs();
+        assert!(
+            e <= 1e-6,
+            "{kind}: error {e:e} against the new damping (the old one would give {:e})",
+            (stale - exact).abs()
+        );
+        assert_eq!(s.stats().work.jacobian_assemblies, 2, "{kind}: assembled again after the change");
+    }
+}
