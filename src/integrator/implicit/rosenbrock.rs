@@ -1,4 +1,5 @@
 use super::common::{fit, write_end, write_estimate, StartPoint};
+use super::energy_guard::StepEnergy;
 use super::jacobian::AssembledJacobian;
 use super::rosenbrock_tableau::{RosenbrockTableau, MAX_STAGES, RODAS5P, ROS34PW2};
 use std::marker::PhantomData;
@@ -365,7 +366,13 @@ impl<M> Rosenbrock<M> {
     }
 }
 
-/// A fixed step computes no estimate (`error` is `None`).
+/// A fixed step (`error` is `None`) computes the estimate and ignores it; on a nonlinear scene
+/// it is checked by the energy guard ([`StepEnergy`], as linearized backward Euler's step): a
+/// step that raises K + U + dissipated − external work by more than
+/// [`super::ENERGY_GUARD_RTOL`] of the energy it exchanged fails with
+/// [`StepError::EnergyRise`], the state as before the step. (Without it a fixed step far
+/// beyond the linearization's reach — k = 10¹⁵ N/m springs swinging at h = 1/30 s — returned
+/// `Ok` with K + U at 10¹⁷² J; tests/regressions/rosenbrock_fixed_step_blow_up.rs.)
 impl<const D: usize, M> Scheme<D> for Rosenbrock<M> {
     fn info(&self) -> SchemeInfo {
         rosenbrock_info(&self.tableau)
@@ -381,11 +388,28 @@ impl<const D: usize, M> Scheme<D> for Rosenbrock<M> {
         match error {
             Some(error) => self.stages(model, state, h, error, stats),
             None => {
+                // No estimate decides a fixed step: on a nonlinear scene the energy guard does,
+                // as for linearized backward Euler (the step is not converged by construction).
+                let (t, linear) = (state.t, model.properties().linear);
+                let mut energy =
+                    (!linear).then(|| StepEnergy::start(model, t, state.positions_flat(), state.velocities_flat()));
                 let mut error = std::mem::take(&mut self.error);
                 error.resize(state.y().len(), 0.0);
                 let result = self.stages(model, state, h, &mut error, stats);
                 self.error = error;
-                result
+                result?;
+                let Some(energy) = energy.as_mut().filter(|_| !self.dofs.is_empty()) else {
+                    return Ok(());
+                };
+                if !model.power_is_zero() {
+                    stats.force_evaluations += 1;
+                }
+                energy.finish(model, h, t + h, state.positions_flat(), state.velocities_flat());
+                let checked = energy.check(t, h);
+                if checked.is_err() {
+                    write_end(state, &self.dofs, &self.x0, &self.v0);
+                }
+                checked
             }
         }
     }

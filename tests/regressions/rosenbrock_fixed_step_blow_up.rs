@@ -1,0 +1,62 @@
+//! A fixed step of Rodas5P or ROS34PW2 (`sys.step(&mut Rodas5p::rodas5p(), h)`, or `stiff run
+//! --integrator rodas5p` without `--rtol`) on a chain of k = 1e15 N/m springs swinging down at
+//! h = 1/30 s returned `Ok` with K + U at 4e172 J (ROS34PW2: 6e81 J), from 1.25 mJ. Root cause:
+//! a Rosenbrock step is one linearization at the start, not converged by construction — like
+//! linearized backward Euler, which has been checked by the energy guard since session 5 — but
+//! its fixed step ignored its estimate and checked nothing. A fixed step on a nonlinear scene is
+//! now checked by the same guard (`StepEnergy`) and fails with `StepError::EnergyRise`, the state
+//! as before the step; error-controlled steps (the estimate decides) are unchanged.
+
+use stiff::integrator::implicit::{Rodas5p, Ros34pw2};
+use stiff::integrator::StepError;
+use stiff::prelude::*;
+
+/// Pinned top and 5 free particles of 0.05 kg in a horizontal line at rest length 0.1 m,
+/// springs of stiffness `k`, gravity: the chain swings down.
+fn chain(k: f64) -> ParticleSystem<2> {
+    let mut sys = ParticleSystem::<2>::new();
+    sys.add_pinned([0.0; 2]).unwrap();
+    let mut springs = HookeanSprings::new();
+    for i in 1..=5 {
+        sys.add_particle([0.1 * i as f64, 0.0], [0.0; 2], 0.05).unwrap();
+        springs.add(HookeanSpring { i: i - 1, j: i, stiffness: k, rest_length: 0.1, damping: 0.0 });
+    }
+    sys.add_force(Box::new(springs)).unwrap();
+    sys.add_force(Box::new(Gravity::new([0.0, -9.81]))).unwrap();
+    sys
+}
+
+fn bits(sys: &ParticleSystem<2>) -> (u64, Vec<u64>) {
+    (sys.time().to_bits(), sys.state().y().iter().map(|c| c.to_bits()).collect())
+}
+
+#[test]
+fn a_fixed_rosenbrock_step_that_creates_energy_fails_with_the_state_unchanged() {
+    for scheme in [&mut Rodas5p::rodas5p() as &mut dyn Integrator<2>, &mut Ros34pw2::ros34pw2()] {
+        let mut sys = chain(1e15);
+        let before = bits(&sys);
+        match sys.step(scheme, 1.0 / 30.0) {
+            Err(StepError::EnergyRise { t, h, before, after, allowed }) => {
+                assert_eq!((t, h), (0.0, 1.0 / 30.0));
+                assert!(after > allowed && allowed >= before, "{before} {after} {allowed}");
+            }
+            other => panic!("{}: expected EnergyRise, got {other:?}", scheme.name()),
+        }
+        assert_eq!(bits(&sys), before, "{}", scheme.name());
+    }
+}
+
+#[test]
+fn fixed_rosenbrock_steps_within_the_linearizations_reach_are_taken() {
+    // The same chain with k = 1e3 N/m at h = 1 ms: 200 steps pass the guard, and K + U stays at
+    // its start value to the methods' accuracy (the chain is undamped).
+    for scheme in [&mut Rodas5p::rodas5p() as &mut dyn Integrator<2>, &mut Ros34pw2::ros34pw2()] {
+        let mut sys = chain(1e3);
+        let e0 = sys.energy().mechanical();
+        for s in 0..200 {
+            sys.step(scheme, 1e-3).unwrap_or_else(|e| panic!("{} step {s}: {e}", scheme.name()));
+        }
+        let e = sys.energy().mechanical();
+        assert!((e - e0).abs() <= 1e-3 * e0.abs().max(1e-3), "{}: {e0} -> {e}", scheme.name());
+    }
+}
