@@ -455,7 +455,8 @@ impl SchemeType for Auto {
 
 /// Under error control the choice described on [`Auto`]. A fixed step h (`error` `None`): the
 /// explicit pair's fixed step (its higher-order formula) while h·ρ < `FIXED_STEP_H_RHO`, the
-/// NDF's otherwise, ρ re-estimated every `CHECK_EVERY_EXPLICIT` steps: stiffness switching
+/// NDF's otherwise, ρ re-estimated every `CHECK_EVERY_EXPLICIT` steps, and at once when a step
+/// in explicit mode has h·ρ ≥ `FIXED_STEP_H_RHO` for the last ρ (h changed): stiffness switching
 /// without error control.
 impl<const D: usize> Scheme<D> for Auto {
     /// "auto" with the current partner's order and estimate order.
@@ -481,7 +482,10 @@ impl<const D: usize> Scheme<D> for Auto {
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
         let Some(error) = error else {
-            if self.since_check == 0 || self.since_check >= CHECK_EVERY_EXPLICIT {
+            // Also when h grew past the explicit pair's limit for the ρ last measured: a fixed
+            // step of another size is checked at once (a constant h never is between checks).
+            let unsafe_h = self.mode == AutoMode::Explicit && h * self.rho >= FIXED_STEP_H_RHO;
+            if self.since_check == 0 || self.since_check >= CHECK_EVERY_EXPLICIT || unsafe_h {
                 self.since_check = 0;
                 self.rho = self.stiffness.spectral_radius(model, state, stats);
                 let mode = if h * self.rho < FIXED_STEP_H_RHO { AutoMode::Explicit } else { AutoMode::Bdf };
