@@ -11,6 +11,7 @@ mod rosenbrock_fixed_step_blow_up;
 mod scene_build_is_linear;
 mod scene_file_reading_is_bounded;
 mod set_mass_resets_integrators;
+mod soft_scene_default_step;
 mod step_longer_than_the_run;
 mod subnormal_mass_is_rejected;
 mod variational_needs_rayleigh_damper;

@@ -15,7 +15,7 @@ pub struct RunOptions {
     /// Step size in s (default `None`: the largest of 1, 2, 5 × 10^k not above 1/ω̄, with ω̄ from
     /// [`SceneFile::frequency_bound`], so hω_max ≤ 1, inside the stability limit of every
     /// explicit scheme in the registry except forward Euler, which is unstable on any
-    /// undamped spring).
+    /// undamped spring; `t_end`/100 when that is longer than the run or ω̄ = 0).
     pub dt: Option<f64>,
     /// End time in s (default 1).
     pub t_end: f64,
@@ -41,7 +41,9 @@ impl RunOptions {
     pub fn spec_for(&self, scene: &SceneFile) -> RunSpec {
         let dt = self.dt.unwrap_or_else(|| {
             let omega = scene.frequency_bound();
-            if omega > 0.0 {
+            // A scene so soft that 1/ω̄ exceeds the run gets the step of a scene without
+            // springs: a step longer than the run is refused by the scene file.
+            if omega > 0.0 && round_down_125(1.0 / omega) <= self.t_end {
                 round_down_125(1.0 / omega)
             } else {
                 self.t_end / 100.0
