@@ -345,8 +345,28 @@ fn innermost(e: &StepError) -> &StepError {
 }
 
 #[test]
-fn every_feature_on_every_hostile_scene_steps_or_fails_typed_with_the_state_untouched() {
-    for (scene, build) in scenes() {
+fn extreme_stiffness_chains_step_or_fail_typed_with_the_state_untouched() {
+    every_feature_on(&scenes()[..3]);
+}
+
+#[test]
+fn extreme_stiffness_cloths_step_or_fail_typed_with_the_state_untouched() {
+    every_feature_on(&scenes()[3..5]);
+}
+
+#[test]
+fn degenerate_geometry_steps_or_fails_typed_with_the_state_untouched() {
+    every_feature_on(&scenes()[5..9]);
+}
+
+#[test]
+fn non_finite_user_forces_fail_typed_with_the_state_untouched() {
+    every_feature_on(&scenes()[9..]);
+}
+
+/// Every feature and every issue-11 scheme, 6 fixed steps of 1/30 s on each of `scenes`.
+fn every_feature_on(scenes: &[(&'static str, Build)]) {
+    for &(scene, build) in scenes {
         let mut cases: Vec<(String, Box<dyn Integrator<3>>)> = Vec::new();
         for (feature, options) in features() {
             for (name, integrator) in integrators(options) {
