@@ -54,10 +54,16 @@ pub fn print(r: &RunReport, w: &mut impl Write) -> io::Result<()> {
                 a.atol,
                 Num(r.t_end)
             )?;
+            // Without an accepted step the range is empty (it printed "h from inf to 0").
+            let range = if a.accepted > 0 {
+                format!("h from {:.3e} to {:.3e} s", a.smallest_step, a.largest_step)
+            } else {
+                "no step accepted".to_string()
+            };
             writeln!(
                 w,
-                "adaptive     {} accepted, {} rejected, {} Newton failures, {} non-finite; h from {:.3e} to {:.3e} s",
-                a.accepted, a.rejected, a.newton_failures, a.non_finite_failures, a.smallest_step, a.largest_step
+                "adaptive     {} accepted, {} rejected, {} Newton failures, {} non-finite; {range}",
+                a.accepted, a.rejected, a.newton_failures, a.non_finite_failures
             )?;
         }
     }

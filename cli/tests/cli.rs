@@ -396,6 +396,17 @@ fn a_tolerance_below_the_representable_fails_with_the_minimum_step() {
 }
 
 #[test]
+fn an_adaptive_run_without_an_accepted_step_prints_no_step_range() {
+    // The summary said "0 accepted, 1 rejected, …; h from inf to 0.000e0 s".
+    let scene = generated("tiny-atol-summary.json", &["scene", "cloth", "--n", "4"]);
+    let out = stiff(&["run", scene.to_str().unwrap(), "--integrator", "vbdf", "--atol", "1e-300", "--t-end", "0.2"]);
+    assert_eq!(out.status.code(), Some(1));
+    let summary = text(&out.stdout);
+    assert!(summary.contains("0 accepted") && summary.contains("no step accepted"), "{summary}");
+    assert!(!summary.contains("inf"), "{summary}");
+}
+
+#[test]
 fn stability_prints_failures_as_text() {
     // The table printed Rust Debug text: `StepFailed { t: 0.0, message: … }`.
     let scene = generated("stability.json", &["scene", "chain", "--n", "4"]);
