@@ -1,6 +1,7 @@
 //! One module per fixed bug; each module's `//!` states the root cause.
 
 mod auto_fixed_step_size_change;
+mod budget_zero_extensions_make_no_progress;
 mod duplicate_key_in_a_force_typed_later;
 mod json_error_at_a_non_ascii_character;
 mod long_literals_are_elided_in_errors;

@@ -157,7 +157,9 @@ impl NewtonSolver {
         let NonlinearSolverKind::QuasiNewton(qs) = self.options.solver else {
             return Ok(false);
         };
-        if !self.quasi_used || !self.is_budgeted(model) {
+        // A budget of 0 cannot move the iterate: its check would refuse it again, once per
+        // extension allowed (`budget_extensions` = usize::MAX never returned).
+        if !self.quasi_used || !self.is_budgeted(model) || qs.max_iterations == 0 {
             return Ok(false);
         }
         let resumed = self.run_budgeted(model, problem, qs, stats, |quasi, adapter, settings, s| {
