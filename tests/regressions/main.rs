@@ -3,6 +3,7 @@
 mod auto_fixed_step_size_change;
 mod budget_zero_extensions_make_no_progress;
 mod duplicate_key_in_a_force_typed_later;
+mod halving_that_cannot_advance_time;
 mod json_error_at_a_non_ascii_character;
 mod long_literals_are_elided_in_errors;
 mod modified_newton_on_damped_springs_runs_no_gmres;
