@@ -26,6 +26,6 @@ mod trust_region;
 pub use error::{CheckedQuantity, NonFiniteQuantity, NonlinearError};
 pub use newton::{Newton, CRAWL_LIMIT, STEP_CHECK_RTOL};
 pub use problem::{AssembledMatrix, MatrixKey, MatrixPattern, NonlinearProblem};
-pub use quasi_newton::{InitialHessian, QuasiNewton, QuasiNewtonOutcome, QuasiNewtonSettings};
+pub use quasi_newton::{InitialHessian, QuasiNewton, QuasiNewtonOutcome, QuasiNewtonSettings, MAX_MEMORY};
 pub use settings::{Globalization, LinearSolverChoice, NewtonSettings, PcgOptions};
 pub use stats::{ResidualHistory, SolveStats};

@@ -55,7 +55,7 @@ pub enum InitialHessian {
 #[serde(default)]
 #[non_exhaustive]
 pub struct QuasiNewtonSettings {
-    /// Pairs (s, y) kept (default 8).
+    /// Pairs (s, y) kept (default 8; 0 keeps 1, and at most [`MAX_MEMORY`]).
     pub memory: usize,
     /// Iteration budget per solve (default 20).
     pub max_iterations: usize,
@@ -95,6 +95,11 @@ impl Default for QuasiNewtonSettings {
         }
     }
 }
+
+/// Most pairs a solve keeps, whatever [`QuasiNewtonSettings::memory`] asks: the ring of pairs is
+/// allocated whole (2·n·memory values), so `memory` = usize::MAX overflowed its size (a panic)
+/// and any absurd value would allocate without bound. L-BFGS memories are 3–20 in practice.
+pub const MAX_MEMORY: usize = 1024;
 
 /// How a quasi-Newton solve ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -190,8 +195,9 @@ impl QuasiNewton {
         self.system.direct()
     }
 
-    /// Sizes every buffer for `n` unknowns and `memory` pairs.
+    /// Sizes every buffer for `n` unknowns and `memory` pairs (clamped to 1..=[`MAX_MEMORY`]).
     pub fn resize(&mut self, n: usize, memory: usize) {
+        let memory = memory.clamp(1, MAX_MEMORY);
         for b in [&mut self.v, &mut self.g, &mut self.g_new, &mut self.dir, &mut self.q, &mut self.trial, &mut self.rhs]
         {
             b.resize(n, 0.0);
@@ -217,7 +223,7 @@ impl QuasiNewton {
         stats: &mut SolveStats,
     ) -> Result<QuasiNewtonOutcome, NonlinearError> {
         let n = problem.len();
-        let memory = settings.memory.max(1);
+        let memory = settings.memory.clamp(1, MAX_MEMORY);
         if self.v.len() != n || self.memory != memory {
             self.resize(n, memory);
         }
