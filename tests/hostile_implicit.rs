@@ -53,6 +53,8 @@ fn features() -> Vec<(&'static str, NewtonOptions)> {
         ("qn budget 0, extensions 200", qn(q.max_iterations(0)).budget_extensions(200)),
         ("qn, no halving", qn(q.max_iterations(2)).adaptive_halving(false)),
         ("qn lu", qn(q.linear_solver(LinearSolverChoice::Lu))),
+        ("qn pcg", qn(q.linear_solver(LinearSolverChoice::from_name("pcg").expect("a solver name")))),
+        ("qn memory 1e9", qn(q.memory(1_000_000_000))),
     ]
 }
 

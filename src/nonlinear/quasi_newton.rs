@@ -66,7 +66,8 @@ pub struct QuasiNewtonSettings {
     /// Halvings of the step per line search (default 12).
     pub max_backtracks: usize,
     /// Linear solver of A₀ (default [`LinearSolverChoice::Direct`]; a direct solver only:
-    /// CG would need the problem's weights in every solve).
+    /// CG would need the problem's weights in every solve, so [`LinearSolverChoice::Pcg`] is
+    /// taken as `Direct`).
     pub linear_solver: LinearSolverChoice,
     /// The initial Hessian (default [`InitialHessian::Constant`]).
     pub initial_hessian: InitialHessian,
@@ -351,7 +352,14 @@ impl QuasiNewton {
         let keep = settings.initial_hessian != InitialHessian::SolveStart;
         // A₀ only preconditions L-BFGS: one held for a step size equal to this one up to rounding
         // (a halved step's last sub-step, t_end − t, against h/2) serves as well.
-        let held = |s: &LinearSystem| s.holds_near(key, true, settings.linear_solver, problem.weights(), SAME_KEY);
+        // A₀ is solved with a direct solver only: CG is called without the problem's weights
+        // here, and with empty weights its stopping test passed at dir = 0 — every solve then
+        // failed its first line search, reported as Newton not converging. PCG asks for Cholesky.
+        let solver = match settings.linear_solver {
+            LinearSolverChoice::Pcg(_) => LinearSolverChoice::Direct,
+            direct => direct,
+        };
+        let held = |s: &LinearSystem| s.holds_near(key, true, solver, problem.weights(), SAME_KEY);
         if keep && held(&self.system) {
             stats.factorization_reuses += 1;
             return Ok(());
@@ -389,7 +397,7 @@ impl QuasiNewton {
         // matrix is not (springs' dampers): Cholesky then applies.
         let symmetric = problem.is_symmetric() || self.system.values_are_symmetric();
         self.system
-            .factor(key, true, settings.linear_solver, symmetric, problem.weights(), stats)
+            .factor(key, true, solver, symmetric, problem.weights(), stats)
             .map_err(|source| NonlinearError::LinearSolve { source, iteration: 0 })?;
         Ok(())
     }

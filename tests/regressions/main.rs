@@ -9,6 +9,7 @@ mod long_literals_are_elided_in_errors;
 mod modified_newton_on_damped_springs_runs_no_gmres;
 mod newton_update_test_at_round_off;
 mod quasi_newton_memory_is_bounded;
+mod quasi_newton_with_pcg;
 mod rejected_step_at_the_end_of_the_interval;
 mod rosenbrock_fixed_step_blow_up;
 mod scene_build_is_linear;
