@@ -26,8 +26,8 @@ fn chain(count: Arc<AtomicUsize>) -> ParticleSystem<2> {
     }
     sys.add_force(Box::new(springs)).unwrap();
     let tether = UserForce::<2>::new("counting tether", |ctx, f| {
-        for r in 0..2 {
-            f[1][r] -= 1e-3 * ctx.x[1][r];
+        for (fr, xr) in f[1].iter_mut().zip(&ctx.x[1]) {
+            *fr -= 1e-3 * xr;
         }
     })
     .with_properties(ForceProperties { symmetric_jacobian: true, ..Default::default() })

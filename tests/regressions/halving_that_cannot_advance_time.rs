@@ -23,8 +23,8 @@ const BOUND: usize = 100_000;
 fn tether(count: Arc<AtomicUsize>, nan_jacobian: bool) -> UserForce<2> {
     UserForce::<2>::new("counting tether", move |ctx, f| {
         assert!(count.fetch_add(1, Ordering::Relaxed) < BOUND, "the step does not end");
-        for r in 0..2 {
-            f[1][r] -= 5.0 * ctx.x[1][r];
+        for (fr, xr) in f[1].iter_mut().zip(&ctx.x[1]) {
+            *fr -= 5.0 * xr;
         }
     })
     .with_properties(ForceProperties { symmetric_jacobian: true, ..Default::default() })
