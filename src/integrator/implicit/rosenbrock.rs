@@ -59,6 +59,9 @@ pub struct Rosenbrock<M = RuntimeTableau> {
     e_x: Vec<f64>,
     e_v: Vec<f64>,
     error: Vec<f64>,
+    /// Halvings of a fixed step the energy guard refused (from [`NewtonOptions::adaptive_halving`]
+    /// and [`NewtonOptions::max_halvings`]; the only options a Rosenbrock method reads).
+    halving: Option<usize>,
 }
 
 /// A Rosenbrock method as data: its tableau, whose facts make the scheme's [`SchemeInfo`].
@@ -166,8 +169,8 @@ const fn rosenbrock_info(t: &RosenbrockTableau) -> SchemeInfo {
 impl<M: RosenbrockMethod> SchemeType for Rosenbrock<M> {
     const INFO: SchemeInfo = rosenbrock_info(&M::TABLEAU);
 
-    fn with_options(_newton: NewtonOptions) -> Self {
-        Self::with_tableau(M::TABLEAU)
+    fn with_options(newton: NewtonOptions) -> Self {
+        Self { halving: newton.adaptive_halving.then_some(newton.max_halvings), ..Self::with_tableau(M::TABLEAU) }
     }
 }
 
@@ -218,6 +221,7 @@ impl<M> Rosenbrock<M> {
             e_x: Vec::new(),
             e_v: Vec::new(),
             error: Vec::new(),
+            halving: default_halving(),
         }
     }
 
@@ -369,7 +373,8 @@ impl<M> Rosenbrock<M> {
 /// A fixed step (`error` is `None`) computes the estimate and ignores it; on a nonlinear scene
 /// it is checked by the energy guard ([`StepEnergy`], as linearized backward Euler's step): a
 /// step that raises K + U + dissipated − external work by more than
-/// [`super::ENERGY_GUARD_RTOL`] of the energy it exchanged fails with
+/// [`super::ENERGY_GUARD_RTOL`] of the energy it exchanged is retried in halves
+/// ([`NewtonOptions::adaptive_halving`], default on, up to `max_halvings`) or fails with
 /// [`StepError::EnergyRise`], the state as before the step. (Without it a fixed step far
 /// beyond the linearization's reach — k = 10¹⁵ N/m springs swinging at h = 1/30 s — returned
 /// `Ok` with K + U at 10¹⁷² J; tests/regressions/rosenbrock_fixed_step_blow_up.rs.)
@@ -417,6 +422,15 @@ impl<const D: usize, M> Scheme<D> for Rosenbrock<M> {
         self.assembled_at.clear();
         self.jacobian.invalidate();
     }
+    fn halving(&self) -> Option<usize> {
+        self.halving
+    }
+}
+
+/// The halvings of the default [`NewtonOptions`] (10).
+fn default_halving() -> Option<usize> {
+    let o = NewtonOptions::default();
+    o.adaptive_halving.then_some(o.max_halvings)
 }
 
 /// y += a·x (skipped for a = 0: most tableau entries of late stages are).
