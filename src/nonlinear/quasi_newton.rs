@@ -55,7 +55,7 @@ pub enum InitialHessian {
 #[serde(default)]
 #[non_exhaustive]
 pub struct QuasiNewtonSettings {
-    /// Pairs (s, y) kept (default 8).
+    /// Pairs (s, y) kept (default 8; 0 keeps 1, and at most [`MAX_MEMORY`]).
     pub memory: usize,
     /// Iteration budget per solve (default 20).
     pub max_iterations: usize,
@@ -66,7 +66,8 @@ pub struct QuasiNewtonSettings {
     /// Halvings of the step per line search (default 12).
     pub max_backtracks: usize,
     /// Linear solver of A₀ (default [`LinearSolverChoice::Direct`]; a direct solver only:
-    /// CG would need the problem's weights in every solve).
+    /// CG would need the problem's weights in every solve, so [`LinearSolverChoice::Pcg`] is
+    /// taken as `Direct`).
     pub linear_solver: LinearSolverChoice,
     /// The initial Hessian (default [`InitialHessian::Constant`]).
     pub initial_hessian: InitialHessian,
@@ -95,6 +96,11 @@ impl Default for QuasiNewtonSettings {
         }
     }
 }
+
+/// Most pairs a solve keeps, whatever [`QuasiNewtonSettings::memory`] asks: the ring of pairs is
+/// allocated whole (2·n·memory values), so `memory` = usize::MAX overflowed its size (a panic)
+/// and any absurd value would allocate without bound. L-BFGS memories are 3–20 in practice.
+pub const MAX_MEMORY: usize = 1024;
 
 /// How a quasi-Newton solve ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -190,8 +196,9 @@ impl QuasiNewton {
         self.system.direct()
     }
 
-    /// Sizes every buffer for `n` unknowns and `memory` pairs.
+    /// Sizes every buffer for `n` unknowns and `memory` pairs (clamped to 1..=[`MAX_MEMORY`]).
     pub fn resize(&mut self, n: usize, memory: usize) {
+        let memory = memory.clamp(1, MAX_MEMORY);
         for b in [&mut self.v, &mut self.g, &mut self.g_new, &mut self.dir, &mut self.q, &mut self.trial, &mut self.rhs]
         {
             b.resize(n, 0.0);
@@ -217,7 +224,7 @@ impl QuasiNewton {
         stats: &mut SolveStats,
     ) -> Result<QuasiNewtonOutcome, NonlinearError> {
         let n = problem.len();
-        let memory = settings.memory.max(1);
+        let memory = settings.memory.clamp(1, MAX_MEMORY);
         if self.v.len() != n || self.memory != memory {
             self.resize(n, memory);
         }
@@ -345,7 +352,14 @@ impl QuasiNewton {
         let keep = settings.initial_hessian != InitialHessian::SolveStart;
         // A₀ only preconditions L-BFGS: one held for a step size equal to this one up to rounding
         // (a halved step's last sub-step, t_end − t, against h/2) serves as well.
-        let held = |s: &LinearSystem| s.holds_near(key, true, settings.linear_solver, problem.weights(), SAME_KEY);
+        // A₀ is solved with a direct solver only: CG is called without the problem's weights
+        // here, and with empty weights its stopping test passed at dir = 0 — every solve then
+        // failed its first line search, reported as Newton not converging. PCG asks for Cholesky.
+        let solver = match settings.linear_solver {
+            LinearSolverChoice::Pcg(_) => LinearSolverChoice::Direct,
+            direct => direct,
+        };
+        let held = |s: &LinearSystem| s.holds_near(key, true, solver, problem.weights(), SAME_KEY);
         if keep && held(&self.system) {
             stats.factorization_reuses += 1;
             return Ok(());
@@ -383,7 +397,7 @@ impl QuasiNewton {
         // matrix is not (springs' dampers): Cholesky then applies.
         let symmetric = problem.is_symmetric() || self.system.values_are_symmetric();
         self.system
-            .factor(key, true, settings.linear_solver, symmetric, problem.weights(), stats)
+            .factor(key, true, solver, symmetric, problem.weights(), stats)
             .map_err(|source| NonlinearError::LinearSolve { source, iteration: 0 })?;
         Ok(())
     }
