@@ -438,6 +438,36 @@ impl VariableBdf {
         h * (safety * best.0).min(MAX_GROWTH)
     }
 
+    /// The order of a fixed step (no error test): it climbs one per step after q + 1 equal
+    /// steps — to 2 freely, to q + 1 > 2 only when C_{q+1}·D_{q+2} passes the tolerances — and
+    /// drops one per step while order q > 2's own estimate C_q·d of the last step fails them.
+    /// Orders 1–2 are L-stable, orders 3–5 only A(α)-stable: on an unresolved, lightly damped
+    /// mode outside the sector (a 10³ N/m spring at h = 1/30) order 5 grows without bound, so
+    /// a fixed step takes a high order only where the error-controlled scheme would accept it.
+    fn choose_fixed_step_order(&mut self) {
+        let q = self.order;
+        if self.equal_steps == 0 || self.e_x.is_empty() {
+            return;
+        }
+        let floor = self.min_order.max(2);
+        let last = self.norm(self.e_x.iter().chain(&self.e_v).copied());
+        if q > floor && (last.is_nan() || last > 1.0) {
+            self.order = q - 1;
+            self.equal_steps = 0;
+            return;
+        }
+        if q >= self.max_order || self.equal_steps <= q {
+            return;
+        }
+        let resolved = q < floor || {
+            let cp = coefficients(q + 1, self.kappa(q + 1)).error_constant;
+            self.norm(self.history.get(q + 2).iter().map(|d| cp * d)) <= 1.0
+        };
+        if resolved {
+            self.order = q + 1;
+        }
+    }
+
     /// The retry size after the error test rejected an attempt of size h with norm `err`.
     fn choose_after_reject(&mut self, h: f64, err: f64) -> f64 {
         self.rejections += 1;
@@ -488,9 +518,9 @@ impl SchemeType for VariableBdf {
     }
 }
 
-/// A fixed step (`error` `None`) runs at the current order, which climbs from 1 to the highest
-/// allowed, one per step after q + 1 equal steps, unless [`VariableBdf::seed_history`] seeded
-/// it; the estimate is computed and ignored.
+/// A fixed step (`error` `None`) runs at the current order ([`VariableBdf::choose_fixed_step_order`]:
+/// up to 2 freely, above only while the estimates pass the tolerances), unless
+/// [`VariableBdf::seed_history`] seeded it; the estimate is not a test.
 impl<const D: usize> Scheme<D> for VariableBdf {
     /// The current order, its estimate order q + 1 (the controller's exponent), and the class
     /// of the highest order allowed (the order may climb to it at any step).
@@ -518,9 +548,7 @@ impl<const D: usize> Scheme<D> for VariableBdf {
         match error {
             Some(error) => self.attempt_step(model, state, h, error, stats),
             None => {
-                if self.order < self.max_order && self.equal_steps > self.order {
-                    self.order += 1;
-                }
+                self.choose_fixed_step_order();
                 let mut error = std::mem::take(&mut self.error_buf);
                 error.resize(state.y().len(), 0.0);
                 let result = self.attempt_step(model, state, h, &mut error, stats);
