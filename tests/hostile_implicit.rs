@@ -225,16 +225,16 @@ fn is_poisoned(scene: &str, solver: &str) -> bool {
 ///   NDF (and `auto`, which runs it), projected Newton and the trust region (which stop at
 ///   other points of that slack) then drift upwards; budgeted BDF2's guard counts the
 ///   residual's work only, not the non-convex part of U, which at k = 1e15 dominates.
-/// - The NDF at a fixed step climbs to order 5, which is not A-stable (A(51°)): on the
-///   coincident particles' lightly damped 1e3 N/m spring at h = 1/30 it grows.
-/// - h = 1e6 s, BDF2: the relative residual test against ‖g(v₀)‖ ≈ 2e14 m/s accepts an
-///   iterate 7e6 m/s from the root (the chain stands upright).
+///
+/// Fixed since (regressions here): the NDF at a fixed step climbed to order 5, not A-stable,
+/// and grew on the coincident particles' lightly damped spring at h = 1/30 (session 9: orders
+/// above 2 only while resolved); at h = 1e6 s BDF2 accepted an iterate 2.5e6 m/s from a root of
+/// 5e-7 m/s against ‖g(v₀)‖ ≈ 5e14 m/s and the chain stood upright (session 9:
+/// `nonlinear::GUESS_RESIDUAL_CAP`).
 fn known_rise(scene: &str, solver: &str) -> bool {
     let bdf = solver.starts_with("bdf2") || solver == "vbdf" || solver == "auto";
     let loose = bdf || solver.contains("projected") || solver.contains("trust region");
-    (scene.contains("k=1e15") && loose)
-        || (scene == "coincident, rest 1" && (solver == "vbdf" || solver == "auto"))
-        || (scene == "h = 1e6" && solver.starts_with("bdf2"))
+    scene.contains("k=1e15") && loose
 }
 
 fn all_finite(sys: &ParticleSystem<3>) -> bool {

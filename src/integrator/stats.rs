@@ -50,8 +50,9 @@ pub struct StepStats {
     /// The residual norm the last nonlinear solve of the last step reached (m/s, the norm of
     /// [`crate::integrator::implicit::NewtonOptions`]; 0 when nothing was solved).
     pub residual: f64,
-    /// The residual tolerance that solve was tested against, atol + rtol·‖g(guess)‖ (the
-    /// round-off floor Newton may also accept is not included).
+    /// The residual tolerance that solve was tested against: Newton's atol + rtol·min(‖g(guess)‖,
+    /// κ·‖v‖) ([`crate::nonlinear::GUESS_RESIDUAL_CAP`]), quasi-Newton's atol + rtol·‖g(guess)‖
+    /// (the round-off floor Newton may also accept is not included).
     pub residual_tolerance: f64,
     /// Solves that stopped at their iteration budget without reaching the tolerance (the
     /// budgeted quasi-Newton mode, [`crate::integrator::implicit::NonlinearSolverKind`]);

@@ -25,7 +25,7 @@ mod test_support;
 mod trust_region;
 
 pub use error::{CheckedQuantity, NonFiniteQuantity, NonlinearError};
-pub use newton::{Newton, CRAWL_LIMIT, STEP_CHECK_RTOL};
+pub use newton::{Newton, CRAWL_LIMIT, GUESS_RESIDUAL_CAP, STEP_CHECK_RTOL};
 pub use problem::{AssembledMatrix, MatrixKey, MatrixPattern, NonlinearProblem};
 pub use quasi_newton::{InitialHessian, QuasiNewton, QuasiNewtonOutcome, QuasiNewtonSettings, MAX_MEMORY};
 pub use settings::{Globalization, LinearSolverChoice, NewtonSettings, PcgOptions};

@@ -42,6 +42,16 @@ const KRYLOV_FORCING_MAX: f64 = 1e-2;
 /// rounding of Φ (a few ε times the sum of its terms), far below any blow-up.
 pub const STEP_CHECK_RTOL: f64 = 1e-9;
 
+/// The relative part of Newton's residual test counts ‖g₀‖, the residual at the guess, only up
+/// to this many times ‖v‖ (the problem's `step_norm` of the iterate): convergence needs
+/// ‖g‖ ≤ atol + rtol·min(‖g₀‖, κ·‖v‖). Where A ⪰ M (the residual in velocity units, as the
+/// particle problem's is) ‖v − v*‖ ≤ ‖g‖, so an accepted iterate is within κ·rtol of the root
+/// relative to its own size, however bad the guess. A BDF2 extrapolation at h = 10⁶ s has
+/// ‖g₀‖ ≈ 5·10¹⁴ m/s against a solution of 5·10⁻⁷ m/s: relative to ‖g₀‖ alone an iterate
+/// 2.5·10⁶ m/s from the root passed, and the chain stood upright. At ordinary steps
+/// ‖g₀‖ ≤ κ·‖v‖ and the test is the classical one.
+pub const GUESS_RESIDUAL_CAP: f64 = 1e3;
+
 /// Krylov mode keeps the factor of the preconditioner P for the next Newton iteration (and
 /// step, while the matrix key holds) when the last GMRES solve needed at most this many
 /// iterations; only A is then reassembled. A stale P slows GMRES, not Newton: the direction
@@ -56,7 +66,7 @@ pub(super) const KRYLOV_REUSE_ITERATIONS: usize = 12;
 /// `newton_line_search.rs`; assembly, factorization and reuse in `newton_factorization.rs`). With [`Globalization::TrustRegion`], on a symmetric problem with a
 /// potential, each iteration instead minimizes the quadratic model of Φ in a trust region by
 /// Steihaug–Toint CG preconditioned by the factor of the definite matrix (`trust_region.rs`). Convergence after an update needs
-/// ‖g‖ ≤ atol + rtol·‖g₀‖ (or ‖g‖ below the problem's round-off floor) and, with
+/// ‖g‖ ≤ atol + rtol·min(‖g₀‖, κ·‖v‖) ([`GUESS_RESIDUAL_CAP`]; or ‖g‖ below the problem's round-off floor) and, with
 /// [`NewtonSettings::update_test`], θ/(1 − θ)·‖Δv‖ ≤ update_atol + update_rtol·‖v‖ with θ the
 /// observed contraction (Hairer & Wanner, *Solving ODEs II*, §IV.8). At the initial guess the
 /// residual test alone decides, and nothing is assembled or factored.
@@ -185,6 +195,7 @@ impl Newton {
         stats.residuals.push(r);
         stats.residual = r;
         let tolerance = s.residual_atol + s.residual_rtol * r;
+        stats.residual_tolerance = tolerance;
         let non_finite =
             |quantity, iteration, residual| NonlinearError::NonFinite { quantity, iteration, residual, tolerance };
         if !r.is_finite() {
@@ -216,6 +227,8 @@ impl Newton {
         let (mut best, mut best_iteration) = (r, 0);
         let stall_limit = if s.globalization == Globalization::Descent { 0 } else { s.stall_limit };
         let mut failed_update = None;
+        // The residual tolerance at the last iterate (capped by its size).
+        let mut capped = tolerance;
         // Projected globalization: the global phase takes definite directions on Φ.
         let projecting = s.globalization == Globalization::Projected
             && !linear
@@ -298,6 +311,9 @@ impl Newton {
             }
             r = r_new;
             let exact = exact_step && !self.stale;
+            capped = self.capped_tolerance(problem, s, tolerance);
+            stats.residual_tolerance = capped;
+            let tolerance = capped;
             let residual_passes = r <= tolerance;
             let update = exact || !s.update_test || {
                 let (estimate, allowed) = self.update_error(problem, s, contraction);
@@ -321,7 +337,14 @@ impl Newton {
                 return Err(self.not_converged(iteration, r, tolerance, failed_update));
             }
         }
-        Err(self.not_converged(max_iterations, r, tolerance, failed_update))
+        Err(self.not_converged(max_iterations, r, capped, failed_update))
+    }
+
+    /// The residual tolerance atol + rtol·‖g₀‖ (`tolerance`) at the current iterate v, capped
+    /// at atol + rtol·[`GUESS_RESIDUAL_CAP`]·‖v‖.
+    pub(super) fn capped_tolerance<P: NonlinearProblem>(&self, problem: &P, s: &NewtonSettings, tolerance: f64) -> f64 {
+        let cap = s.residual_atol + s.residual_rtol * GUESS_RESIDUAL_CAP * problem.step_norm(&self.v);
+        tolerance.min(cap)
     }
 
     /// [`NewtonSettings::predicted_convergence`]: after the first solve of an iteration with a

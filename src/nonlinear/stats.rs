@@ -84,6 +84,9 @@ pub struct SolveStats {
     pub residuals: ResidualHistory,
     /// The residual norm at the last iterate (also beyond the 32 kept in `residuals`).
     pub residual: f64,
+    /// The residual tolerance of the last test: atol + rtol·min(‖g₀‖, κ·‖v‖) at the last
+    /// iterate (Newton, [`super::GUESS_RESIDUAL_CAP`]), atol + rtol·‖g₀‖ at the guess.
+    pub residual_tolerance: f64,
     /// Time spent writing system matrices.
     pub time_assembly: Duration,
     /// Time spent in numeric factorizations.

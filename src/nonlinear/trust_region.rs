@@ -137,6 +137,7 @@ impl Newton {
         let r_first = r;
         let mut radius = if CARRY_RADIUS && self.trust.radius > 0.0 { Some(self.trust.radius) } else { None };
         let mut failed_update = None;
+        let mut capped = tolerance;
         for iteration in 1..=s.max_iterations {
             self.factor_trust_region(problem, s, iteration, stats)?;
             stats.iterations += 1;
@@ -210,6 +211,9 @@ impl Newton {
             problem.iterate_moved(previous, &self.v);
             let contraction = r_new / r;
             r = r_new;
+            capped = self.capped_tolerance(problem, s, tolerance);
+            stats.residual_tolerance = capped;
+            let tolerance = capped;
             let residual_passes = r <= tolerance;
             let update = !s.update_test || {
                 let (estimate, allowed) = self.update_error(problem, s, contraction);
@@ -221,7 +225,7 @@ impl Newton {
                 return Ok(());
             }
         }
-        Err(self.not_converged(s.max_iterations, r, tolerance, failed_update))
+        Err(self.not_converged(s.max_iterations, r, capped, failed_update))
     }
 
     /// Writes the definite matrix P at the current iterate and factorizes it (Cholesky; when

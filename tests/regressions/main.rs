@@ -1,6 +1,7 @@
 //! One module per fixed bug; each module's `//!` states the root cause.
 
 mod auto_fixed_step_size_change;
+mod bdf2_huge_step_relative_residual;
 mod budget_zero_extensions_make_no_progress;
 mod duplicate_key_in_a_force_typed_later;
 mod halving_that_cannot_advance_time;
@@ -19,3 +20,4 @@ mod soft_scene_default_step;
 mod step_longer_than_the_run;
 mod subnormal_mass_is_rejected;
 mod variational_needs_rayleigh_damper;
+mod vbdf_fixed_step_order_climb;

@@ -301,8 +301,7 @@ impl NewtonSolver {
         self.quasi_used = false;
         result.map_err(|e| self.step_error::<D>(e, problem, settings.residual_atol))?;
         stats.residual = s.residual;
-        let r0 = s.residuals.as_slice().first().copied().unwrap_or(s.residual);
-        stats.residual_tolerance = settings.residual_atol + settings.residual_rtol * r0;
+        stats.residual_tolerance = s.residual_tolerance;
         Ok(())
     }
 
