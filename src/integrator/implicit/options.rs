@@ -59,7 +59,9 @@ impl NonlinearSolverKind {
 /// change M⁻¹g the residual asks for, and of the velocity update.
 ///
 /// **Convergence** after an update Δv needs both
-/// ‖g‖ ≤ `residual_atol` + `residual_rtol`·‖g₀‖ (g₀: residual at the initial guess) and
+/// ‖g‖ ≤ `residual_atol` + `residual_rtol`·min(‖g₀‖, 10³·‖v‖) (g₀: residual at the initial
+/// guess; the cap, [`crate::nonlinear::GUESS_RESIDUAL_CAP`], keeps an absurd guess — BDF2's
+/// extrapolation at h = 10⁶ s — from loosening the test) and
 /// θ/(1 − θ)·‖Δv‖ ≤ `update_atol` + `update_rtol`·‖v‖, where θ = ‖g_new‖/‖g_old‖ is the observed
 /// contraction: the left-hand side estimates the velocity error left after the update
 /// (Hairer & Wanner, *Solving ODEs II*, §IV.8), so a fast-contracting Newton step passes it
