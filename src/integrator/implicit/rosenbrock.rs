@@ -26,7 +26,7 @@ use crate::state::State;
 /// scene is time dependent. y₁ = y₀ + Σ m_i u_i, the estimate e = Σ (m_i − m̂_i)·u_i. A rejected
 /// attempt keeps K and D (the start is the same) and refactors for the new h only. On a linear
 /// scene K and D are assembled once, and under error control h is held while the controller's
-/// accumulated growth stays within [`LINEAR_KEEP_RATIO`], so that the factorization is kept
+/// accumulated growth stays within `LINEAR_KEEP_RATIO`, so that the factorization is kept
 /// ([`Scheme::propose_step`] below).
 ///
 /// The methods ([`RODAS5P`], [`ROS34PW2`]) are L-stable; the stability function is that of the
@@ -436,7 +436,7 @@ impl<const D: usize, M> Scheme<D> for Rosenbrock<M> {
     }
     /// On a linear scene A depends on h alone, and the held factorization serves every step of
     /// the same size: after accepted steps, the controller's growth is accumulated and taken
-    /// only once it exceeds [`LINEAR_KEEP_RATIO`] (RADAU5 keeps h for ratios in [1, 1.2] to
+    /// only once it exceeds `LINEAR_KEEP_RATIO` (RADAU5 keeps h for ratios in [1, 1.2] to
     /// save its LU decompositions, Hairer & Wanner, *Solving ODEs II*, §IV.8). Accumulating
     /// matters: at a held h and a steady error the PI controller keeps proposing the same
     /// small growth, and a rule that only compared each proposal with 1.2 held the steps far

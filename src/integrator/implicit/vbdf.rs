@@ -518,7 +518,7 @@ impl SchemeType for VariableBdf {
     }
 }
 
-/// A fixed step (`error` `None`) runs at the current order ([`VariableBdf::choose_fixed_step_order`]:
+/// A fixed step (`error` `None`) runs at the current order (`VariableBdf::choose_fixed_step_order`:
 /// up to 2 freely, above only while the estimates pass the tolerances), unless
 /// [`VariableBdf::seed_history`] seeded it; the estimate is not a test.
 impl<const D: usize> Scheme<D> for VariableBdf {
