@@ -5,23 +5,14 @@
 //! ρ) reaches the explicit limit is now checked at once; runs at a constant h make the same
 //! choices at the same steps as before.
 
+use super::scenes::line_chain;
 use stiff::integrator::adaptive::AdaptiveOptions;
 use stiff::integrator::{Auto, AutoMode};
 use stiff::prelude::*;
 
-/// Pinned top and 5 free particles of 0.05 kg in a horizontal line at rest length 0.1 m,
-/// damped springs of 1e3 N/m, gravity: ρ ≈ 2√(k/m) ≈ 280 1/s.
+/// The line chain with damped springs of 1e3 N/m: ρ ≈ 2√(k/m) ≈ 280 1/s.
 fn chain() -> ParticleSystem<2> {
-    let mut sys = ParticleSystem::<2>::new();
-    sys.add_pinned([0.0; 2]).unwrap();
-    let mut springs = HookeanSprings::new();
-    for i in 1..=5 {
-        sys.add_particle([0.1 * i as f64, 0.0], [0.0; 2], 0.05).unwrap();
-        springs.add(HookeanSpring { i: i - 1, j: i, stiffness: 1e3, rest_length: 0.1, damping: 0.1 });
-    }
-    sys.add_force(Box::new(springs)).unwrap();
-    sys.add_force(Box::new(Gravity::new([0.0, -9.81]))).unwrap();
-    sys
+    line_chain(1e3, 0.1, [0.0; 2])
 }
 
 #[test]

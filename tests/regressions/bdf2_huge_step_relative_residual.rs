@@ -6,22 +6,13 @@
 //! passed a tolerance of 5·10⁸ m/s after 1–3 iterations. The relative part now counts ‖g₀‖ only
 //! up to κ = 10³ times the iterate's own size (`stiff::nonlinear::GUESS_RESIDUAL_CAP`).
 
+use super::scenes::line_chain;
 use stiff::nonlinear::GUESS_RESIDUAL_CAP;
 use stiff::prelude::*;
 
-/// A pinned particle and 5 free ones of 0.05 kg in a horizontal line at rest length 0.1 m,
-/// moving sideways at 0.1 m/s; springs of 1e3 N/m with 0.1 N·s/m dampers; gravity along −z.
+/// The line chain moving sideways at 0.1 m/s, springs of 1e3 N/m with 0.1 N·s/m dampers.
 fn chain() -> ParticleSystem<3> {
-    let mut sys = ParticleSystem::<3>::new();
-    sys.add_pinned([0.0; 3]).unwrap();
-    let mut springs = HookeanSprings::new();
-    for i in 1..=5 {
-        sys.add_particle([0.1 * i as f64, 0.0, 0.0], [0.0, 0.1, 0.0], 0.05).unwrap();
-        springs.add(HookeanSpring { i: i - 1, j: i, stiffness: 1e3, rest_length: 0.1, damping: 0.1 });
-    }
-    sys.add_force(Box::new(springs)).unwrap();
-    sys.add_force(Box::new(Gravity::new([0.0, 0.0, -9.81]))).unwrap();
-    sys
+    line_chain(1e3, 0.1, [0.0, 0.1, 0.0])
 }
 
 #[test]

@@ -15,6 +15,7 @@ mod rejected_step_at_the_end_of_the_interval;
 mod rosenbrock_fixed_step_blow_up;
 mod scene_build_is_linear;
 mod scene_file_reading_is_bounded;
+mod scenes;
 mod set_mass_resets_integrators;
 mod soft_scene_default_step;
 mod step_longer_than_the_run;

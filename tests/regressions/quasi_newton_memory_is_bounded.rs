@@ -4,21 +4,13 @@
 //! Root cause: the memory was used as given. It is now clamped to 1..=`MAX_MEMORY` (1024, far
 //! above the 3–20 pairs L-BFGS uses), so a larger memory runs exactly as 1024.
 
+use super::scenes::line_chain;
 use stiff::integrator::implicit::QuasiNewtonSettings;
 use stiff::nonlinear::MAX_MEMORY;
 use stiff::prelude::*;
 
 fn chain() -> ParticleSystem<2> {
-    let mut sys = ParticleSystem::<2>::new();
-    sys.add_pinned([0.0; 2]).unwrap();
-    let mut springs = HookeanSprings::new();
-    for i in 1..=5 {
-        sys.add_particle([0.1 * i as f64, 0.0], [0.0; 2], 0.05).unwrap();
-        springs.add(HookeanSpring { i: i - 1, j: i, stiffness: 1e4, rest_length: 0.1, damping: 0.0 });
-    }
-    sys.add_force(Box::new(springs)).unwrap();
-    sys.add_force(Box::new(Gravity::new([0.0, -9.81]))).unwrap();
-    sys
+    line_chain(1e4, 0.0, [0.0; 2])
 }
 
 /// Three budgeted backward-Euler steps with `memory`: the flat end state.

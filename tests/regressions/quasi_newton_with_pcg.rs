@@ -5,20 +5,12 @@
 //! dir = 0: no descent direction, a failed line search, mapped to "not converged". A₀ is
 //! solved with a direct solver only (as documented), so PCG is now taken as the direct solver.
 
+use super::scenes::line_chain;
 use stiff::integrator::implicit::{LinearSolverChoice, QuasiNewtonSettings};
 use stiff::prelude::*;
 
 fn chain() -> ParticleSystem<2> {
-    let mut sys = ParticleSystem::<2>::new();
-    sys.add_pinned([0.0; 2]).unwrap();
-    let mut springs = HookeanSprings::new();
-    for i in 1..=5 {
-        sys.add_particle([0.1 * i as f64, 0.0], [0.0; 2], 0.05).unwrap();
-        springs.add(HookeanSpring { i: i - 1, j: i, stiffness: 1e4, rest_length: 0.1, damping: 0.1 });
-    }
-    sys.add_force(Box::new(springs)).unwrap();
-    sys.add_force(Box::new(Gravity::new([0.0, -9.81]))).unwrap();
-    sys
+    line_chain(1e4, 0.1, [0.0; 2])
 }
 
 fn run(solver: LinearSolverChoice) -> Vec<f64> {

@@ -8,23 +8,14 @@
 //! on), else it fails with `StepError::EnergyRise`, the state as before the step;
 //! error-controlled steps (the estimate decides) are unchanged.
 
+use super::scenes::line_chain;
 use stiff::integrator::implicit::{Rodas5p, Ros34pw2};
 use stiff::integrator::{SchemeType, StepError};
 use stiff::prelude::*;
 
-/// Pinned top and 5 free particles of 0.05 kg in a horizontal line at rest length 0.1 m,
-/// springs of stiffness `k`, gravity: the chain swings down.
+/// The line chain with undamped springs of stiffness `k`: it swings down.
 fn chain(k: f64) -> ParticleSystem<2> {
-    let mut sys = ParticleSystem::<2>::new();
-    sys.add_pinned([0.0; 2]).unwrap();
-    let mut springs = HookeanSprings::new();
-    for i in 1..=5 {
-        sys.add_particle([0.1 * i as f64, 0.0], [0.0; 2], 0.05).unwrap();
-        springs.add(HookeanSpring { i: i - 1, j: i, stiffness: k, rest_length: 0.1, damping: 0.0 });
-    }
-    sys.add_force(Box::new(springs)).unwrap();
-    sys.add_force(Box::new(Gravity::new([0.0, -9.81]))).unwrap();
-    sys
+    line_chain(k, 0.0, [0.0; 2])
 }
 
 fn bits(sys: &ParticleSystem<2>) -> (u64, Vec<u64>) {

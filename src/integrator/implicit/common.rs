@@ -203,23 +203,40 @@ impl BudgetGuard {
         (dofs, x0, v0): (&FreeDofs, &[f64], &[f64]),
         stats: &mut StepStats,
     ) -> Result<(), StepError> {
-        let Some(mut energy) = self.0 else {
-            return Ok(());
-        };
-        if !model.power_is_zero() {
-            stats.force_evaluations += 1;
+        match self.0 {
+            Some(energy) => check_step_end(energy, model, state, h, work, (dofs, x0, v0), stats),
+            None => Ok(()),
         }
-        let t = state.t;
-        energy.finish(model, h, t + h, state.positions_flat(), state.velocities_flat());
-        let checked = match work {
-            None => energy.check(t, h),
-            Some(work) => ResidualWork { energy, work }.check(t, h),
-        };
-        if checked.is_err() {
-            write_end(state, dofs, x0, v0);
-        }
-        checked
     }
+}
+
+/// Ends a step whose result the state holds (positions and velocities at t + h, `state.t` still
+/// t) and checks it: K₁, U₁ and the step's dissipation and external work ([`StepEnergy::finish`],
+/// one force evaluation when the power is not zero), then the energy balance ([`StepEnergy::check`])
+/// or, with `work`, the residual's work ([`ResidualWork`]). A refused step is undone, the free
+/// DOFs set back to `start` = (dofs, x₀, v₀), so that a halving retries from the step's start.
+pub(crate) fn check_step_end<const D: usize>(
+    mut energy: StepEnergy,
+    model: &mut Model<D>,
+    state: &mut State<D>,
+    h: f64,
+    work: Option<f64>,
+    (dofs, x0, v0): (&FreeDofs, &[f64], &[f64]),
+    stats: &mut StepStats,
+) -> Result<(), StepError> {
+    if !model.power_is_zero() {
+        stats.force_evaluations += 1;
+    }
+    let t = state.t;
+    energy.finish(model, h, t + h, state.positions_flat(), state.velocities_flat());
+    let checked = match work {
+        None => energy.check(t, h),
+        Some(work) => ResidualWork { energy, work }.check(t, h),
+    };
+    if checked.is_err() {
+        write_end(state, dofs, x0, v0);
+    }
+    checked
 }
 
 /// Work vectors over the free DOFs, sized on use.

@@ -1,4 +1,4 @@
-use super::common::{fit, velocity_stage, write_end, ImplicitSolver};
+use super::common::{check_step_end, fit, velocity_stage, write_end, ImplicitSolver};
 use super::damping_reference::DampingReference;
 use super::energy_guard::StepEnergy;
 use super::{NewtonOptions, NewtonProblem, NewtonSolver};
@@ -142,8 +142,7 @@ impl<const D: usize> Scheme<D> for LinearizedBackwardEuler {
         let dofs = newton.dofs();
         dofs.gather(state.positions_flat(), &mut self.x0);
         dofs.gather(state.velocities_flat(), &mut self.v0);
-        let mut energy =
-            (!linear).then(|| StepEnergy::start(model, t, state.positions_flat(), state.velocities_flat()));
+        let energy = (!linear).then(|| StepEnergy::start(model, t, state.positions_flat(), state.velocities_flat()));
         let problem = NewtonProblem { single_iteration: true, ..velocity_stage(t, h, t + h, &self.x0, h, &self.v0) };
         // The dampers frozen along d̂(x_n) (`DampingJacobian::Frozen`): a symmetric system.
         let x0 = &self.x0;
@@ -153,19 +152,12 @@ impl<const D: usize> Scheme<D> for LinearizedBackwardEuler {
             *x1 = x0 + h * v;
         }
         write_end(state, newton.dofs(), &self.x1, v1);
-        let Some(energy) = energy.as_mut() else {
-            return Ok(());
-        };
-        if !model.power_is_zero() {
-            stats.force_evaluations += 1;
+        match energy {
+            Some(energy) => {
+                check_step_end(energy, model, state, h, None, (self.solver.newton.dofs(), &self.x0, &self.v0), stats)
+            }
+            None => Ok(()),
         }
-        energy.finish(model, h, t + h, state.positions_flat(), state.velocities_flat());
-        let checked = energy.check(t, h);
-        if checked.is_err() {
-            // A scheme that halves must leave the state as it was (fixed_step retries from it).
-            write_end(state, self.solver.newton.dofs(), &self.x0, &self.v0);
-        }
-        checked
     }
 
     fn reset(&mut self) {

@@ -1,4 +1,4 @@
-use super::common::{fit, write_end, write_estimate, StartPoint};
+use super::common::{check_step_end, fit, write_end, write_estimate, StartPoint};
 use super::energy_guard::StepEnergy;
 use super::jacobian::AssembledJacobian;
 use super::rosenbrock_tableau::{RosenbrockTableau, MAX_STAGES, RODAS5P, ROS34PW2};
@@ -412,25 +412,19 @@ impl<const D: usize, M> Scheme<D> for Rosenbrock<M> {
                 // No estimate decides a fixed step: on a nonlinear scene the energy guard does,
                 // as for linearized backward Euler (the step is not converged by construction).
                 let (t, linear) = (state.t, model.properties().linear);
-                let mut energy =
+                let energy =
                     (!linear).then(|| StepEnergy::start(model, t, state.positions_flat(), state.velocities_flat()));
                 let mut error = std::mem::take(&mut self.error);
                 error.resize(state.y().len(), 0.0);
                 let result = self.stages(model, state, h, &mut error, stats);
                 self.error = error;
                 result?;
-                let Some(energy) = energy.as_mut().filter(|_| !self.dofs.is_empty()) else {
-                    return Ok(());
-                };
-                if !model.power_is_zero() {
-                    stats.force_evaluations += 1;
+                match energy.filter(|_| !self.dofs.is_empty()) {
+                    Some(energy) => {
+                        check_step_end(energy, model, state, h, None, (&self.dofs, &self.x0, &self.v0), stats)
+                    }
+                    None => Ok(()),
                 }
-                energy.finish(model, h, t + h, state.positions_flat(), state.velocities_flat());
-                let checked = energy.check(t, h);
-                if checked.is_err() {
-                    write_end(state, &self.dofs, &self.x0, &self.v0);
-                }
-                checked
             }
         }
     }
