@@ -218,23 +218,21 @@ fn is_poisoned(scene: &str, solver: &str) -> bool {
 }
 
 /// The cases whose K + U rises beyond [`BLOW_UP_SHARE`] with every step `Ok`, found by this
-/// audit and not fixed (session 8 report, CHANGELOG): each is a converged (or budget-guarded)
-/// solve whose acceptance is too loose for the scene, not a new feature's failure.
-/// - k = 1e15 N/m: Newton's residual tests pass at the rounding level 16ε·h·|K||x| (≈ 1 m/s
-///   here) and relative to ‖g(v₀)‖, which the BDF predictors inflate to 1e10 m/s; BDF2, the
-///   NDF (and `auto`, which runs it), projected Newton and the trust region (which stop at
-///   other points of that slack) then drift upwards; budgeted BDF2's guard counts the
-///   residual's work only, not the non-convex part of U, which at k = 1e15 dominates.
+/// audit and not fixed (session 8 report, CHANGELOG): a budget-guarded solve whose acceptance is
+/// too loose for the scene, not a new feature's failure.
+/// - k = 1e15 N/m, budgeted BDF2: its guard counts the residual's work only, not the non-convex
+///   part of U, which at k = 1e15 dominates (with `InitialHessian::SolveStart`, K + U rises from
+///   0 to 8.9 J on the 4×4 cloth).
 ///
 /// Fixed since (regressions here): the NDF at a fixed step climbed to order 5, not A-stable,
 /// and grew on the coincident particles' lightly damped spring at h = 1/30 (session 9: orders
 /// above 2 only while resolved); at h = 1e6 s BDF2 accepted an iterate 2.5e6 m/s from a root of
-/// 5e-7 m/s against ‖g(v₀)‖ ≈ 5e14 m/s and the chain stood upright (session 9:
+/// 5e-7 m/s against ‖g(v₀)‖ ≈ 5e14 m/s and the chain stood upright, and at k = 1e15 BDF2, the
+/// NDF (and `auto`), projected Newton and the trust region drifted upwards, their relative
+/// residual tests passing against ‖g(v₀)‖ inflated to 1e10 m/s by the BDF predictors (session 9:
 /// `nonlinear::GUESS_RESIDUAL_CAP`).
 fn known_rise(scene: &str, solver: &str) -> bool {
-    let bdf = solver.starts_with("bdf2") || solver == "vbdf" || solver == "auto";
-    let loose = bdf || solver.contains("projected") || solver.contains("trust region");
-    scene.contains("k=1e15") && loose
+    scene.contains("k=1e15") && solver.starts_with("bdf2 qn")
 }
 
 fn all_finite(sys: &ParticleSystem<3>) -> bool {
