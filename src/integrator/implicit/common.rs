@@ -72,8 +72,7 @@ impl ImplicitSolver {
 
     /// Halvings a failed fixed step may take ([`crate::integrator::Scheme::halving`]).
     pub(crate) fn halving(&self) -> Option<usize> {
-        let o = self.newton.options();
-        o.adaptive_halving.then_some(o.max_halvings)
+        self.newton.options().halvings()
     }
 }
 

@@ -238,6 +238,14 @@ chainable_setters!(NewtonOptions {
     stall_limit: usize,
 });
 
+impl NewtonOptions {
+    /// Halvings a failed fixed step may take: `max_halvings` with `adaptive_halving`, else none
+    /// ([`crate::integrator::Scheme::halving`]).
+    pub(crate) fn halvings(&self) -> Option<usize> {
+        self.adaptive_halving.then_some(self.max_halvings)
+    }
+}
+
 impl Default for NewtonOptions {
     fn default() -> Self {
         Self {

@@ -178,7 +178,7 @@ impl<M: RosenbrockMethod> SchemeType for Rosenbrock<M> {
     const INFO: SchemeInfo = rosenbrock_info(&M::TABLEAU);
 
     fn with_options(newton: NewtonOptions) -> Self {
-        Self { halving: newton.adaptive_halving.then_some(newton.max_halvings), ..Self::with_tableau(M::TABLEAU) }
+        Self { halving: newton.halvings(), ..Self::with_tableau(M::TABLEAU) }
     }
 }
 
@@ -231,7 +231,7 @@ impl<M> Rosenbrock<M> {
             e_x: Vec::new(),
             e_v: Vec::new(),
             error: Vec::new(),
-            halving: default_halving(),
+            halving: NewtonOptions::default().halvings(),
         }
     }
 
@@ -458,12 +458,6 @@ impl<const D: usize, M> Scheme<D> for Rosenbrock<M> {
     fn halving(&self) -> Option<usize> {
         self.halving
     }
-}
-
-/// The halvings of the default [`NewtonOptions`] (10).
-fn default_halving() -> Option<usize> {
-    let o = NewtonOptions::default();
-    o.adaptive_halving.then_some(o.max_halvings)
 }
 
 /// Largest growth of an accepted step that a Rosenbrock run on a linear scene forgoes to keep
