@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use super::newton::{Newton, KRYLOV_REUSE_ITERATIONS, SHIFTS};
-use super::{LinearSolverChoice, NewtonSettings, NonlinearError, NonlinearProblem, SolveStats};
+use super::{LinearSolverChoice, MatrixKey, NewtonSettings, NonlinearError, NonlinearProblem, SolveStats};
 use crate::linsolve::LinearSolveError;
 
 impl Newton {
@@ -137,18 +137,30 @@ impl Newton {
                 return Ok(project);
             }
         }
-        // Even the projected matrix is indefinite (e.g. attractive all-pairs forces) or singular
-        // (a free mode): shift its diagonal by μ·max|A_kk| until Cholesky succeeds.
+        self.factor_shifted(problem, key, s.linear_solver, iteration, stats)?;
+        Ok(true)
+    }
+
+    /// For a held projected matrix that is indefinite even so (e.g. attractive all-pairs
+    /// forces) or singular (a free mode): shifts its diagonal by [`SHIFTS`] times its largest
+    /// diagonal entry, refactoring (Cholesky) after each shift, until it is positive definite.
+    pub(super) fn factor_shifted<P: NonlinearProblem>(
+        &mut self,
+        problem: &P,
+        key: MatrixKey,
+        solver: LinearSolverChoice,
+        iteration: usize,
+        stats: &mut SolveStats,
+    ) -> Result<(), NonlinearError> {
+        let err = |source: LinearSolveError| NonlinearError::LinearSolve { source, iteration };
         let scale = self.system.diagonal_scale();
         let mut added = 0.0;
         for mu in SHIFTS {
             let extra = mu * scale - added;
             self.system.shift_diagonal(extra);
             added += extra;
-            let indefinite =
-                self.system.factor(key, true, s.linear_solver, true, problem.weights(), stats).map_err(err)?;
-            if !indefinite {
-                return Ok(true);
+            if !self.system.factor(key, true, solver, true, problem.weights(), stats).map_err(err)? {
+                return Ok(());
             }
         }
         Err(NonlinearError::Indefinite { iteration, shift: added })

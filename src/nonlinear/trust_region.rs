@@ -31,7 +31,7 @@
 
 use std::time::Instant;
 
-use super::newton::{Newton, EXACT_MODEL_RESIDUAL, SHIFTS};
+use super::newton::{Newton, EXACT_MODEL_RESIDUAL};
 use super::{
     Globalization, LinearSolverChoice, NewtonSettings, NonFiniteQuantity, NonlinearError, NonlinearProblem, SolveStats,
 };
@@ -229,7 +229,7 @@ impl Newton {
     }
 
     /// Writes the definite matrix P at the current iterate and factorizes it (Cholesky; when
-    /// even P is not positive definite, shifted by [`SHIFTS`] times its largest diagonal entry
+    /// even P is not positive definite, shifted by [`super::newton::SHIFTS`] times its largest diagonal entry
     /// until it is), then overwrites the values with the exact Hessian H for CG's products.
     fn factor_trust_region<P: NonlinearProblem>(
         &mut self,
@@ -241,26 +241,10 @@ impl Newton {
         let key = problem.matrix_key();
         let err = |source: LinearSolveError| NonlinearError::LinearSolve { source, iteration };
         self.assemble(problem, true, stats);
-        let factor = |newton: &mut Self, stats: &mut SolveStats| {
-            newton.system.factor(key, true, LinearSolverChoice::Direct, true, problem.weights(), stats).map_err(err)
-        };
-        let mut indefinite = factor(self, stats)?;
-        if indefinite {
+        let solver = LinearSolverChoice::Direct;
+        if self.system.factor(key, true, solver, true, problem.weights(), stats).map_err(err)? {
             stats.projected_iterations += 1;
-            let scale = self.system.diagonal_scale();
-            let mut added = 0.0;
-            for mu in SHIFTS {
-                let extra = mu * scale - added;
-                self.system.shift_diagonal(extra);
-                added += extra;
-                indefinite = factor(self, stats)?;
-                if !indefinite {
-                    break;
-                }
-            }
-            if indefinite {
-                return Err(NonlinearError::Indefinite { iteration, shift: added });
-            }
+            self.factor_shifted(problem, key, solver, iteration, stats)?;
         }
         let start = Instant::now();
         problem.write_matrix(&self.v, s.project_definite, self.system.values_mut());
