@@ -43,11 +43,11 @@ fn max_difference(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
 
 #[test]
 fn with_a_large_budget_backward_euler_and_bdf2_reach_newtons_steps() {
-    // Undamped springs with drag (a Rayleigh damper independent of x): the incremental
-    // potential's gradient is g, and the two solvers share their residual test. (Along-spring
-    // dampers make R depend on x; Φ is then only approximately g's potential and quasi-Newton
-    // stalls short of tight tolerances, reporting the residual reached — see README.)
-    for damping in [0.0] {
+    // Undamped springs with drag (a Rayleigh damper independent of x), and damped springs
+    // (k_d = 10 N·s/m), whose dampers the schemes freeze along d̂(x̄) for the step
+    // (`DampingJacobian::Frozen`): R is then independent of x too, the incremental potential's
+    // gradient is g, and the two solvers share their residual test.
+    for damping in [0.0, 10.0] {
         for bdf2 in [false, true] {
             let steps = 6;
             let run = |options: NewtonOptions| {

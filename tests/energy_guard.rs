@@ -14,6 +14,7 @@ use common::watched::Watched;
 use stiff::integrator::implicit::{ResidualWork, StepEnergy};
 use stiff::integrator::Scheme;
 use stiff::prelude::*;
+use stiff::scene::library::{hanging_cloth, ClothOptions};
 
 fn stiff_cloth() -> ParticleSystem<3> {
     Cloth::new(16).stiffness(1e12).bend_stiffness(1e10).build().unwrap()
@@ -67,6 +68,41 @@ fn the_stiff_cloth_keeps_its_balance_on_every_accepted_sub_step() {
     }
     assert!(rise <= allowed, "{rise} > {allowed}");
     assert!(lbe.energy_rises > 0, "the energy guard never acted ({} potential rises)", lbe.potential_rises);
+}
+
+#[test]
+fn the_undamped_32x32_cloth_at_animation_steps_converges_within_bounds_or_fails_typed() {
+    // Issue 10's case: before the guard, linearized backward Euler ran this cloth for 1 s at
+    // h = 1/30 in one iteration per step and ended ~1000 m from converged backward Euler, Ok.
+    // Now every accepted sub-step keeps its energy budget (or the step fails typed with the
+    // state unchanged, checked by `run`), and the cloth stays within 1 m of converged backward
+    // Euler over the first frames of the fall (0.55 m after 1 s, docs/newton-counts.txt).
+    let h = 1.0 / 30.0;
+    let opts = ClothOptions::default().n(32).stiffness(1e4).bend_stiffness(Some(1e2)).damping(0.0);
+    let build = || hanging_cloth(&opts).build::<3>().unwrap().0;
+    let (mut sys, mut reference) = (build(), build());
+    let mut lbe = Watched::new(LinearizedBackwardEuler::default());
+    let frames = 6;
+    let failure = run(&mut sys, &mut lbe, h, frames);
+    let mut be = BackwardEuler::default();
+    for _ in 0..frames {
+        reference.step(&mut be, h).expect("converged backward Euler");
+    }
+    for (i, m) in lbe.accepted.iter().enumerate() {
+        assert!(m.rise() <= m.allowed(), "accepted sub-step {i} rose by {:.3e} J > {:.3e} J", m.rise(), m.allowed());
+    }
+    assert!(lbe.energy_rises + lbe.potential_rises > 0, "the check never refused a step: not the hard case");
+    if let Some(e) = failure {
+        assert!(matches!(e, StepError::HalvingLimit { .. }), "{e}");
+        return;
+    }
+    let far = sys
+        .positions()
+        .iter()
+        .zip(reference.positions())
+        .map(|(p, q)| p.iter().zip(q).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt())
+        .fold(0.0, f64::max);
+    assert!(far < 1.0, "{far} m from converged backward Euler after {frames} frames");
 }
 
 #[test]

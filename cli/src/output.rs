@@ -56,6 +56,8 @@ pub struct Stats {
     pub factorization_reuses: usize,
     pub symbolic_analyses: usize,
     pub linear_solver: Option<String>,
+    /// The Jacobian the last Newton solve iterated with (e.g. "exact, frozen dampers").
+    pub newton_jacobian: Option<String>,
     pub indefinite_fallbacks: usize,
     pub cg_iterations: usize,
     pub line_search_backtracks: usize,
@@ -88,6 +90,7 @@ impl Stats {
             factorization_reuses: s.factorization_reuses,
             symbolic_analyses: s.symbolic_analyses,
             linear_solver: s.linear_solver.map(|k| k.to_string()),
+            newton_jacobian: s.newton_jacobian.map(|j| j.to_string()),
             indefinite_fallbacks: s.indefinite_fallbacks,
             cg_iterations: s.cg_iterations,
             line_search_backtracks: s.line_search_backtracks,

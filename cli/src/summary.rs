@@ -76,9 +76,10 @@ pub fn print(r: &RunReport, w: &mut impl Write) -> io::Result<()> {
         per_step * 1e6,
         s.force_evaluations
     )?;
+    let jacobian = s.newton_jacobian.as_ref().map_or(String::new(), |j| format!(", {j} Jacobian"));
     writeln!(
         w,
-        "newton       {} iterations ({:.2} per step), {} factorizations, {} factorization reuses",
+        "newton       {} iterations ({:.2} per step{jacobian}), {} factorizations, {} factorization reuses",
         s.newton_iterations, s.newton_iterations_per_step, s.factorizations, s.factorization_reuses
     )?;
     if s.step_halvings > 0 {

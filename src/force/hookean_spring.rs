@@ -413,6 +413,11 @@ impl<const D: usize> Force<D> for HookeanSprings {
         });
     }
 
+    /// Damped springs with [`DampingJacobian::Symmetric`] drop the damper's x-derivative.
+    fn approximates_jacobian(&self) -> bool {
+        self.damping_jacobian == DampingJacobian::Symmetric && self.has_damping()
+    }
+
     /// With [`DampingJacobian::Frozen`] and some damping, freezes the damper's directions at
     /// `x_ref` (or thaws them, `None`) and returns true; otherwise does nothing.
     fn freeze_damping_direction(&mut self, x_ref: Option<&[[f64; D]]>) -> bool {

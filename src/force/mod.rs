@@ -211,6 +211,15 @@ pub trait Force<const D: usize>: Send + Sync {
         false
     }
 
+    /// True when [`Force::add_jacobian`] writes an approximation of ∂f/∂x and ∂f/∂v (such as
+    /// springs with [`crate::force::DampingJacobian::Symmetric`], which drop the damper's
+    /// x-derivative): Newton then converges only linearly, and the implicit schemes report
+    /// [`crate::integrator::NewtonJacobian::Approximate`]. The default is false (the Jacobian
+    /// written is the force's exact one).
+    fn approximates_jacobian(&self) -> bool {
+        false
+    }
+
     /// Adds a constant stand-in for K and D — one that depends on nothing that changes during
     /// a run (not on x, v or t) and keeps M − c_D·D − c_K·K positive definite — into the
     /// declared blocks, and returns true; or writes nothing and returns false (the default),

@@ -33,7 +33,7 @@ pub use fixed_step::fixed_step;
 pub use info::{Implicitness, SchemeInfo, Stability, StabilityModel, StepMatrixFn};
 pub use registry::IntegratorKind;
 pub use scheme::{Scheme, SchemeType};
-pub use stats::{ResidualHistory, StepStats};
+pub use stats::{NewtonJacobian, ResidualHistory, StepStats};
 
 use crate::model::Model;
 use crate::state::State;

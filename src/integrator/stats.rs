@@ -3,6 +3,44 @@ use std::time::Duration;
 use crate::linsolve::LinearSolverKind;
 pub use crate::nonlinear::ResidualHistory;
 
+/// The Jacobian a step's Newton solve iterated with, as chosen from the scene and the scheme
+/// (reported in [`StepStats::newton_jacobian`]).
+///
+/// Spring dampers are what decides it: their force depends on x through their direction, and
+/// that derivative is not symmetric. Fixed-step implicit schemes freeze the direction for the
+/// step ([`crate::force::DampingJacobian::Frozen`], the default): the Jacobian is then exact
+/// and symmetric. Error-controlled schemes, and schemes with `with_frozen_damping(false)`, take
+/// the true force, whose exact Jacobian is non-symmetric (GMRES). Springs built with
+/// [`crate::force::DampingJacobian::Symmetric`] drop the non-symmetric part.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum NewtonJacobian {
+    /// The exact Jacobian, symmetric (no spring damper depends on x): Cholesky, or LDLᵀ when
+    /// indefinite; quadratic local convergence.
+    ExactSymmetric,
+    /// The exact Jacobian of the step with its spring dampers frozen along a reference
+    /// direction: symmetric, quadratic local convergence.
+    FrozenDampers,
+    /// The exact Jacobian of the true damped force, non-symmetric: GMRES preconditioned by the
+    /// factor of its symmetric part (LU as a fallback); quadratic local convergence.
+    ExactNonSymmetric,
+    /// An approximation — dampers with `DampingJacobian::Symmetric`, a projected
+    /// (`project_definite`) K, or a force without a Jacobian: Newton converges **linearly**.
+    Approximate,
+}
+
+impl std::fmt::Display for NewtonJacobian {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::ExactSymmetric => "exact symmetric",
+            Self::FrozenDampers => "exact, frozen dampers",
+            Self::ExactNonSymmetric => "exact non-symmetric",
+            Self::Approximate => "approximate",
+        })
+    }
+}
+
 /// What one step (or, accumulated, one run) did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StepStats {
@@ -26,6 +64,9 @@ pub struct StepStats {
     pub symbolic_analyses: usize,
     /// The linear solver that ran last.
     pub linear_solver: Option<LinearSolverKind>,
+    /// The Jacobian the last Newton solve iterated with (`None` when no Newton solve ran, e.g.
+    /// an explicit step, a Rosenbrock step or a budgeted quasi-Newton solve).
+    pub newton_jacobian: Option<NewtonJacobian>,
     /// Times Cholesky failed (not positive definite) and the fallback ran.
     pub indefinite_fallbacks: usize,
     /// Conjugate-gradient iterations (matrix-free solver).
@@ -83,6 +124,7 @@ impl StepStats {
         self.factorization_reuses += o.factorization_reuses;
         self.symbolic_analyses += o.symbolic_analyses;
         self.linear_solver = o.linear_solver.or(self.linear_solver);
+        self.newton_jacobian = o.newton_jacobian.or(self.newton_jacobian);
         self.indefinite_fallbacks += o.indefinite_fallbacks;
         self.cg_iterations += o.cg_iterations;
         self.krylov_iterations += o.krylov_iterations;
@@ -115,14 +157,18 @@ impl StepStats {
 }
 
 /// One line with the counts a reader looks at first, e.g.
-/// `60 steps, 644 Newton iterations (10.7 per step), 700 factorizations (cholesky), 2 step halvings, 644 force evaluations`
-/// (solver, fallbacks, CG iterations, backtracks and halvings only when there are any).
+/// `60 steps, 644 Newton iterations (10.7 per step, exact, frozen dampers Jacobian), 700 factorizations (cholesky), 2 step halvings, 644 force evaluations`
+/// (the Jacobian, solver, fallbacks, CG iterations, backtracks and halvings only when there are any).
 impl std::fmt::Display for StepStats {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{} steps", self.steps)?;
         if self.newton_iterations > 0 {
             let per_step = self.newton_iterations as f64 / self.steps.max(1) as f64;
-            write!(f, ", {} Newton iterations ({per_step:.1} per step)", self.newton_iterations)?;
+            write!(f, ", {} Newton iterations ({per_step:.1} per step", self.newton_iterations)?;
+            if let Some(jacobian) = self.newton_jacobian {
+                write!(f, ", {jacobian} Jacobian")?;
+            }
+            write!(f, ")")?;
         }
         if self.factorizations > 0 || self.factorization_reuses > 0 {
             write!(f, ", {} factorizations", self.factorizations)?;

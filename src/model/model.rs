@@ -20,7 +20,9 @@ pub struct SceneProperties {
     pub variational: bool,
     /// K and D are symmetric.
     pub symmetric: bool,
-    /// Every force writes its Jacobian.
+    /// Every force writes its exact Jacobian: none is treated explicitly inside Newton (a force
+    /// without [`crate::force::Force::add_jacobian`]) and none approximates it
+    /// ([`crate::force::Force::approximates_jacobian`]).
     pub exact_jacobian: bool,
     /// At least one particle is kinematic.
     pub has_kinematic: bool,
@@ -390,7 +392,7 @@ impl<const D: usize> Model<D> {
                 if fp.velocity_dependent { f.has_rayleigh_dissipation() } else { fp.conservative };
             p.variational &= !fp.time_dependent && potential_or_damper && fp.symmetric_jacobian;
             p.symmetric &= fp.symmetric_jacobian;
-            p.exact_jacobian &= fp.has_jacobian;
+            p.exact_jacobian &= fp.has_jacobian && !f.approximates_jacobian();
         }
         p
     }

@@ -1,6 +1,6 @@
 use super::problem::{Evaluator, NewtonProblem, ParticleProblem};
 use super::{FreeDofs, NewtonOptions, NonlinearSolverKind};
-use crate::integrator::{StepError, StepStats};
+use crate::integrator::{NewtonJacobian, StepError, StepStats};
 use crate::linsolve::{CscRef, SparseDirectSolver};
 use crate::model::Model;
 use crate::nonlinear::{
@@ -263,6 +263,7 @@ impl NewtonSolver {
             return Ok(());
         }
         let mut settings = self.settings(problem);
+        stats.newton_jacobian = Some(Self::jacobian_kind(model, &self.options));
         let variational = ParticleProblem::merit_potential(model);
         // Symmetric problems only: with exact-direction dampers (non-symmetric, GMRES) the mixed
         // model took 13.1 Newton iterations per step on the damped chain at h = 0.1 against 9.7.
@@ -303,6 +304,20 @@ impl NewtonSolver {
         stats.residual = s.residual;
         stats.residual_tolerance = s.residual_tolerance;
         Ok(())
+    }
+
+    /// The Jacobian Newton iterates with on `model` under `options` (before the scheme's frozen
+    /// dampers are known: [`super::damping_reference`] names those).
+    fn jacobian_kind<const D: usize>(model: &Model<D>, options: &NewtonOptions) -> NewtonJacobian {
+        let p = model.properties();
+        // Modified Newton on a non-symmetric problem iterates with the symmetric part alone.
+        if !p.exact_jacobian || options.project_definite || (options.modified_newton && !p.symmetric) {
+            NewtonJacobian::Approximate
+        } else if p.symmetric {
+            NewtonJacobian::ExactSymmetric
+        } else {
+            NewtonJacobian::ExactNonSymmetric
+        }
     }
 
     /// The step error of a failed nonlinear solve of `problem` (`atol`: the residual
