@@ -5,6 +5,7 @@
 //! cargo run --release --example newton_counts -- [chain|cloth16|cloth32|all] [modes=default,gmres]
 //! cargo run --release --example newton_counts -- guard
 //! cargo run --release --example newton_counts -- accuracy
+//! cargo run --release --example newton_counts -- spectrum [modes=default,default-mixed-full]
 //! ```
 //! With `NEWTON_TRACE=1` every step's iterations, backtracks, halvings and residual history are
 //! printed; `NEWTON_DAMPING_TIME=0` runs the cloths undamped (k_d = that time × k).
@@ -37,8 +38,13 @@
 //! `accuracy` prints the largest particle position difference after 1 s between frozen and
 //! exact-direction (`Full`) backward Euler at each h, and of each against a converged reference
 //! (BDF2 with `Full` at h = 1e-3 s; chain only, the cloths' reference is not cheap).
+//! `spectrum` runs the damped 32×32 cloth for 30 steps at h = 1/30 in each mode and prints, per
+//! step, the iterations, halvings and the spectrum of the last system matrix A divided by the
+//! particle mass (smallest eigenvalues, how many are negative / below 0.1 / below 1, the largest;
+//! see `spectrum.rs`), then the slow steps' smallest eigenvalue against the other steps'.
 
 mod scenes;
+mod spectrum;
 
 use std::time::Instant;
 
@@ -100,64 +106,13 @@ fn main() {
         accuracy();
         return;
     }
+    if which == "spectrum" {
+        spectrum::spectrum(args.get(1).map(String::as_str).unwrap_or("default,default-mixed-full"));
+        return;
+    }
     let modes = args.get(1).map(String::as_str).unwrap_or("default,gmres");
     for name in modes.split(',') {
-        // Suffixes: `-mixed` turns NewtonOptions::linearized_tension (mixed Newton) on,
-        // `-primal` off (the default), `-stall` sets NewtonOptions::stall_limit to 12 (default 0: off), `-full` turns
-        // NewtonOptions::line_search off (full Newton steps).
-        let defaults = NewtonOptions::default();
-        let (mut mode, mut mixed, mut stall) = (name, defaults.linearized_tension, defaults.stall_limit);
-        let mut line_search = defaults.line_search;
-        loop {
-            if let Some(base) = mode.strip_suffix("-primal") {
-                (mode, mixed) = (base, false);
-            } else if let Some(base) = mode.strip_suffix("-mixed") {
-                (mode, mixed) = (base, true);
-            } else if let Some(base) = mode.strip_suffix("-full") {
-                (mode, line_search) = (base, false);
-            } else if let Some(base) = mode.strip_suffix("-stall") {
-                (mode, stall) = (base, 12);
-            } else {
-                break;
-            }
-        }
-        let default = NewtonOptions::default().projected_newton;
-        let (jacobian, solver, predictor, projected, trust) = match mode {
-            "default" => (None, LinearSolverChoice::Direct, Predictor::Start, default, false),
-            "sym" => (Some(DampingJacobian::Symmetric), LinearSolverChoice::Direct, Predictor::Start, default, false),
-            "lu" => (Some(DampingJacobian::Full), LinearSolverChoice::Lu, Predictor::Start, default, false),
-            "gmres" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::Start, default, false),
-            "frozen" => (Some(DampingJacobian::Frozen), LinearSolverChoice::Direct, Predictor::Start, default, false),
-            "exact" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::Start, false, false),
-            "proj" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::Start, true, false),
-            "proj-extrap" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::LINEAR, true, false),
-            "extrap" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::LINEAR, default, false),
-            "extrap-half" => (
-                Some(DampingJacobian::Full),
-                LinearSolverChoice::Direct,
-                Predictor::Extrapolate { theta: 0.5 },
-                default,
-                false,
-            ),
-            "tr" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::Start, default, true),
-            "tr-extrap" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::LINEAR, default, true),
-            "sym-tr" => (Some(DampingJacobian::Symmetric), LinearSolverChoice::Direct, Predictor::Start, default, true),
-            // The default (frozen) dampers with the trust region and/or the extrapolating predictor.
-            "default-tr" => (None, LinearSolverChoice::Direct, Predictor::Start, default, true),
-            "default-extrap" => (None, LinearSolverChoice::Direct, Predictor::LINEAR, default, false),
-            "default-tr-extrap" => (None, LinearSolverChoice::Direct, Predictor::LINEAR, default, true),
-            other => {
-                eprintln!("unknown mode '{other}' (default, sym, lu, gmres, frozen, exact, proj, proj-extrap, extrap, extrap-half, tr, tr-extrap, sym-tr, default-tr, default-extrap, default-tr-extrap)");
-                std::process::exit(2);
-            }
-        };
-        let options = NewtonOptions::default()
-            .linear_solver(solver)
-            .projected_newton(projected)
-            .trust_region(trust)
-            .linearized_tension(mixed)
-            .stall_limit(stall)
-            .line_search(line_search);
+        let Mode { jacobian, options, predictor } = parse_mode(name);
         if which == "all" || which == "chain" {
             for h in [0.1, 1.0 / 30.0, 0.01] {
                 run(&format!("chain {name}"), scenes::damped_chain(jacobian), h, 1.0, options, predictor);
@@ -173,6 +128,75 @@ fn main() {
             }
         }
     }
+}
+
+/// A mode of the table: the springs' damper Jacobian (`None`: as the scene library builds them),
+/// the Newton options and the predictor.
+pub struct Mode {
+    pub jacobian: Option<DampingJacobian>,
+    pub options: NewtonOptions,
+    pub predictor: Predictor,
+}
+
+/// Parses a mode name (see the module doc); exits with status 2 on an unknown one.
+pub fn parse_mode(name: &str) -> Mode {
+    // Suffixes: `-mixed` turns NewtonOptions::linearized_tension (mixed Newton) on,
+    // `-primal` off (the default), `-stall` sets NewtonOptions::stall_limit to 12 (default 0: off), `-full` turns
+    // NewtonOptions::line_search off (full Newton steps).
+    let defaults = NewtonOptions::default();
+    let (mut mode, mut mixed, mut stall) = (name, defaults.linearized_tension, defaults.stall_limit);
+    let mut line_search = defaults.line_search;
+    loop {
+        if let Some(base) = mode.strip_suffix("-primal") {
+            (mode, mixed) = (base, false);
+        } else if let Some(base) = mode.strip_suffix("-mixed") {
+            (mode, mixed) = (base, true);
+        } else if let Some(base) = mode.strip_suffix("-full") {
+            (mode, line_search) = (base, false);
+        } else if let Some(base) = mode.strip_suffix("-stall") {
+            (mode, stall) = (base, 12);
+        } else {
+            break;
+        }
+    }
+    let default = NewtonOptions::default().projected_newton;
+    let (jacobian, solver, predictor, projected, trust) = match mode {
+        "default" => (None, LinearSolverChoice::Direct, Predictor::Start, default, false),
+        "sym" => (Some(DampingJacobian::Symmetric), LinearSolverChoice::Direct, Predictor::Start, default, false),
+        "lu" => (Some(DampingJacobian::Full), LinearSolverChoice::Lu, Predictor::Start, default, false),
+        "gmres" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::Start, default, false),
+        "frozen" => (Some(DampingJacobian::Frozen), LinearSolverChoice::Direct, Predictor::Start, default, false),
+        "exact" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::Start, false, false),
+        "proj" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::Start, true, false),
+        "proj-extrap" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::LINEAR, true, false),
+        "extrap" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::LINEAR, default, false),
+        "extrap-half" => (
+            Some(DampingJacobian::Full),
+            LinearSolverChoice::Direct,
+            Predictor::Extrapolate { theta: 0.5 },
+            default,
+            false,
+        ),
+        "tr" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::Start, default, true),
+        "tr-extrap" => (Some(DampingJacobian::Full), LinearSolverChoice::Direct, Predictor::LINEAR, default, true),
+        "sym-tr" => (Some(DampingJacobian::Symmetric), LinearSolverChoice::Direct, Predictor::Start, default, true),
+        // The default (frozen) dampers with the trust region and/or the extrapolating predictor.
+        "default-tr" => (None, LinearSolverChoice::Direct, Predictor::Start, default, true),
+        "default-extrap" => (None, LinearSolverChoice::Direct, Predictor::LINEAR, default, false),
+        "default-tr-extrap" => (None, LinearSolverChoice::Direct, Predictor::LINEAR, default, true),
+        other => {
+            eprintln!("unknown mode '{other}' (default, sym, lu, gmres, frozen, exact, proj, proj-extrap, extrap, extrap-half, tr, tr-extrap, sym-tr, default-tr, default-extrap, default-tr-extrap)");
+            std::process::exit(2);
+        }
+    };
+    let options = NewtonOptions::default()
+        .linear_solver(solver)
+        .projected_newton(projected)
+        .trust_region(trust)
+        .linearized_tension(mixed)
+        .stall_limit(stall)
+        .line_search(line_search);
+    Mode { jacobian, options, predictor }
 }
 
 /// Linearized backward Euler with its step check, against fully converged backward Euler:
