@@ -32,7 +32,13 @@
 //! `Predictor::LINEAR`, `sym-tr` = `sym` with the trust region (symmetric, so it applies);
 //! `frozen` = `DampingJacobian::Frozen` (the dampers' direction frozen at x_n for the step:
 //! exact, symmetric Jacobian, Cholesky/LDLᵀ, line search on the exact incremental potential;
-//! the default since session 6, so `frozen` and `default` print the same counts).
+//! the default since session 6, so `frozen` and `default` print the same counts);
+//! `default-tr`, `default-extrap`, `default-tr-extrap` and `default-proj` = `default` (the
+//! frozen dampers) with the trust region, `Predictor::LINEAR`, both, or
+//! `NewtonOptions::projected_newton` (`proj` with the frozen dampers instead of `Full`).
+//! Suffixes: `-mixed` turns `NewtonOptions::linearized_tension` (mixed Newton) on, `-primal`
+//! off, `-full` turns the line search off, `-stall` sets `stall_limit` to 12
+//! (e.g. `default-mixed-full`).
 //! Each row also splits the wall time into assembly, factorization and linear solves (GMRES
 //! included), and counts the LU fallbacks of GMRES.
 //! `accuracy` prints the largest particle position difference after 1 s between frozen and
@@ -184,8 +190,10 @@ pub fn parse_mode(name: &str) -> Mode {
         "default-tr" => (None, LinearSolverChoice::Direct, Predictor::Start, default, true),
         "default-extrap" => (None, LinearSolverChoice::Direct, Predictor::LINEAR, default, false),
         "default-tr-extrap" => (None, LinearSolverChoice::Direct, Predictor::LINEAR, default, true),
+        // The default (frozen) dampers with projected Newton.
+        "default-proj" => (None, LinearSolverChoice::Direct, Predictor::Start, true, false),
         other => {
-            eprintln!("unknown mode '{other}' (default, sym, lu, gmres, frozen, exact, proj, proj-extrap, extrap, extrap-half, tr, tr-extrap, sym-tr, default-tr, default-extrap, default-tr-extrap)");
+            eprintln!("unknown mode '{other}' (default, sym, lu, gmres, frozen, exact, proj, proj-extrap, extrap, extrap-half, tr, tr-extrap, sym-tr, default-tr, default-extrap, default-tr-extrap, default-proj)");
             std::process::exit(2);
         }
     };
