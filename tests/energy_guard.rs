@@ -11,6 +11,7 @@
 mod common;
 
 use common::watched::Watched;
+use stiff::bench::{suite_cases, Suite};
 use stiff::integrator::implicit::{ResidualWork, StepEnergy};
 use stiff::integrator::Scheme;
 use stiff::prelude::*;
@@ -250,4 +251,36 @@ fn bdf2s_g_energy_rises_by_the_residuals_work_less_its_second_differences() {
             assert!(work.abs() > 1e-3 * scale, "the unconverged case lost its subject");
         }
     }
+}
+
+#[test]
+fn no_linearized_run_of_the_quick_suite_ends_with_its_energy_risen_beyond_the_tolerance() {
+    // Issue 10's target for the step check and the energy guard: every quick-suite case (and
+    // the k = 1e12 cloth above), 1 s (or the case's horizon) at h = 1/30, the animation step.
+    // Every accepted sub-step stays within the guard's tolerance, measured here independently
+    // of the guard (`Watched`), and a run that cannot continue stops typed, state unchanged.
+    let h = 1.0 / 30.0;
+    let mut ran = 0;
+    for case in suite_cases(Suite::Quick) {
+        let Ok(mut sys) = case.scene.build() else { continue };
+        sys.set_energy_tracking(true);
+        let mut lbe = Watched::new(LinearizedBackwardEuler::default());
+        let steps = ((case.horizon.min(1.0) / h).round() as usize).max(1);
+        let failure = run(&mut sys, &mut lbe, h, steps);
+        for (i, m) in lbe.accepted.iter().enumerate() {
+            assert!(
+                m.rise() <= m.allowed(),
+                "{}: accepted sub-step {i} rose by {:.3e} J > {:.3e} J",
+                case.name,
+                m.rise(),
+                m.allowed()
+            );
+        }
+        if let Some(e) = &failure {
+            assert!(matches!(e, StepError::HalvingLimit { .. }), "{}: {e}", case.name);
+        }
+        eprintln!("{}: {} accepted sub-steps, failure {failure:?}", case.name, lbe.accepted.len());
+        ran += 1;
+    }
+    assert!(ran >= 5, "the quick suite lost its cases ({ran})");
 }
