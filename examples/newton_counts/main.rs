@@ -37,7 +37,7 @@
 //! frozen dampers) with the trust region, `Predictor::LINEAR`, both, or
 //! `NewtonOptions::projected_newton` (`proj` with the frozen dampers instead of `Full`).
 //! Suffixes: `-mixed` turns `NewtonOptions::linearized_tension` (mixed Newton) on, `-primal`
-//! off, `-full` turns the line search off, `-stall` sets `stall_limit` to 12
+//! off, `-full` turns the line search off, `-stall` sets `stall_limit` to 12 (`-stallN` to N)
 //! (e.g. `default-mixed-full`).
 //! Each row also splits the wall time into assembly, factorization and linear solves (GMRES
 //! included), and counts the LU fallbacks of GMRES.
@@ -161,6 +161,8 @@ pub fn parse_mode(name: &str) -> Mode {
             (mode, line_search) = (base, false);
         } else if let Some(base) = mode.strip_suffix("-stall") {
             (mode, stall) = (base, 12);
+        } else if let Some((base, n)) = mode.rsplit_once("-stall").and_then(|(b, n)| Some((b, n.parse().ok()?))) {
+            (mode, stall) = (base, n);
         } else {
             break;
         }
