@@ -239,6 +239,72 @@ fn a_stalled_solve_gives_up_after_the_stall_limit() {
     }
 }
 
+/// Φ(v) = −½v²: unbounded below, with g = −v growing along every descent step — the trust
+/// region decreases Φ at every iteration while the residual never beats its first value.
+struct Hilltop {
+    weights: Vec<f64>,
+    pattern: (Vec<usize>, Vec<usize>, Vec<usize>),
+}
+
+impl NonlinearProblem for Hilltop {
+    fn len(&self) -> usize {
+        1
+    }
+    fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+    fn residual(&mut self, v: &[f64], g: &mut [f64]) -> f64 {
+        g[0] = -v[0];
+        g[0].abs()
+    }
+    fn is_linear(&self) -> bool {
+        false
+    }
+    fn is_symmetric(&self) -> bool {
+        true
+    }
+    fn has_potential(&self) -> bool {
+        true
+    }
+    fn potential(&mut self, v: &[f64]) -> f64 {
+        -0.5 * v[0] * v[0]
+    }
+    fn pattern(&mut self) -> MatrixPattern<'_> {
+        let (c, r, d) = &self.pattern;
+        MatrixPattern {
+            layout_version: 1,
+            symbolic_version: 1,
+            dim: 1,
+            coupled_dim: 1,
+            coupled_nnz: 1,
+            block: 1,
+            col_offsets: c,
+            row_indices: r,
+            diagonal: d,
+        }
+    }
+    fn matrix_key(&self) -> MatrixKey {
+        MatrixKey { structure: 1, parameters: [1.0, 1.0] }
+    }
+    fn write_matrix(&mut self, _v: &[f64], project: bool, values: &mut [f64]) {
+        values[0] = if project { 1.0 } else { -1.0 };
+    }
+}
+
+#[test]
+fn the_trust_region_gives_up_after_the_stall_limit() {
+    for limit in [0, 4] {
+        let mut p = Hilltop { weights: vec![1.0], pattern: tridiagonal_pattern(1) };
+        let s = NewtonSettings { stall_limit: limit, max_iterations: 20, ..settings(Globalization::TrustRegion) };
+        let mut stats = SolveStats::default();
+        let err = Newton::new().solve(&mut p, &[0.5], &s, &mut stats).unwrap_err();
+        let NonlinearError::NotConverged { iterations, .. } = err else { panic!("{err:?}") };
+        let r = stats.residuals.as_slice();
+        assert!(r.windows(2).all(|w| w[1] > w[0]), "the residual should only grow: {r:?}");
+        assert_eq!(iterations, if limit == 0 { s.max_iterations } else { limit }, "{r:?}");
+    }
+}
+
 #[test]
 fn a_linear_problem_reuses_its_factorization() {
     let mut p = Cubic::new(6, 0.0);

@@ -138,6 +138,7 @@ impl Newton {
         let mut radius = if CARRY_RADIUS && self.trust.radius > 0.0 { Some(self.trust.radius) } else { None };
         let mut failed_update = None;
         let mut capped = tolerance;
+        let (mut best, mut best_iteration) = (r, 0);
         for iteration in 1..=s.max_iterations {
             self.factor_trust_region(problem, s, iteration, stats)?;
             stats.iterations += 1;
@@ -223,6 +224,13 @@ impl Newton {
             };
             if update && (residual_passes || r <= self.roundoff_floor(problem)) {
                 return Ok(());
+            }
+            // The stall limit as in the line-search driver: Φ decreases at every accepted
+            // step, but the residual may not.
+            if r < best {
+                (best, best_iteration) = (r, iteration);
+            } else if s.stall_limit > 0 && iteration - best_iteration >= s.stall_limit {
+                return Err(self.not_converged(iteration, r, tolerance, failed_update));
             }
         }
         Err(self.not_converged(s.max_iterations, r, capped, failed_update))

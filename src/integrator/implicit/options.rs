@@ -208,7 +208,12 @@ pub struct NewtonOptions {
     /// 32×32 cloth at h = 1/30 a second step's solve wandered 40 iterations before its
     /// halving (12: 9.23 Newton iterations per step over 1 s against 9.50), but on the 12×12
     /// one at h = 0.1 a solve that would have converged in 22 was halved (93 iterations over
-    /// 1 s against 77): opt-in.
+    /// 1 s against 77): opt-in. Where nearly every frame halves — the 81×81 k = 10⁶ cloth at
+    /// h = 1/30, which buckles in every frame — it pays: with `linearized_tension` and a limit
+    /// of 6, 97.7 Newton iterations per frame over the first 10 frames instead of about 247
+    /// (`cargo run --release --example implicit_cloth -- 81 10 1e-8 40 0 1 0 0 0 0 1 6`;
+    /// docs/newton-counts.txt, "Session 10"). The trust region applies it too (since
+    /// session 10).
     pub stall_limit: usize,
 }
 
