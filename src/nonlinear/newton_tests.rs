@@ -169,13 +169,40 @@ fn each_update_is_reported_and_the_local_phase_asks_for_the_exact_model() {
     assert!(p.moves.last().is_some_and(|m| m.0 == m.1), "no local phase: {stats:?}");
 }
 
-/// g(v) = v² + 1 in one unknown: no root, so Newton's residual never stays down.
-struct NoRoot {
+/// A problem in one unknown, g(v) = `residual`(v) with Jacobian `jacobian`(v) and, when given,
+/// the potential Φ = `potential`(v); its projected matrix is `projected`.
+struct Scalar {
+    residual: fn(f64) -> f64,
+    jacobian: fn(f64) -> f64,
+    potential: Option<fn(f64) -> f64>,
+    projected: f64,
     weights: Vec<f64>,
     pattern: (Vec<usize>, Vec<usize>, Vec<usize>),
 }
 
-impl NonlinearProblem for NoRoot {
+impl Scalar {
+    /// g(v) = v² + 1: no root, so Newton's residual never stays down.
+    fn no_root() -> Self {
+        Self::new(|v| v * v + 1.0, |v| 2.0 * v, None, 1.0)
+    }
+
+    /// Φ(v) = −½v², unbounded below, g = −v: every step that descends Φ raises ‖g‖, so the
+    /// trust region decreases Φ at every iteration while the residual never beats its first value.
+    fn hilltop() -> Self {
+        Self::new(|v| -v, |_| -1.0, Some(|v| -0.5 * v * v), 1.0)
+    }
+
+    fn new(
+        residual: fn(f64) -> f64,
+        jacobian: fn(f64) -> f64,
+        potential: Option<fn(f64) -> f64>,
+        projected: f64,
+    ) -> Self {
+        Self { residual, jacobian, potential, projected, weights: vec![1.0], pattern: tridiagonal_pattern(1) }
+    }
+}
+
+impl NonlinearProblem for Scalar {
     fn len(&self) -> usize {
         1
     }
@@ -183,7 +210,7 @@ impl NonlinearProblem for NoRoot {
         &self.weights
     }
     fn residual(&mut self, v: &[f64], g: &mut [f64]) -> f64 {
-        g[0] = v[0] * v[0] + 1.0;
+        g[0] = (self.residual)(v[0]);
         g[0].abs()
     }
     fn is_linear(&self) -> bool {
@@ -191,6 +218,12 @@ impl NonlinearProblem for NoRoot {
     }
     fn is_symmetric(&self) -> bool {
         true
+    }
+    fn has_potential(&self) -> bool {
+        self.potential.is_some()
+    }
+    fn potential(&mut self, v: &[f64]) -> f64 {
+        self.potential.map_or(f64::NAN, |phi| phi(v[0]))
     }
     fn pattern(&mut self) -> MatrixPattern<'_> {
         let (c, r, d) = &self.pattern;
@@ -209,15 +242,15 @@ impl NonlinearProblem for NoRoot {
     fn matrix_key(&self) -> MatrixKey {
         MatrixKey { structure: 1, parameters: [1.0, 1.0] }
     }
-    fn write_matrix(&mut self, v: &[f64], _project: bool, values: &mut [f64]) {
-        values[0] = 2.0 * v[0];
+    fn write_matrix(&mut self, v: &[f64], project: bool, values: &mut [f64]) {
+        values[0] = if project && self.potential.is_some() { self.projected } else { (self.jacobian)(v[0]) };
     }
 }
 
 #[test]
 fn a_stalled_solve_gives_up_after_the_stall_limit() {
     for limit in [0, 3, 6] {
-        let mut p = NoRoot { weights: vec![1.0], pattern: tridiagonal_pattern(1) };
+        let mut p = Scalar::no_root();
         let s = NewtonSettings { stall_limit: limit, ..settings(Globalization::None) };
         let mut stats = SolveStats::default();
         let err = Newton::new().solve(&mut p, &[0.7], &s, &mut stats).unwrap_err();
@@ -239,62 +272,10 @@ fn a_stalled_solve_gives_up_after_the_stall_limit() {
     }
 }
 
-/// Φ(v) = −½v²: unbounded below, with g = −v growing along every descent step — the trust
-/// region decreases Φ at every iteration while the residual never beats its first value.
-struct Hilltop {
-    weights: Vec<f64>,
-    pattern: (Vec<usize>, Vec<usize>, Vec<usize>),
-}
-
-impl NonlinearProblem for Hilltop {
-    fn len(&self) -> usize {
-        1
-    }
-    fn weights(&self) -> &[f64] {
-        &self.weights
-    }
-    fn residual(&mut self, v: &[f64], g: &mut [f64]) -> f64 {
-        g[0] = -v[0];
-        g[0].abs()
-    }
-    fn is_linear(&self) -> bool {
-        false
-    }
-    fn is_symmetric(&self) -> bool {
-        true
-    }
-    fn has_potential(&self) -> bool {
-        true
-    }
-    fn potential(&mut self, v: &[f64]) -> f64 {
-        -0.5 * v[0] * v[0]
-    }
-    fn pattern(&mut self) -> MatrixPattern<'_> {
-        let (c, r, d) = &self.pattern;
-        MatrixPattern {
-            layout_version: 1,
-            symbolic_version: 1,
-            dim: 1,
-            coupled_dim: 1,
-            coupled_nnz: 1,
-            block: 1,
-            col_offsets: c,
-            row_indices: r,
-            diagonal: d,
-        }
-    }
-    fn matrix_key(&self) -> MatrixKey {
-        MatrixKey { structure: 1, parameters: [1.0, 1.0] }
-    }
-    fn write_matrix(&mut self, _v: &[f64], project: bool, values: &mut [f64]) {
-        values[0] = if project { 1.0 } else { -1.0 };
-    }
-}
-
 #[test]
 fn the_trust_region_gives_up_after_the_stall_limit() {
     for limit in [0, 4] {
-        let mut p = Hilltop { weights: vec![1.0], pattern: tridiagonal_pattern(1) };
+        let mut p = Scalar::hilltop();
         let s = NewtonSettings { stall_limit: limit, max_iterations: 20, ..settings(Globalization::TrustRegion) };
         let mut stats = SolveStats::default();
         let err = Newton::new().solve(&mut p, &[0.5], &s, &mut stats).unwrap_err();
