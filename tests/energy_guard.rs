@@ -97,12 +97,7 @@ fn the_undamped_32x32_cloth_at_animation_steps_converges_within_bounds_or_fails_
         assert!(matches!(e, StepError::HalvingLimit { .. }), "{e}");
         return;
     }
-    let far = sys
-        .positions()
-        .iter()
-        .zip(reference.positions())
-        .map(|(p, q)| p.iter().zip(q).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt())
-        .fold(0.0, f64::max);
+    let far = common::max_diff(sys.state().positions_flat(), reference.state().positions_flat());
     assert!(far < 1.0, "{far} m from converged backward Euler after {frames} frames");
 }
 
