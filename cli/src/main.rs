@@ -22,6 +22,7 @@ mod bench;
 mod energy_plot;
 mod error;
 mod fit;
+mod newton_args;
 mod output;
 mod plots;
 mod progress;

@@ -11,7 +11,7 @@ use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::Args;
 use stiff::driver::AdaptiveStepper;
 use stiff::integrator::adaptive::{embedded_scheme, AdaptiveOptions};
-use stiff::integrator::implicit::{LinearSolverChoice, NewtonOptions, NonlinearSolverKind};
+use stiff::integrator::implicit::NewtonOptions;
 use stiff::integrator::IntegratorKind;
 use stiff::scene::{
     read_scene_text, run_scene, write_pretty, DynScene, Num, RunLimits, RunObserver, RunSettings, RunSpec, SceneError,
@@ -20,6 +20,7 @@ use stiff::scene::{
 use stiff::system::ParticleSystem;
 
 use crate::error::CliError;
+use crate::newton_args::NewtonArgs;
 use crate::output::{points, AdaptiveSummary, Counts, RunReport, Stats, Status};
 use crate::progress::Progress;
 use crate::record::{RecordArgs, Recorder};
@@ -38,19 +39,8 @@ pub struct RunArgs {
     pub output: Option<PathBuf>,
     #[command(flatten)]
     pub tolerances: Tolerances,
-    /// Linear solver of the implicit schemes' Newton steps: direct (sparse Cholesky, the
-    /// default), lu, pcg (block-Jacobi preconditioned CG: memory linear in the size) or pcg-jacobi.
-    #[arg(long = "linear-solver", value_name = "NAME", value_parser = PossibleValuesParser::new(LinearSolverChoice::NAMES))]
-    pub linear_solver: Option<String>,
-    /// Nonlinear solver of backward-euler and bdf2 (fixed steps): newton (the default, to
-    /// convergence) or quasi-newton — the budgeted mode for animation: L-BFGS on the incremental
-    /// potential with a prefactored constant matrix, at most --budget iterations per step,
-    /// every step checked by the energy guard.
-    #[arg(long = "solver", value_name = "NAME", value_parser = PossibleValuesParser::new(NonlinearSolverKind::NAMES))]
-    pub solver: Option<String>,
-    /// Iterations per step of --solver quasi-newton (default 20); alone it selects quasi-newton.
-    #[arg(long = "budget", value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
-    pub budget: Option<u64>,
+    #[command(flatten)]
+    pub newton: NewtonArgs,
     #[command(flatten)]
     pub limits: LimitArgs,
     #[command(flatten)]
@@ -224,17 +214,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     };
     let run_settings = *built.run_settings();
     let mut recorder = Recorder::new(&args.record, topology.unwrap_or_default())?;
-    let mut newton = NewtonOptions::default();
-    if let Some(name) = &args.linear_solver {
-        newton.linear_solver = LinearSolverChoice::from_name(name).unwrap_or_default();
-    }
-    let budget = args.budget.map(|b| usize::try_from(b).unwrap_or(usize::MAX));
-    if let Some(name) = args.solver.as_deref().or(budget.map(|_| "quasi-newton")) {
-        newton.solver = NonlinearSolverKind::from_name(name, budget).unwrap_or_default();
-        if budget.is_some() && newton.solver == NonlinearSolverKind::Newton {
-            return Err(CliError::BudgetWithNewton);
-        }
-    }
+    let newton = args.newton.options()?;
     let setup = Setup {
         label: file.display().to_string(),
         tolerances: args.tolerances.options().map(|o| {

@@ -477,3 +477,32 @@ fn run_with_the_budgeted_solver_reports_the_residual_it_reached() {
     let out = stiff(&[&run[..], &["--solver", "newton"]].concat());
     assert!(out.status.success() && !text(&out.stdout).contains("iteration budget"), "{}", text(&out.stdout));
 }
+
+#[test]
+fn run_takes_newtons_globalization_from_the_command_line() {
+    let scene = generated("newton-flags-cloth.json", &["scene", "cloth", "--n", "8", "--stiffness", "1e4"]);
+    let scene = scene.to_str().unwrap();
+    let run = ["run", scene, "--integrator", "backward-euler", "--dt", "0.0333333333333", "--t-end", "0.2"];
+    let stats = |extra: &[&str], name: &str| {
+        let output = scratch(name);
+        let out = stiff(&[&run[..], extra, &["--output", output.to_str().unwrap()]].concat());
+        assert!(out.status.success(), "{extra:?}: {}", text(&out.stderr));
+        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&output).unwrap()).unwrap();
+        (json["stats"].clone(), text(&out.stdout))
+    };
+    let (default, summary) = stats(&[], "newton-flags-default.json");
+    assert!(summary.contains("exact symmetric Jacobian"), "{summary}");
+    let iterations = |s: &serde_json::Value| s["newton_iterations"].as_u64().unwrap();
+    // Each flag changes what Newton does (the counts), and the run still converges.
+    let (mixed, _) = stats(&["--mixed-newton"], "newton-flags-mixed.json");
+    let (trust, _) = stats(&["--trust-region"], "newton-flags-trust.json");
+    assert_ne!(iterations(&mixed), iterations(&default), "--mixed-newton changed nothing: {mixed}");
+    // The trust region solves its subproblems by Steihaug–Toint CG; the line search does not.
+    assert_eq!(default["cg_iterations"], 0, "{default}");
+    assert!(trust["cg_iterations"].as_u64().unwrap() > 0, "--trust-region changed nothing: {trust}");
+    // One iteration per attempt cannot converge a step of the falling cloth: it is halved.
+    let (capped, _) = stats(&["--max-newton-iterations", "2", "--stall-limit", "1"], "newton-flags-capped.json");
+    assert!(capped["step_halvings"].as_u64().unwrap() > 0, "{capped}");
+    let out = stiff(&[&run[..], &["--stall-limit", "0"]].concat());
+    assert_eq!(out.status.code(), Some(2), "a stall limit of 0 is refused (leave it out for none)");
+}
