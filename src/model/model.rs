@@ -41,6 +41,8 @@ pub struct Model<const D: usize> {
     pub(super) properties: SceneProperties,
     /// Forces were handed out mutably since `properties` was computed.
     properties_stale: bool,
+    /// Some force's damper direction is frozen ([`Model::freeze_damping_directions`]).
+    dampers_frozen: bool,
     /// Every force is conservative and no particle is kinematic: the ledger's powers are zero
     /// at every state (see [`Model::power_is_zero`]).
     pub(super) power_free: bool,
@@ -74,6 +76,7 @@ impl<const D: usize> Default for Model<D> {
             topo: Topology::default(),
             properties: SceneProperties::default(),
             properties_stale: false,
+            dampers_frozen: false,
             power_free: true,
             x_eff: Vec::new(),
             v_eff: Vec::new(),
@@ -334,12 +337,18 @@ impl<const D: usize> Model<D> {
                 }
             }
         }
+        self.dampers_frozen = x_ref.is_some() && changed;
         if changed {
             self.properties = self.scene_properties();
             // A handed-over acceleration was computed with the other direction.
             self.primed_key = None;
         }
         changed
+    }
+
+    /// True while some force's damper direction is frozen by [`Model::freeze_damping_directions`].
+    pub fn dampers_frozen(&self) -> bool {
+        self.dampers_frozen
     }
 
     /// Makes the forces' geometric stiffness take its tension linearized from the reference

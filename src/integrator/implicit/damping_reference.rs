@@ -9,7 +9,7 @@
 //! true force.
 
 use super::{FreeDofs, NewtonProblem, NewtonSolver};
-use crate::integrator::{NewtonJacobian, StepError, StepStats};
+use crate::integrator::{StepError, StepStats};
 use crate::model::Model;
 use crate::state::State;
 
@@ -57,9 +57,6 @@ impl DampingReference {
         let result = solve(newton, model, problem, guess, stats);
         if frozen {
             model.freeze_damping_directions(problem.t_eval, None);
-            if stats.newton_jacobian == Some(NewtonJacobian::ExactSymmetric) {
-                stats.newton_jacobian = Some(NewtonJacobian::FrozenDampers);
-            }
         }
         result
     }

@@ -306,13 +306,14 @@ impl NewtonSolver {
         Ok(())
     }
 
-    /// The Jacobian Newton iterates with on `model` under `options` (before the scheme's frozen
-    /// dampers are known: [`super::damping_reference`] names those).
+    /// The Jacobian Newton iterates with on `model` under `options`.
     fn jacobian_kind<const D: usize>(model: &Model<D>, options: &NewtonOptions) -> NewtonJacobian {
         let p = model.properties();
         // Modified Newton on a non-symmetric problem iterates with the symmetric part alone.
         if !p.exact_jacobian || options.project_definite || (options.modified_newton && !p.symmetric) {
             NewtonJacobian::Approximate
+        } else if p.symmetric && model.dampers_frozen() {
+            NewtonJacobian::FrozenDampers
         } else if p.symmetric {
             NewtonJacobian::ExactSymmetric
         } else {
